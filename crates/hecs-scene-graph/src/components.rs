@@ -1,0 +1,315 @@
+use glam::{Affine3A, Mat4, Quat, Vec3, Vec3A};
+use hecs::Entity;
+use smallvec::SmallVec;
+
+/// The local transform of a node, relative to its parent (SEMANTICS §1).
+///
+/// This is the component users and animation write. Writing it through any
+/// path — a [`NodeMut`](crate::NodeMut) operation, a plain `hecs` query, a
+/// component replacement — is picked up by the next
+/// [`propagate_transforms`](crate::propagate_transforms).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalTransform {
+    /// Position relative to the parent, in the parent's (scaled) space.
+    pub translation: Vec3,
+    /// Orientation relative to the parent. Keep it normalised; the node
+    /// operations do.
+    pub rotation: Quat,
+    /// Per-axis scale.
+    pub scale: Vec3,
+}
+
+impl LocalTransform {
+    /// Translation 0, rotation identity, scale 1.
+    pub const IDENTITY: Self = Self {
+        translation: Vec3::ZERO,
+        rotation: Quat::IDENTITY,
+        scale: Vec3::ONE,
+    };
+
+    /// A transform from its three parts.
+    #[must_use]
+    pub const fn new(translation: Vec3, rotation: Quat, scale: Vec3) -> Self {
+        Self {
+            translation,
+            rotation,
+            scale,
+        }
+    }
+
+    /// A pure translation.
+    #[must_use]
+    pub const fn from_translation(translation: Vec3) -> Self {
+        Self {
+            translation,
+            ..Self::IDENTITY
+        }
+    }
+
+    /// A pure rotation.
+    #[must_use]
+    pub const fn from_rotation(rotation: Quat) -> Self {
+        Self {
+            rotation,
+            ..Self::IDENTITY
+        }
+    }
+
+    /// A pure scale.
+    #[must_use]
+    pub const fn from_scale(scale: Vec3) -> Self {
+        Self {
+            scale,
+            ..Self::IDENTITY
+        }
+    }
+
+    /// This transform with another translation.
+    #[must_use]
+    pub const fn with_translation(mut self, translation: Vec3) -> Self {
+        self.translation = translation;
+        self
+    }
+
+    /// This transform with another rotation.
+    #[must_use]
+    pub const fn with_rotation(mut self, rotation: Quat) -> Self {
+        self.rotation = rotation;
+        self
+    }
+
+    /// This transform with another scale.
+    #[must_use]
+    pub const fn with_scale(mut self, scale: Vec3) -> Self {
+        self.scale = scale;
+        self
+    }
+
+    /// Whether every component is finite.
+    #[must_use]
+    pub fn is_finite(&self) -> bool {
+        self.translation.is_finite() && self.rotation.is_finite() && self.scale.is_finite()
+    }
+}
+
+impl Default for LocalTransform {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+/// The derived (world) transform of a node (SEMANTICS §2).
+///
+/// Written by [`propagate_transforms`](crate::propagate_transforms); read it,
+/// do not write it: a hand-written value is only replaced when the node or one
+/// of its ancestors changes. For a value that is current even between passes,
+/// use [`NodeRef::world_transform`](crate::NodeRef::world_transform).
+///
+/// Translation, rotation and scale are stored; the matrix is built on demand
+/// by [`matrix`](Self::matrix) (see `docs/PERFORMANCE.md` for why).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorldTransform {
+    /// Derived position.
+    pub translation: Vec3,
+    /// Derived orientation.
+    pub rotation: Quat,
+    /// Derived per-axis scale.
+    pub scale: Vec3,
+}
+
+impl WorldTransform {
+    /// The transform of the world origin.
+    pub const IDENTITY: Self = Self {
+        translation: Vec3::ZERO,
+        rotation: Quat::IDENTITY,
+        scale: Vec3::ONE,
+    };
+
+    /// The derived transform of a child with local transform `local` under a
+    /// parent whose derived transform is `self` (SEMANTICS §2):
+    ///
+    /// - rotation `Pq * q` when orientation is inherited, else `q`;
+    /// - scale `Ps ∘ s` when scale is inherited, else `s`;
+    /// - translation `Pq * (Ps ∘ p) + Pp`, whatever the flags.
+    #[must_use]
+    #[inline]
+    pub fn compose(&self, local: &LocalTransform, inherit: Inherit) -> Self {
+        let ps = Vec3A::from(self.scale);
+        let translation =
+            self.rotation * (ps * Vec3A::from(local.translation)) + Vec3A::from(self.translation);
+        let rotation = if inherit.orientation {
+            self.rotation * local.rotation
+        } else {
+            local.rotation
+        };
+        let scale = if inherit.scale {
+            ps * Vec3A::from(local.scale)
+        } else {
+            Vec3A::from(local.scale)
+        };
+        Self {
+            translation: translation.into(),
+            rotation,
+            scale: scale.into(),
+        }
+    }
+
+    /// The world matrix `T(Dp) · R(Dq) · S(Ds)`.
+    #[must_use]
+    pub fn matrix(&self) -> Affine3A {
+        Affine3A::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
+    }
+
+    /// The world matrix as a `Mat4`.
+    #[must_use]
+    pub fn to_mat4(&self) -> Mat4 {
+        Mat4::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
+    }
+
+    /// Maps a point of the node's local space to world space:
+    /// `Dp + Dq * (Ds ∘ l)`.
+    #[must_use]
+    pub fn transform_point(&self, local: Vec3) -> Vec3 {
+        self.translation + self.rotation * (self.scale * local)
+    }
+
+    /// Maps a world-space point into the node's local space:
+    /// `Dq⁻¹ * (w − Dp) ⊘ Ds`. Axes of zero scale give non-finite components.
+    #[must_use]
+    pub fn inverse_transform_point(&self, world: Vec3) -> Vec3 {
+        (self.rotation.inverse() * (world - self.translation)) / self.scale
+    }
+}
+
+impl Default for WorldTransform {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl From<LocalTransform> for WorldTransform {
+    /// The derived transform of a root node: its local transform.
+    fn from(local: LocalTransform) -> Self {
+        Self {
+            translation: local.translation,
+            rotation: local.rotation,
+            scale: local.scale,
+        }
+    }
+}
+
+impl From<WorldTransform> for LocalTransform {
+    fn from(world: WorldTransform) -> Self {
+        Self {
+            translation: world.translation,
+            rotation: world.rotation,
+            scale: world.scale,
+        }
+    }
+}
+
+/// Which parts of the parent's derived transform a node inherits
+/// (OGRE's `setInheritOrientation` / `setInheritScale`). Both default to
+/// `true`; an entity without this component inherits both.
+///
+/// The position is always transformed by the parent's full transform.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Inherit {
+    /// Derived rotation is `Pq * q` when set, `q` when not.
+    pub orientation: bool,
+    /// Derived scale is `Ps ∘ s` when set, `s` when not.
+    pub scale: bool,
+}
+
+impl Inherit {
+    /// Inherit orientation and scale (the default).
+    pub const ALL: Self = Self {
+        orientation: true,
+        scale: true,
+    };
+    /// Inherit neither orientation nor scale.
+    pub const NONE: Self = Self {
+        orientation: false,
+        scale: false,
+    };
+}
+
+impl Default for Inherit {
+    fn default() -> Self {
+        Self::ALL
+    }
+}
+
+/// A node's initial state (OGRE's `setInitialState`): the pose that
+/// [`NodeMut::reset_to_initial_state`](crate::NodeMut::reset_to_initial_state)
+/// restores and that relative-mode animation starts every frame from.
+///
+/// Defaults to the identity (translation 0, rotation identity, scale 1), as
+/// in OGRE, not to the node's transform at spawn time.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct InitialTransform(pub LocalTransform);
+
+/// A fixed yaw axis for [`NodeMut::set_direction`](crate::NodeMut::set_direction),
+/// [`NodeMut::look_at`](crate::NodeMut::look_at) and
+/// [`NodeMut::yaw`](crate::NodeMut::yaw), in parent space (OGRE's
+/// `SceneNode::setFixedYawAxis`). Nodes without it have none.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FixedYawAxis(pub Vec3);
+
+/// The parent of a node.
+///
+/// Only the hierarchy API ([`SceneGraphExt`](crate::SceneGraphExt)) creates
+/// or changes it, which keeps [`Children`] in step; the type has no public
+/// constructor and is not `Clone`.
+#[derive(Debug, PartialEq, Eq, Hash)]
+pub struct Parent(pub(crate) Entity);
+
+impl Parent {
+    /// The parent entity.
+    #[must_use]
+    pub fn get(&self) -> Entity {
+        self.0
+    }
+}
+
+/// The children of a node, in the order they were added.
+///
+/// Read-only: only the hierarchy API ([`SceneGraphExt`](crate::SceneGraphExt))
+/// changes it. A node without children has no `Children` component.
+#[derive(Debug, PartialEq, Eq, Default)]
+pub struct Children(pub(crate) SmallVec<[Entity; 4]>);
+
+impl Children {
+    /// The children as a slice, in insertion order.
+    #[must_use]
+    pub fn as_slice(&self) -> &[Entity] {
+        &self.0
+    }
+}
+
+impl std::ops::Deref for Children {
+    type Target = [Entity];
+    fn deref(&self) -> &[Entity] {
+        &self.0
+    }
+}
+
+impl<'a> IntoIterator for &'a Children {
+    type Item = &'a Entity;
+    type IntoIter = std::slice::Iter<'a, Entity>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
+/// The space a node operation's argument is given in (OGRE's
+/// `Node::TransformSpace`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TransformSpace {
+    /// The node's own space (after its rotation).
+    Local,
+    /// The parent's space (the space the local transform lives in).
+    Parent,
+    /// World space.
+    World,
+}

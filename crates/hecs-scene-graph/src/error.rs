@@ -1,0 +1,125 @@
+use hecs::Entity;
+use std::fmt;
+
+/// Why a hierarchy edit ([`SceneGraphExt`](crate::SceneGraphExt)) was
+/// refused. A refused edit changes nothing.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum HierarchyError {
+    /// The entity does not exist (never spawned, or despawned).
+    NoSuchEntity(Entity),
+    /// The entity exists but is not a scene node: it lacks
+    /// [`LocalTransform`](crate::LocalTransform) or
+    /// [`WorldTransform`](crate::WorldTransform).
+    NotANode(Entity),
+    /// `parent` is `child` itself or one of its descendants.
+    Cycle {
+        /// The node that was to be re-parented.
+        child: Entity,
+        /// The refused parent.
+        parent: Entity,
+    },
+    /// The ancestors of `node` already form a cycle (made by editing
+    /// `Parent` components behind the API's back); see
+    /// [`validate`](crate::validate).
+    CorruptHierarchy {
+        /// The node whose ancestor chain loops.
+        node: Entity,
+    },
+    /// Keeping the world transform needs dividing by a derived scale that
+    /// has a zero component.
+    SingularScale {
+        /// The node that was to be re-parented.
+        child: Entity,
+        /// The new parent whose derived scale has a zero component.
+        parent: Entity,
+    },
+}
+
+impl fmt::Display for HierarchyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NoSuchEntity(e) => write!(f, "entity {e:?} does not exist"),
+            Self::NotANode(e) => write!(
+                f,
+                "entity {e:?} is not a scene node (it lacks LocalTransform or WorldTransform)"
+            ),
+            Self::Cycle { child, parent } if child == parent => {
+                write!(f, "node {child:?} cannot be its own parent")
+            }
+            Self::Cycle { child, parent } => write!(
+                f,
+                "node {parent:?} is a descendant of {child:?}, so it cannot become its parent"
+            ),
+            Self::CorruptHierarchy { node } => write!(
+                f,
+                "the ancestors of node {node:?} form a cycle (Parent components were edited outside the hierarchy API)"
+            ),
+            Self::SingularScale { child, parent } => write!(
+                f,
+                "cannot keep the world transform of {child:?} under {parent:?}: the derived scale of {parent:?} has a zero component"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for HierarchyError {}
+
+/// Why a node operation ([`NodeMut`](crate::NodeMut)) or the creation of a
+/// node handle was refused. A refused operation changes nothing.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum NodeError {
+    /// The entity does not exist (never spawned, or despawned).
+    NoSuchEntity(Entity),
+    /// The entity exists but is not a scene node.
+    NotANode(Entity),
+    /// An argument has a NaN or infinite component.
+    NonFinite {
+        /// The node operated on.
+        node: Entity,
+        /// Which argument.
+        argument: &'static str,
+    },
+    /// A rotation, axis or direction argument has zero length, so it cannot
+    /// be normalised.
+    ZeroLength {
+        /// The node operated on.
+        node: Entity,
+        /// Which argument.
+        argument: &'static str,
+    },
+    /// The operation divides by a derived scale that has a zero component
+    /// (a world-space translation or position under a zero-scaled parent).
+    SingularScale {
+        /// The node operated on.
+        node: Entity,
+        /// The ancestor whose derived scale has a zero component.
+        parent: Entity,
+    },
+}
+
+impl fmt::Display for NodeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NoSuchEntity(e) => write!(f, "entity {e:?} does not exist"),
+            Self::NotANode(e) => write!(
+                f,
+                "entity {e:?} is not a scene node (it lacks LocalTransform or WorldTransform)"
+            ),
+            Self::NonFinite { node, argument } => {
+                write!(f, "node {node:?}: argument `{argument}` is not finite")
+            }
+            Self::ZeroLength { node, argument } => write!(
+                f,
+                "node {node:?}: argument `{argument}` has zero length and cannot be normalised"
+            ),
+            Self::SingularScale { node, parent } => write!(
+                f,
+                "node {node:?}: the derived scale of its parent {parent:?} has a zero component, so a world-space position cannot be expressed locally"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for NodeError {}

@@ -1,0 +1,401 @@
+use crate::node::{derived, is_node, live_parent};
+use crate::{
+    Children, HierarchyError, Inherit, InitialTransform, LocalTransform, NodeError, NodeMut,
+    NodeRef, Parent, WorldTransform,
+};
+use glam::Vec3;
+use hecs::{Entity, World};
+use smallvec::smallvec;
+use std::collections::HashSet;
+
+/// The components every node is spawned with: its local transform, a
+/// world transform (equal to it until the first propagation), both inherit
+/// flags on, and an identity initial state.
+///
+/// Use it to spawn a node with components of your own, then link it with
+/// [`SceneGraphExt::set_parent`]:
+///
+/// ```
+/// use hecs_scene_graph::{node_bundle, LocalTransform, SceneGraphExt};
+///
+/// struct Lamp;
+/// let mut world = hecs::World::new();
+/// let room = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut builder = hecs::EntityBuilder::new();
+/// builder.add_bundle(node_bundle(LocalTransform::IDENTITY)).add(Lamp);
+/// let lamp = world.spawn(builder.build());
+/// world.set_parent(lamp, room)?;
+/// # Ok::<(), hecs_scene_graph::HierarchyError>(())
+/// ```
+#[must_use]
+pub fn node_bundle(
+    local: LocalTransform,
+) -> (LocalTransform, WorldTransform, Inherit, InitialTransform) {
+    (
+        local,
+        WorldTransform::from(local),
+        Inherit::ALL,
+        InitialTransform::default(),
+    )
+}
+
+fn check_node(world: &World, entity: Entity) -> Result<(), HierarchyError> {
+    is_node(world, entity).map_err(|e| match e {
+        NodeError::NotANode(e) => HierarchyError::NotANode(e),
+        _ => HierarchyError::NoSuchEntity(entity),
+    })
+}
+
+/// Refuses `parent` if it is `child` or one of `child`'s descendants.
+fn check_not_descendant(
+    world: &World,
+    child: Entity,
+    parent: Entity,
+) -> Result<(), HierarchyError> {
+    let limit = world.len() as usize + 1;
+    let mut current = Some(parent);
+    let mut steps = 0;
+    while let Some(e) = current {
+        if e == child {
+            return Err(HierarchyError::Cycle { child, parent });
+        }
+        steps += 1;
+        if steps > limit {
+            return Err(HierarchyError::CorruptHierarchy { node: parent });
+        }
+        current = world.get::<&Parent>(e).ok().map(|p| p.0);
+    }
+    Ok(())
+}
+
+/// Removes `child` from the `Children` of `parent`, dropping the component
+/// when it becomes empty. A missing entry (a hand-edited hierarchy) is fine.
+fn unlink_child(world: &mut World, parent: Entity, child: Entity) {
+    let now_empty = match world.get::<&mut Children>(parent) {
+        Ok(mut children) => {
+            children.0.retain(|c| *c != child);
+            children.0.is_empty()
+        }
+        Err(_) => false,
+    };
+    if now_empty {
+        let _ = world.remove_one::<Children>(parent);
+    }
+}
+
+fn link_child(world: &mut World, parent: Entity, child: Entity) {
+    let pushed = match world.get::<&mut Children>(parent) {
+        Ok(mut children) => {
+            children.0.push(child);
+            true
+        }
+        Err(_) => false,
+    };
+    if !pushed {
+        let _ = world.insert_one(parent, Children(smallvec![child]));
+    }
+}
+
+/// Makes `child` a root, keeping its local transform.
+fn unparent(world: &mut World, child: Entity) {
+    if let Ok(old) = world.remove_one::<Parent>(child) {
+        unlink_child(world, old.0, child);
+    }
+}
+
+/// The local transform that keeps `child`'s current derived transform
+/// under a parent whose derived transform is `pw` (`None`: a root).
+fn local_keeping_world(
+    world: &World,
+    child: Entity,
+    parent: Option<(Entity, WorldTransform)>,
+) -> Result<LocalTransform, HierarchyError> {
+    let w = derived(world, child);
+    let Some((parent, pw)) = parent else {
+        return Ok(w.into());
+    };
+    let inherit = world.get::<&Inherit>(child).map(|i| *i).unwrap_or_default();
+    if pw.scale.cmpeq(Vec3::ZERO).any() {
+        return Err(HierarchyError::SingularScale { child, parent });
+    }
+    let inv = pw.rotation.inverse();
+    let local = LocalTransform {
+        translation: pw.inverse_transform_point(w.translation),
+        rotation: if inherit.orientation {
+            (inv * w.rotation).normalize()
+        } else {
+            w.rotation
+        },
+        scale: if inherit.scale {
+            w.scale / pw.scale
+        } else {
+            w.scale
+        },
+    };
+    if local.is_finite() {
+        Ok(local)
+    } else {
+        Err(HierarchyError::SingularScale { child, parent })
+    }
+}
+
+/// Scene-graph operations on a [`hecs::World`]: spawning nodes, editing the
+/// hierarchy, and node handles.
+///
+/// Every edit checks its arguments first and changes nothing when it
+/// returns an error. The hierarchy lives in [`Parent`] and [`Children`]
+/// components; these methods keep the two in step.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt, HierarchyError};
+///
+/// let mut world = hecs::World::new();
+/// let a = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+/// let b = world.spawn_child(a, LocalTransform::from_translation(Vec3::Y))?;
+/// assert_eq!(world.node(b)?.parent(), Some(a));
+/// // `a` cannot go under its own child.
+/// assert_eq!(world.set_parent(a, b), Err(HierarchyError::Cycle { child: a, parent: b }));
+/// // Re-parenting can keep the world transform instead of the local one.
+/// world.detach_keep_world(b)?;
+/// assert_eq!(world.node(b)?.local().translation, Vec3::new(1.0, 1.0, 0.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub trait SceneGraphExt {
+    /// Spawns a root node with the components of [`node_bundle`].
+    fn spawn_node(&mut self, local: LocalTransform) -> Entity;
+
+    /// Spawns a node as the last child of `parent`.
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`] for
+    /// `parent`; nothing is spawned then.
+    fn spawn_child(
+        &mut self,
+        parent: Entity,
+        local: LocalTransform,
+    ) -> Result<Entity, HierarchyError>;
+
+    /// Moves `child` under `parent` (as its last child), keeping the local
+    /// transform, so the world transform follows the new parent. Setting the
+    /// parent a node already has does nothing (its place among its siblings
+    /// is kept).
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::Cycle`] when `parent` is `child` or one of its
+    /// descendants; [`HierarchyError::NoSuchEntity`] /
+    /// [`HierarchyError::NotANode`] for either entity;
+    /// [`HierarchyError::CorruptHierarchy`] when `parent`'s ancestors loop.
+    fn set_parent(&mut self, child: Entity, parent: Entity) -> Result<(), HierarchyError>;
+
+    /// Like [`set_parent`](Self::set_parent), but rewrites the local
+    /// transform so that the derived (world) transform stays what it was.
+    ///
+    /// # Errors
+    ///
+    /// As [`set_parent`](Self::set_parent), plus
+    /// [`HierarchyError::SingularScale`] when the new parent's derived scale
+    /// has a zero component.
+    fn set_parent_keep_world(
+        &mut self,
+        child: Entity,
+        parent: Entity,
+    ) -> Result<(), HierarchyError>;
+
+    /// Makes `child` a root, keeping its local transform. A root stays a
+    /// root.
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    fn detach(&mut self, child: Entity) -> Result<(), HierarchyError>;
+
+    /// Makes `child` a root whose local transform is its current world
+    /// transform.
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    fn detach_keep_world(&mut self, child: Entity) -> Result<(), HierarchyError>;
+
+    /// Despawns `node`; its children become roots keeping their local
+    /// transforms (OGRE's behaviour when a parent is destroyed).
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    fn despawn_node(&mut self, node: Entity) -> Result<(), HierarchyError>;
+
+    /// Despawns `node` and all its descendants; returns how many entities
+    /// were despawned.
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    fn despawn_recursive(&mut self, node: Entity) -> Result<usize, HierarchyError>;
+
+    /// A read handle to a node.
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NoSuchEntity`] or [`NodeError::NotANode`].
+    fn node(&self, node: Entity) -> Result<NodeRef<'_>, NodeError>;
+
+    /// An edit handle to a node, with OGRE's operations.
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NoSuchEntity`] or [`NodeError::NotANode`].
+    fn node_mut(&mut self, node: Entity) -> Result<NodeMut<'_>, NodeError>;
+}
+
+impl SceneGraphExt for World {
+    fn spawn_node(&mut self, local: LocalTransform) -> Entity {
+        self.spawn(node_bundle(local))
+    }
+
+    fn spawn_child(
+        &mut self,
+        parent: Entity,
+        local: LocalTransform,
+    ) -> Result<Entity, HierarchyError> {
+        check_node(self, parent)?;
+        let child = self.spawn((
+            local,
+            WorldTransform::from(local),
+            Inherit::ALL,
+            InitialTransform::default(),
+            Parent(parent),
+        ));
+        link_child(self, parent, child);
+        Ok(child)
+    }
+
+    fn set_parent(&mut self, child: Entity, parent: Entity) -> Result<(), HierarchyError> {
+        check_node(self, child)?;
+        check_node(self, parent)?;
+        check_not_descendant(self, child, parent)?;
+        attach(self, child, parent);
+        Ok(())
+    }
+
+    fn set_parent_keep_world(
+        &mut self,
+        child: Entity,
+        parent: Entity,
+    ) -> Result<(), HierarchyError> {
+        check_node(self, child)?;
+        check_node(self, parent)?;
+        check_not_descendant(self, child, parent)?;
+        let local = local_keeping_world(self, child, Some((parent, derived(self, parent))))?;
+        attach(self, child, parent);
+        if let Ok(mut l) = self.get::<&mut LocalTransform>(child) {
+            *l = local;
+        }
+        Ok(())
+    }
+
+    fn detach(&mut self, child: Entity) -> Result<(), HierarchyError> {
+        check_node(self, child)?;
+        unparent(self, child);
+        Ok(())
+    }
+
+    fn detach_keep_world(&mut self, child: Entity) -> Result<(), HierarchyError> {
+        check_node(self, child)?;
+        let local = local_keeping_world(self, child, None)?;
+        unparent(self, child);
+        if let Ok(mut l) = self.get::<&mut LocalTransform>(child) {
+            *l = local;
+        }
+        Ok(())
+    }
+
+    fn despawn_node(&mut self, node: Entity) -> Result<(), HierarchyError> {
+        check_node(self, node)?;
+        let children = self
+            .remove_one::<Children>(node)
+            .map(|c| c.0)
+            .unwrap_or_default();
+        for child in children {
+            let ours = self.get::<&Parent>(child).is_ok_and(|p| p.0 == node);
+            if ours {
+                let _ = self.remove_one::<Parent>(child);
+            }
+        }
+        unparent(self, node);
+        let _ = self.despawn(node);
+        Ok(())
+    }
+
+    fn despawn_recursive(&mut self, node: Entity) -> Result<usize, HierarchyError> {
+        check_node(self, node)?;
+        let mut seen = HashSet::from([node]);
+        let mut doomed = vec![node];
+        let mut next = 0;
+        while let Some(&e) = doomed.get(next) {
+            next += 1;
+            if let Ok(children) = self.get::<&Children>(e) {
+                for &c in children.iter() {
+                    // Only follow links that both sides agree on, so a
+                    // hand-edited `Children` list cannot take strangers.
+                    let ours = self.get::<&Parent>(c).is_ok_and(|p| p.0 == e);
+                    if ours && seen.insert(c) {
+                        doomed.push(c);
+                    }
+                }
+            }
+        }
+        unparent(self, node);
+        for e in &doomed {
+            let _ = self.despawn(*e);
+        }
+        Ok(doomed.len())
+    }
+
+    fn node(&self, node: Entity) -> Result<NodeRef<'_>, NodeError> {
+        NodeRef::new(self, node)
+    }
+
+    fn node_mut(&mut self, node: Entity) -> Result<NodeMut<'_>, NodeError> {
+        NodeMut::new(self, node)
+    }
+}
+
+/// Links `child` under `parent`; the checks are done.
+fn attach(world: &mut World, child: Entity, parent: Entity) {
+    let old = world.get::<&Parent>(child).ok().map(|p| p.0);
+    match old {
+        Some(old) if old == parent => {
+            // Already there; repair a hand-removed `Children` entry.
+            let listed = world
+                .get::<&Children>(parent)
+                .is_ok_and(|c| c.contains(&child));
+            if !listed {
+                link_child(world, parent, child);
+            }
+        }
+        Some(old) => {
+            unlink_child(world, old, child);
+            if let Ok(mut p) = world.get::<&mut Parent>(child) {
+                p.0 = parent;
+            }
+            link_child(world, parent, child);
+        }
+        None => {
+            let _ = world.insert_one(child, Parent(parent));
+            link_child(world, parent, child);
+        }
+    }
+}
+
+/// The parent of `node` as propagation sees it (`None` for roots and for
+/// orphans whose `Parent` names a dead entity or a non-node).
+#[must_use]
+pub fn parent_of(world: &World, node: Entity) -> Option<Entity> {
+    live_parent(world, node)
+}

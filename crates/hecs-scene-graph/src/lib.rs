@@ -1,0 +1,61 @@
+//! Scene-graph hierarchy, OGRE-style node operations and flat transform
+//! propagation for the [`hecs`] ECS.
+//!
+//! # Data model
+//!
+//! A *node* is any entity with a [`LocalTransform`] and a [`WorldTransform`].
+//! The hierarchy is two components kept in step by [`SceneGraphExt`]: a
+//! child has [`Parent`], a parent has [`Children`] (in insertion order).
+//! [`Inherit`] switches off inheriting the parent's orientation or scale,
+//! [`InitialTransform`] holds OGRE's initial state and [`FixedYawAxis`]
+//! OGRE's fixed yaw axis. The derived transform follows SEMANTICS §2:
+//! no shear ever appears under non-uniformly scaled parents.
+//!
+//! [`NodeMut`] gives OGRE's node operations (translate / rotate / scale in
+//! local, parent and world space, look-at, conversions); its derived values
+//! are always current. [`propagate_transforms`] writes every
+//! `WorldTransform` in one flat, parents-first pass and skips what did not
+//! change; its maths is the slice kernel [`propagate_slices`].
+//!
+//! # Examples
+//!
+//! ```
+//! use glam::{Quat, Vec3};
+//! use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache, TransformSpace, WorldTransform};
+//!
+//! let mut world = hecs::World::new();
+//! let mut cache = TransformCache::new();
+//! let parent = world.spawn_node(LocalTransform::new(
+//!     Vec3::new(10.0, 0.0, 0.0),
+//!     Quat::from_rotation_y(std::f32::consts::FRAC_PI_2),
+//!     Vec3::new(2.0, 1.0, 1.0),
+//! ));
+//! let child = world.spawn_child(parent, LocalTransform::from_translation(Vec3::X))?;
+//!
+//! world.node_mut(child)?.translate(Vec3::new(0.0, 0.0, -4.0), TransformSpace::World)?;
+//! propagate_transforms(&mut world, &mut cache);
+//!
+//! let derived = world.get::<&WorldTransform>(child)?.translation;
+//! assert!(derived.abs_diff_eq(Vec3::new(10.0, 0.0, -6.0), 1e-5));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod components;
+mod error;
+mod hierarchy;
+mod node;
+mod propagate;
+mod validate;
+
+pub use components::{
+    Children, FixedYawAxis, Inherit, InitialTransform, LocalTransform, Parent, TransformSpace,
+    WorldTransform,
+};
+pub use error::{HierarchyError, NodeError};
+pub use hierarchy::{SceneGraphExt, node_bundle, parent_of};
+pub use node::{NodeMut, NodeRef, rotation_arc};
+pub use propagate::{
+    LengthMismatch, NO_PARENT, PropagationStats, Topology, TransformCache, propagate_slices,
+    propagate_transforms,
+};
+pub use validate::{Inconsistency, validate};

@@ -1,0 +1,737 @@
+use crate::{
+    FixedYawAxis, Inherit, InitialTransform, LocalTransform, NodeError, Parent, TransformSpace,
+    WorldTransform,
+};
+use glam::{Affine3A, Mat3, Quat, Vec3};
+use hecs::{Entity, World};
+use smallvec::SmallVec;
+
+/// A half turn about +Y, `(0, 1, 0, 0)`.
+const HALF_TURN_Y: Quat = Quat::from_xyzw(0.0, 1.0, 0.0, 0.0);
+
+/// Whether `entity` is alive and carries the two components every node has.
+pub(crate) fn is_node(world: &World, entity: Entity) -> Result<(), NodeError> {
+    let e = world
+        .entity(entity)
+        .map_err(|_| NodeError::NoSuchEntity(entity))?;
+    if e.has::<LocalTransform>() && e.has::<WorldTransform>() {
+        Ok(())
+    } else {
+        Err(NodeError::NotANode(entity))
+    }
+}
+
+/// The parent of `entity` as the propagation pass sees it: `None` for a
+/// root, and also when the `Parent` component names an entity that is dead
+/// or not a node (an orphan is treated as a root).
+pub(crate) fn live_parent(world: &World, entity: Entity) -> Option<Entity> {
+    let parent = world.get::<&Parent>(entity).ok()?.0;
+    is_node(world, parent).ok().map(|()| parent)
+}
+
+/// The current derived transform of a node, computed from the local
+/// transforms of the node and its ancestors (never from the possibly stale
+/// `WorldTransform` components). A dangling parent ends the chain (the node
+/// is then a root, as in propagation); a hand-made cycle is cut after as
+/// many steps as the world has entities.
+pub(crate) fn derived(world: &World, entity: Entity) -> WorldTransform {
+    let mut chain: SmallVec<[(LocalTransform, Inherit); 32]> = SmallVec::new();
+    let limit = world.len() as usize + 1;
+    let mut current = Some(entity);
+    while let Some(e) = current {
+        let Ok(r) = world.entity(e) else { break };
+        let Some(local) = r.get::<&LocalTransform>() else {
+            break;
+        };
+        if !r.has::<WorldTransform>() {
+            break;
+        }
+        let inherit = r.get::<&Inherit>().map(|i| *i).unwrap_or_default();
+        chain.push((*local, inherit));
+        if chain.len() > limit {
+            break;
+        }
+        current = r.get::<&Parent>().map(|p| p.0);
+    }
+    let mut links = chain.iter().rev();
+    let Some((root, _)) = links.next() else {
+        return WorldTransform::IDENTITY;
+    };
+    links.fold(WorldTransform::from(*root), |w, (local, inherit)| {
+        w.compose(local, *inherit)
+    })
+}
+
+/// OGRE's `Vector3::getRotationTo`: the shortest rotation taking direction
+/// `from` onto direction `to`, with OGRE's choice of axis for a half turn.
+#[must_use]
+pub fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
+    let v0 = from.normalize_or_zero();
+    let v1 = to.normalize_or_zero();
+    let d = v0.dot(v1);
+    if d >= 1.0 {
+        return Quat::IDENTITY;
+    }
+    if d < 1e-6 - 1.0 {
+        let mut axis = Vec3::X.cross(from);
+        if axis.length_squared() < 1e-12 {
+            axis = Vec3::Y.cross(from);
+        }
+        return Quat::from_axis_angle(axis.normalize(), std::f32::consts::PI);
+    }
+    let s = ((1.0 + d) * 2.0).sqrt();
+    let c = v0.cross(v1) / s;
+    Quat::from_xyzw(c.x, c.y, c.z, s * 0.5).normalize()
+}
+
+macro_rules! node_reads {
+    () => {
+        /// The node's entity.
+        #[must_use]
+        pub fn entity(&self) -> Entity {
+            self.entity
+        }
+
+        /// The local transform.
+        #[must_use]
+        pub fn local(&self) -> LocalTransform {
+            self.get_or_default::<LocalTransform>()
+        }
+
+        /// The inherit flags (both `true` when the node has no [`Inherit`]).
+        #[must_use]
+        pub fn inherit(&self) -> Inherit {
+            self.get_or_default::<Inherit>()
+        }
+
+        /// The initial state (identity when never set).
+        #[must_use]
+        pub fn initial_state(&self) -> LocalTransform {
+            self.get_or_default::<InitialTransform>().0
+        }
+
+        /// The fixed yaw axis, if one is set.
+        #[must_use]
+        pub fn fixed_yaw_axis(&self) -> Option<Vec3> {
+            self.world
+                .get::<&FixedYawAxis>(self.entity)
+                .ok()
+                .map(|a| a.0)
+        }
+
+        /// The parent, if the node has one that is a live node.
+        #[must_use]
+        pub fn parent(&self) -> Option<Entity> {
+            live_parent(&*self.world, self.entity)
+        }
+
+        /// The children in insertion order.
+        #[must_use]
+        pub fn children(&self) -> Vec<Entity> {
+            self.world
+                .get::<&crate::Children>(self.entity)
+                .map(|c| c.to_vec())
+                .unwrap_or_default()
+        }
+
+        /// The derived transform, current even if the node or an ancestor
+        /// changed since the last propagation (it walks up the ancestors).
+        #[must_use]
+        pub fn world_transform(&self) -> WorldTransform {
+            derived(&*self.world, self.entity)
+        }
+
+        /// The derived position.
+        #[must_use]
+        pub fn world_position(&self) -> Vec3 {
+            self.world_transform().translation
+        }
+
+        /// The derived orientation.
+        #[must_use]
+        pub fn world_rotation(&self) -> Quat {
+            self.world_transform().rotation
+        }
+
+        /// The derived scale.
+        #[must_use]
+        pub fn world_scale(&self) -> Vec3 {
+            self.world_transform().scale
+        }
+
+        /// The world matrix `T(Dp) · R(Dq) · S(Ds)`.
+        #[must_use]
+        pub fn world_matrix(&self) -> Affine3A {
+            self.world_transform().matrix()
+        }
+
+        /// Local → world position: `Dp + Dq * (Ds ∘ l)`.
+        #[must_use]
+        pub fn local_to_world_position(&self, local: Vec3) -> Vec3 {
+            self.world_transform().transform_point(local)
+        }
+
+        /// World → local position: `Dq⁻¹ * (w − Dp) ⊘ Ds`. Axes of zero
+        /// derived scale give non-finite components.
+        #[must_use]
+        pub fn world_to_local_position(&self, world: Vec3) -> Vec3 {
+            self.world_transform().inverse_transform_point(world)
+        }
+
+        /// Local → world direction: `Dq * d`, or `Dq * (Ds ∘ d)` when
+        /// `use_scale`.
+        #[must_use]
+        pub fn local_to_world_direction(&self, direction: Vec3, use_scale: bool) -> Vec3 {
+            let w = self.world_transform();
+            if use_scale {
+                w.rotation * (w.scale * direction)
+            } else {
+                w.rotation * direction
+            }
+        }
+
+        /// World → local direction: `Dq⁻¹ * d`, or `(Dq⁻¹ * d) ⊘ Ds` when
+        /// `use_scale`.
+        #[must_use]
+        pub fn world_to_local_direction(&self, direction: Vec3, use_scale: bool) -> Vec3 {
+            let w = self.world_transform();
+            let d = w.rotation.inverse() * direction;
+            if use_scale { d / w.scale } else { d }
+        }
+
+        /// Local → world orientation: `Dq * r`.
+        #[must_use]
+        pub fn local_to_world_orientation(&self, rotation: Quat) -> Quat {
+            self.world_rotation() * rotation
+        }
+
+        /// World → local orientation: `Dq⁻¹ * r`.
+        #[must_use]
+        pub fn world_to_local_orientation(&self, rotation: Quat) -> Quat {
+            self.world_rotation().inverse() * rotation
+        }
+
+        fn get_or_default<T: hecs::Component + Copy + Default>(&self) -> T {
+            self.world
+                .get::<&T>(self.entity)
+                .map(|c| *c)
+                .unwrap_or_default()
+        }
+    };
+}
+
+/// Read access to one scene node: its local state, hierarchy links,
+/// always-current derived transform and OGRE's space conversions.
+///
+/// Made by [`SceneGraphExt::node`](crate::SceneGraphExt::node), which
+/// checks that the entity is a live node.
+///
+/// # Panics
+///
+/// Like `hecs::World::get`, a read panics if the component it reads is
+/// mutably borrowed elsewhere at the same time (through `World::get` with
+/// `&mut` or a live `QueryBorrow`).
+#[derive(Clone, Copy)]
+pub struct NodeRef<'w> {
+    world: &'w World,
+    entity: Entity,
+}
+
+impl std::fmt::Debug for NodeRef<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NodeRef")
+            .field("entity", &self.entity)
+            .field("local", &self.local())
+            .finish()
+    }
+}
+
+impl<'w> NodeRef<'w> {
+    pub(crate) fn new(world: &'w World, entity: Entity) -> Result<Self, NodeError> {
+        is_node(world, entity)?;
+        Ok(Self { world, entity })
+    }
+
+    node_reads!();
+}
+
+/// A handle to edit one scene node with OGRE's operations (SEMANTICS §3).
+///
+/// Made by [`SceneGraphExt::node_mut`](crate::SceneGraphExt::node_mut). It
+/// has every read of [`NodeRef`]; every edit writes the node's
+/// [`LocalTransform`] (or its [`Inherit`], [`InitialTransform`] or
+/// [`FixedYawAxis`]) and is seen by the next propagation. Derived values
+/// read through the handle are current right after an edit.
+///
+/// Every edit validates its arguments first: a NaN or infinite component, a
+/// zero-length rotation or axis, or a world-space position that a
+/// zero-scaled parent cannot express is refused with a [`NodeError`], and
+/// the node is left unchanged.
+///
+/// # Examples
+///
+/// ```
+/// use glam::{Quat, Vec3};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+///
+/// let mut world = hecs::World::new();
+/// let parent = world.spawn_node(LocalTransform::from_translation(Vec3::new(10.0, 0.0, 0.0)));
+/// let child = world.spawn_child(parent, LocalTransform::IDENTITY)?;
+///
+/// let mut node = world.node_mut(child)?;
+/// node.translate(Vec3::new(0.0, 0.0, -4.0), TransformSpace::World)?;
+/// node.yaw(std::f32::consts::FRAC_PI_2, TransformSpace::Local)?;
+/// assert!(node.world_position().abs_diff_eq(Vec3::new(10.0, 0.0, -4.0), 1e-6));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub struct NodeMut<'w> {
+    world: &'w mut World,
+    entity: Entity,
+}
+
+impl std::fmt::Debug for NodeMut<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NodeMut")
+            .field("entity", &self.entity)
+            .field("local", &self.local())
+            .finish()
+    }
+}
+
+impl<'w> NodeMut<'w> {
+    pub(crate) fn new(world: &'w mut World, entity: Entity) -> Result<Self, NodeError> {
+        is_node(world, entity)?;
+        Ok(Self { world, entity })
+    }
+
+    node_reads!();
+
+    /// A read-only view of the same node.
+    #[must_use]
+    pub fn as_ref(&self) -> NodeRef<'_> {
+        NodeRef {
+            world: self.world,
+            entity: self.entity,
+        }
+    }
+
+    fn finite_vec(&self, v: Vec3, argument: &'static str) -> Result<Vec3, NodeError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(NodeError::NonFinite {
+                node: self.entity,
+                argument,
+            })
+        }
+    }
+
+    fn unit_vec(&self, v: Vec3, argument: &'static str) -> Result<Vec3, NodeError> {
+        self.finite_vec(v, argument)?
+            .try_normalize()
+            .ok_or(NodeError::ZeroLength {
+                node: self.entity,
+                argument,
+            })
+    }
+
+    fn unit_quat(&self, q: Quat, argument: &'static str) -> Result<Quat, NodeError> {
+        if !q.is_finite() {
+            return Err(NodeError::NonFinite {
+                node: self.entity,
+                argument,
+            });
+        }
+        let len = q.length();
+        if !(len > 0.0 && len.is_finite()) {
+            return Err(NodeError::ZeroLength {
+                node: self.entity,
+                argument,
+            });
+        }
+        Ok(q / len)
+    }
+
+    fn finite_angle(&self, angle: f32) -> Result<f32, NodeError> {
+        if angle.is_finite() {
+            Ok(angle)
+        } else {
+            Err(NodeError::NonFinite {
+                node: self.entity,
+                argument: "angle",
+            })
+        }
+    }
+
+    fn edit_local(&mut self, f: impl FnOnce(&mut LocalTransform)) {
+        if let Ok(mut local) = self.world.get::<&mut LocalTransform>(self.entity) {
+            f(&mut local);
+        }
+    }
+
+    fn parent_world(&self) -> Option<(Entity, WorldTransform)> {
+        live_parent(self.world, self.entity).map(|p| (p, derived(self.world, p)))
+    }
+
+    /// Replaces the local transform (its rotation is normalised).
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`] or [`NodeError::ZeroLength`] (rotation).
+    pub fn set_local(&mut self, local: LocalTransform) -> Result<(), NodeError> {
+        let translation = self.finite_vec(local.translation, "translation")?;
+        let rotation = self.unit_quat(local.rotation, "rotation")?;
+        let scale = self.finite_vec(local.scale, "scale")?;
+        self.edit_local(|l| *l = LocalTransform::new(translation, rotation, scale));
+        Ok(())
+    }
+
+    /// Sets the local position.
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`].
+    pub fn set_position(&mut self, position: Vec3) -> Result<(), NodeError> {
+        let p = self.finite_vec(position, "position")?;
+        self.edit_local(|l| l.translation = p);
+        Ok(())
+    }
+
+    /// Sets the local orientation (normalised).
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`] or [`NodeError::ZeroLength`].
+    pub fn set_rotation(&mut self, rotation: Quat) -> Result<(), NodeError> {
+        let q = self.unit_quat(rotation, "rotation")?;
+        self.edit_local(|l| l.rotation = q);
+        Ok(())
+    }
+
+    /// Sets the local scale.
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`].
+    pub fn set_scale(&mut self, scale: Vec3) -> Result<(), NodeError> {
+        let s = self.finite_vec(scale, "scale")?;
+        self.edit_local(|l| l.scale = s);
+        Ok(())
+    }
+
+    /// Moves the node by `d` given in `space` (SEMANTICS §3):
+    /// `Local`: `p += q * d`; `Parent`: `p += d`; `World`:
+    /// `p += (Pq⁻¹ * d) ⊘ Ps` (a root: `p += d`), which moves the derived
+    /// position by exactly `d`.
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`]; [`NodeError::SingularScale`] in `World`
+    /// space when the parent's derived scale has a zero component.
+    pub fn translate(&mut self, d: Vec3, space: TransformSpace) -> Result<(), NodeError> {
+        let d = self.finite_vec(d, "d")?;
+        let local = self.local();
+        let delta = match space {
+            TransformSpace::Local => local.rotation * d,
+            TransformSpace::Parent => d,
+            TransformSpace::World => match self.parent_world() {
+                None => d,
+                Some((parent, pw)) => {
+                    let delta = (pw.rotation.inverse() * d) / pw.scale;
+                    if !delta.is_finite() {
+                        return Err(NodeError::SingularScale {
+                            node: self.entity,
+                            parent,
+                        });
+                    }
+                    delta
+                }
+            },
+        };
+        self.edit_local(|l| l.translation += delta);
+        Ok(())
+    }
+
+    /// Rotates the node by `r` given in `space` (SEMANTICS §3), then
+    /// normalises: `Local`: `q = q * r`; `Parent`: `q = r * q`; `World`:
+    /// `q = q * Dq⁻¹ * r * Dq`.
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`] or [`NodeError::ZeroLength`].
+    pub fn rotate(&mut self, r: Quat, space: TransformSpace) -> Result<(), NodeError> {
+        let r = self.unit_quat(r, "rotation")?;
+        let q = self.local().rotation;
+        let new = match space {
+            TransformSpace::Local => q * r,
+            TransformSpace::Parent => r * q,
+            TransformSpace::World => {
+                let dq = self.world_rotation();
+                q * dq.inverse() * r * dq
+            }
+        };
+        self.edit_local(|l| l.rotation = new.normalize());
+        Ok(())
+    }
+
+    /// Rotates by `angle` radians about `axis` (normalised) in `space`.
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`]; [`NodeError::ZeroLength`] for a zero axis.
+    pub fn rotate_axis(
+        &mut self,
+        axis: Vec3,
+        angle: f32,
+        space: TransformSpace,
+    ) -> Result<(), NodeError> {
+        let axis = self.unit_vec(axis, "axis")?;
+        let angle = self.finite_angle(angle)?;
+        self.rotate(Quat::from_axis_angle(axis, angle), space)
+    }
+
+    /// Rotates by `angle` radians about Y in `space`. With a
+    /// [fixed yaw axis](Self::set_fixed_yaw_axis) it rotates about that axis
+    /// in parent space instead, whatever `space` is (OGRE's
+    /// `SceneNode::yaw`).
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`].
+    pub fn yaw(&mut self, angle: f32, space: TransformSpace) -> Result<(), NodeError> {
+        match self.fixed_yaw_axis() {
+            Some(axis) => self.rotate_axis(axis, angle, TransformSpace::Parent),
+            None => self.rotate_axis(Vec3::Y, angle, space),
+        }
+    }
+
+    /// Rotates by `angle` radians about X in `space`.
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`].
+    pub fn pitch(&mut self, angle: f32, space: TransformSpace) -> Result<(), NodeError> {
+        self.rotate_axis(Vec3::X, angle, space)
+    }
+
+    /// Rotates by `angle` radians about Z in `space`.
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`].
+    pub fn roll(&mut self, angle: f32, space: TransformSpace) -> Result<(), NodeError> {
+        self.rotate_axis(Vec3::Z, angle, space)
+    }
+
+    /// Scales the node: `s = s ∘ v` (the same in every space).
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`].
+    pub fn scale(&mut self, v: Vec3) -> Result<(), NodeError> {
+        let v = self.finite_vec(v, "scale")?;
+        self.edit_local(|l| l.scale *= v);
+        Ok(())
+    }
+
+    /// Turns the node so that its `-Z` axis points along `v` given in
+    /// `space`; see [`set_direction_with`](Self::set_direction_with).
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`].
+    pub fn set_direction(&mut self, v: Vec3, space: TransformSpace) -> Result<(), NodeError> {
+        self.set_direction_with(v, space, Vec3::NEG_Z)
+    }
+
+    /// Turns the node so that its `local_dir` axis points along `v` given in
+    /// `space` (SEMANTICS §3, OGRE's `SceneNode::setDirection`). A zero `v`
+    /// does nothing.
+    ///
+    /// Without a fixed yaw axis the shortest arc is used, which keeps the
+    /// current roll (a half turn is made about local Y). With a fixed yaw
+    /// axis the node's Y stays in the plane of that axis and the target; if
+    /// the target is parallel to the yaw axis no such plane exists and the
+    /// shortest arc is used instead (OGRE produces NaNs there).
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`]; [`NodeError::ZeroLength`] for a zero
+    /// `local_dir`.
+    pub fn set_direction_with(
+        &mut self,
+        v: Vec3,
+        space: TransformSpace,
+        local_dir: Vec3,
+    ) -> Result<(), NodeError> {
+        let v = self.finite_vec(v, "v")?;
+        let local_dir = self.unit_vec(local_dir, "local_dir")?;
+        if v == Vec3::ZERO {
+            return Ok(());
+        }
+        let q = self.local().rotation;
+        let mut t = v.normalize();
+        match space {
+            TransformSpace::Local => t = q * t,
+            TransformSpace::Parent => {}
+            TransformSpace::World => {
+                if let Some((_, pw)) = self.parent_world().filter(|_| self.inherit().orientation) {
+                    t = pw.rotation.inverse() * t;
+                }
+            }
+        }
+        let fixed = self.fixed_yaw_axis().and_then(|yaw| {
+            let x = yaw.cross(t).try_normalize()?;
+            let y = t.cross(x).normalize();
+            let basis = Quat::from_mat3(&Mat3::from_cols(x, y, t));
+            Some(if local_dir == Vec3::NEG_Z {
+                basis * HALF_TURN_Y
+            } else {
+                basis * rotation_arc(local_dir, Vec3::Z)
+            })
+        });
+        let new = fixed.unwrap_or_else(|| {
+            let current = q * local_dir;
+            if (current + t).length_squared() < 5e-5 {
+                q * HALF_TURN_Y
+            } else {
+                rotation_arc(current, t) * q
+            }
+        });
+        self.edit_local(|l| l.rotation = new.normalize());
+        Ok(())
+    }
+
+    /// Turns the node's `-Z` axis towards the point `target` given in
+    /// `space`; see [`look_at_with`](Self::look_at_with).
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`].
+    pub fn look_at(&mut self, target: Vec3, space: TransformSpace) -> Result<(), NodeError> {
+        self.look_at_with(target, space, Vec3::NEG_Z)
+    }
+
+    /// Turns the node's `local_dir` axis towards the point `target` given in
+    /// `space`: [`set_direction_with`](Self::set_direction_with) of
+    /// `target − origin`, where the origin is the derived position (`World`),
+    /// the local position (`Parent`) or zero (`Local`).
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`]; [`NodeError::ZeroLength`] for a zero
+    /// `local_dir`.
+    pub fn look_at_with(
+        &mut self,
+        target: Vec3,
+        space: TransformSpace,
+        local_dir: Vec3,
+    ) -> Result<(), NodeError> {
+        let target = self.finite_vec(target, "target")?;
+        let origin = match space {
+            TransformSpace::World => self.world_position(),
+            TransformSpace::Parent => self.local().translation,
+            TransformSpace::Local => Vec3::ZERO,
+        };
+        self.set_direction_with(target - origin, space, local_dir)
+    }
+
+    /// Sets the local position so that the derived position is `position`:
+    /// `p = parent.world_to_local_position(w)`; on a root `p = w`.
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`]; [`NodeError::SingularScale`] when the
+    /// parent's derived scale has a zero component.
+    pub fn set_world_position(&mut self, position: Vec3) -> Result<(), NodeError> {
+        let w = self.finite_vec(position, "position")?;
+        let p = match self.parent_world() {
+            None => w,
+            Some((parent, pw)) => {
+                let p = pw.inverse_transform_point(w);
+                if !p.is_finite() {
+                    return Err(NodeError::SingularScale {
+                        node: self.entity,
+                        parent,
+                    });
+                }
+                p
+            }
+        };
+        self.edit_local(|l| l.translation = p);
+        Ok(())
+    }
+
+    /// Sets the local orientation to `parent.world_to_local_orientation(r)`
+    /// (`r` normalised); on a root `q = r`. As in OGRE this does not look
+    /// at the node's own inherit flag: on a node that does not inherit
+    /// orientation, use [`set_rotation`](Self::set_rotation).
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`] or [`NodeError::ZeroLength`].
+    pub fn set_world_rotation(&mut self, rotation: Quat) -> Result<(), NodeError> {
+        let r = self.unit_quat(rotation, "rotation")?;
+        let q = match self.parent_world() {
+            None => r,
+            Some((_, pw)) => (pw.rotation.inverse() * r).normalize(),
+        };
+        self.edit_local(|l| l.rotation = q);
+        Ok(())
+    }
+
+    /// Sets both inherit flags.
+    pub fn set_inherit(&mut self, inherit: Inherit) {
+        let _ = self.world.insert_one(self.entity, inherit);
+    }
+
+    /// Sets whether the node inherits its parent's orientation.
+    pub fn set_inherit_orientation(&mut self, on: bool) {
+        let inherit = self.inherit();
+        self.set_inherit(Inherit {
+            orientation: on,
+            ..inherit
+        });
+    }
+
+    /// Sets whether the node inherits its parent's scale.
+    pub fn set_inherit_scale(&mut self, on: bool) {
+        let inherit = self.inherit();
+        self.set_inherit(Inherit {
+            scale: on,
+            ..inherit
+        });
+    }
+
+    /// Sets (`Some`) or clears (`None`) the fixed yaw axis, in parent space.
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NonFinite`] or [`NodeError::ZeroLength`] for the axis.
+    pub fn set_fixed_yaw_axis(&mut self, axis: Option<Vec3>) -> Result<(), NodeError> {
+        match axis {
+            Some(axis) => {
+                let axis = self.unit_vec(axis, "axis")?;
+                let _ = self.world.insert_one(self.entity, FixedYawAxis(axis));
+            }
+            None => {
+                let _ = self.world.remove_one::<FixedYawAxis>(self.entity);
+            }
+        }
+        Ok(())
+    }
+
+    /// Records the current local transform as the initial state.
+    pub fn set_initial_state(&mut self) {
+        let local = self.local();
+        let _ = self.world.insert_one(self.entity, InitialTransform(local));
+    }
+
+    /// Restores the local transform recorded by
+    /// [`set_initial_state`](Self::set_initial_state) (identity if never
+    /// recorded).
+    pub fn reset_to_initial_state(&mut self) {
+        let initial = self.initial_state();
+        self.edit_local(|l| *l = initial);
+    }
+}

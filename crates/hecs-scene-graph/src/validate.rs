@@ -1,0 +1,189 @@
+use crate::node::is_node;
+use crate::{Children, LocalTransform, Parent, WorldTransform};
+use hecs::{Entity, World};
+use std::collections::{HashMap, HashSet};
+use std::fmt;
+
+/// One inconsistency found by [`validate`]. The hierarchy API never creates
+/// any of them; they come from editing `Parent` / `Children` or despawning
+/// entities behind its back.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Inconsistency {
+    /// `node`'s `Parent` names an entity that is dead or not a node.
+    DanglingParent {
+        /// The node.
+        node: Entity,
+        /// What its `Parent` names.
+        parent: Entity,
+    },
+    /// `node` has a `Parent` but is not listed in that parent's `Children`.
+    MissingChild {
+        /// The parent.
+        parent: Entity,
+        /// The unlisted child.
+        node: Entity,
+    },
+    /// `parent`'s `Children` lists `child`, which is dead, not a node, or has
+    /// another parent (or none).
+    StrayChild {
+        /// The entity whose `Children` is wrong.
+        parent: Entity,
+        /// The listed entity.
+        child: Entity,
+    },
+    /// `parent`'s `Children` lists `child` more than once.
+    DuplicateChild {
+        /// The entity whose `Children` is wrong.
+        parent: Entity,
+        /// The repeated entry.
+        child: Entity,
+    },
+    /// Following `Parent` links from these nodes comes back to the start.
+    /// Listed once per loop, starting from the loop's first node in storage
+    /// order.
+    Cycle {
+        /// The nodes of the loop, each the parent of the one before.
+        nodes: Vec<Entity>,
+    },
+    /// `entity` has `Parent` or `Children` but is not a node.
+    NotANode {
+        /// The entity.
+        entity: Entity,
+    },
+}
+
+impl fmt::Display for Inconsistency {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::DanglingParent { node, parent } => write!(
+                f,
+                "node {node:?} has parent {parent:?}, which is dead or not a node"
+            ),
+            Self::MissingChild { parent, node } => write!(
+                f,
+                "node {node:?} has parent {parent:?} but is missing from its Children"
+            ),
+            Self::StrayChild { parent, child } => write!(
+                f,
+                "Children of {parent:?} lists {child:?}, whose parent is not {parent:?}"
+            ),
+            Self::DuplicateChild { parent, child } => {
+                write!(f, "Children of {parent:?} lists {child:?} more than once")
+            }
+            Self::Cycle { nodes } => write!(f, "parent links loop through {nodes:?}"),
+            Self::NotANode { entity } => write!(
+                f,
+                "entity {entity:?} has Parent or Children but no LocalTransform/WorldTransform"
+            ),
+        }
+    }
+}
+
+/// Lists every inconsistency in the hierarchy of `world`: Parent/Children
+/// disagreements, dangling references, duplicates, parent loops and
+/// hierarchy components on non-nodes. An empty list means the hierarchy is
+/// what the API would have built. It changes nothing.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{validate, Inconsistency, LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let a = world.spawn_node(LocalTransform::IDENTITY);
+/// let b = world.spawn_child(a, LocalTransform::IDENTITY)?;
+/// assert!(validate(&world).is_empty());
+///
+/// world.despawn(a)?; // behind the API's back
+/// assert_eq!(validate(&world), vec![Inconsistency::DanglingParent { node: b, parent: a }]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[must_use]
+pub fn validate(world: &World) -> Vec<Inconsistency> {
+    let mut found = Vec::new();
+    let mut parent_of: HashMap<Entity, Entity> = HashMap::new();
+
+    for (entity, parent) in world.query::<(Entity, &Parent)>().iter() {
+        parent_of.insert(entity, parent.0);
+    }
+    for (entity, ()) in world
+        .query::<(Entity, ())>()
+        .with::<&Parent>()
+        .iter()
+        .chain(world.query::<(Entity, ())>().with::<&Children>().iter())
+    {
+        if is_node(world, entity).is_err() && !found.contains(&Inconsistency::NotANode { entity }) {
+            found.push(Inconsistency::NotANode { entity });
+        }
+    }
+    for (entity, parent) in world.query::<(Entity, &Parent)>().iter() {
+        let parent = parent.0;
+        if is_node(world, parent).is_err() {
+            found.push(Inconsistency::DanglingParent {
+                node: entity,
+                parent,
+            });
+            continue;
+        }
+        let listed = world
+            .get::<&Children>(parent)
+            .is_ok_and(|c| c.contains(&entity));
+        if !listed {
+            found.push(Inconsistency::MissingChild {
+                parent,
+                node: entity,
+            });
+        }
+    }
+    for (entity, children) in world.query::<(Entity, &Children)>().iter() {
+        let mut seen = HashSet::new();
+        for &child in children.iter() {
+            if !seen.insert(child) {
+                found.push(Inconsistency::DuplicateChild {
+                    parent: entity,
+                    child,
+                });
+            } else if parent_of.get(&child) != Some(&entity) || is_node(world, child).is_err() {
+                found.push(Inconsistency::StrayChild {
+                    parent: entity,
+                    child,
+                });
+            }
+        }
+    }
+    // Loops: walk up from every node, colouring the path; meeting the
+    // current colour again closes a loop.
+    let mut colour: HashMap<Entity, usize> = HashMap::new();
+    for (start, (entity, ())) in world
+        .query::<(Entity, ())>()
+        .with::<(&LocalTransform, &WorldTransform, &Parent)>()
+        .iter()
+        .enumerate()
+    {
+        let mut e = entity;
+        loop {
+            match colour.get(&e) {
+                Some(&c) if c == start => {
+                    let mut nodes = vec![e];
+                    let mut n = parent_of[&e];
+                    while n != e {
+                        nodes.push(n);
+                        n = parent_of[&n];
+                    }
+                    found.push(Inconsistency::Cycle { nodes });
+                    break;
+                }
+                Some(_) => break,
+                None => {
+                    colour.insert(e, start);
+                    match parent_of.get(&e) {
+                        Some(&p) => e = p,
+                        None => break,
+                    }
+                }
+            }
+        }
+    }
+    found
+}
