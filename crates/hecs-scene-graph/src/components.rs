@@ -275,7 +275,8 @@ impl Parent {
 /// The children of a node, in the order they were added.
 ///
 /// Read-only: only the hierarchy API ([`SceneGraphExt`](crate::SceneGraphExt))
-/// changes it. A node without children has no `Children` component.
+/// changes it. Nodes made by the API always carry one, empty when they
+/// have no children.
 #[derive(Debug, PartialEq, Eq, Default)]
 pub struct Children(pub(crate) SmallVec<[Entity; 4]>);
 

@@ -10,7 +10,12 @@ use std::collections::HashSet;
 
 /// The components every node is spawned with: its local transform, a
 /// world transform (equal to it until the first propagation), both inherit
-/// flags on, and an identity initial state.
+/// flags on, an identity initial state and an empty [`Children`] list.
+///
+/// Every node carries `Children`, even an empty one, so that gaining or
+/// losing children never moves an entity between archetypes: nodes spawned
+/// parents-first then stay parents-first in storage and propagation walks
+/// them in storage order.
 ///
 /// Use it to spawn a node with components of your own, then link it with
 /// [`SceneGraphExt::set_parent`]:
@@ -30,12 +35,19 @@ use std::collections::HashSet;
 #[must_use]
 pub fn node_bundle(
     local: LocalTransform,
-) -> (LocalTransform, WorldTransform, Inherit, InitialTransform) {
+) -> (
+    LocalTransform,
+    WorldTransform,
+    Inherit,
+    InitialTransform,
+    Children,
+) {
     (
         local,
         WorldTransform::from(local),
         Inherit::ALL,
         InitialTransform::default(),
+        Children::default(),
     )
 }
 
@@ -68,18 +80,11 @@ fn check_not_descendant(
     Ok(())
 }
 
-/// Removes `child` from the `Children` of `parent`, dropping the component
-/// when it becomes empty. A missing entry (a hand-edited hierarchy) is fine.
+/// Removes `child` from the `Children` of `parent` (the component stays,
+/// possibly empty). A missing entry (a hand-edited hierarchy) is fine.
 fn unlink_child(world: &mut World, parent: Entity, child: Entity) {
-    let now_empty = match world.get::<&mut Children>(parent) {
-        Ok(mut children) => {
-            children.0.retain(|c| *c != child);
-            children.0.is_empty()
-        }
-        Err(_) => false,
-    };
-    if now_empty {
-        let _ = world.remove_one::<Children>(parent);
+    if let Ok(mut children) = world.get::<&mut Children>(parent) {
+        children.0.retain(|c| *c != child);
     }
 }
 
@@ -264,13 +269,9 @@ impl SceneGraphExt for World {
         local: LocalTransform,
     ) -> Result<Entity, HierarchyError> {
         check_node(self, parent)?;
-        let child = self.spawn((
-            local,
-            WorldTransform::from(local),
-            Inherit::ALL,
-            InitialTransform::default(),
-            Parent(parent),
-        ));
+        let mut builder = hecs::EntityBuilder::new();
+        builder.add_bundle(node_bundle(local)).add(Parent(parent));
+        let child = self.spawn(builder.build());
         link_child(self, parent, child);
         Ok(child)
     }
@@ -318,8 +319,8 @@ impl SceneGraphExt for World {
     fn despawn_node(&mut self, node: Entity) -> Result<(), HierarchyError> {
         check_node(self, node)?;
         let children = self
-            .remove_one::<Children>(node)
-            .map(|c| c.0)
+            .get::<&Children>(node)
+            .map(|c| c.0.clone())
             .unwrap_or_default();
         for child in children {
             let ours = self.get::<&Parent>(child).is_ok_and(|p| p.0 == node);

@@ -1,13 +1,13 @@
 use crate::{Inherit, LocalTransform, Parent, WorldTransform};
-use hecs::{Entity, With, World};
+use hecs::{ArchetypeColumnMut, Entity, With, World};
+use smallvec::SmallVec;
 
 /// Marks a root in [`Topology::parents`].
 pub const NO_PARENT: u32 = u32::MAX;
 
 /// A hierarchy flattened for propagation: node `i` of some slices has
 /// parent `parents[i]` (or [`NO_PARENT`]), and `order` lists every node once,
-/// each parent before its children (depth first, so a subtree is
-/// contiguous in `order`).
+/// each parent before its children, as close to index order as that allows.
 ///
 /// Built once per hierarchy change by [`Topology::from_parents`], which
 /// checks its input, so a `Topology` is always valid.
@@ -16,6 +16,8 @@ pub struct Topology {
     order: Vec<u32>,
     parents: Vec<u32>,
     cycles_broken: usize,
+    /// `order` is `0..n`.
+    identity: bool,
 }
 
 impl Topology {
@@ -36,6 +38,11 @@ impl Topology {
     }
 
     /// Rebuilds in place, reusing the allocations.
+    ///
+    /// The order is the index order wherever that is already parents-first:
+    /// a node whose parent comes later waits and is emitted, with its
+    /// waiting subtree, right after its parent. Scenes spawned parents-first
+    /// therefore get the identity order and a purely sequential pass.
     pub(crate) fn rebuild(&mut self, parents: &[u32]) {
         let n = parents.len();
         assert!(n < NO_PARENT as usize, "too many nodes for u32 indices");
@@ -45,53 +52,56 @@ impl Topology {
                 .iter()
                 .map(|&p| if (p as usize) < n { p } else { NO_PARENT }),
         );
-        // Children in CSR form, in index order.
-        let mut start = vec![0u32; n + 1];
-        for &p in &self.parents {
-            if p != NO_PARENT {
-                start[p as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut kids = vec![0u32; start[n] as usize];
-        for (i, &p) in self.parents.iter().enumerate() {
-            if p != NO_PARENT {
-                kids[fill[p as usize] as usize] = i as u32;
-                fill[p as usize] += 1;
-            }
-        }
-        let mut visited = vec![false; n];
         self.order.clear();
         self.order.reserve(n);
         self.cycles_broken = 0;
+        let mut emitted = vec![false; n];
+        // Children waiting for their parent, as linked lists.
+        let mut first_waiting = vec![NO_PARENT; n];
+        let mut next_waiting = vec![NO_PARENT; n];
         let mut stack: Vec<u32> = Vec::new();
-        let mut walk = |root: u32, order: &mut Vec<u32>, visited: &mut [bool]| {
-            stack.push(root);
-            visited[root as usize] = true;
+        // Emits `node` and, depth first, everything waiting below it.
+        let emit = |node: u32,
+                    order: &mut Vec<u32>,
+                    emitted: &mut [bool],
+                    stack: &mut Vec<u32>,
+                    first: &[u32],
+                    next: &[u32]| {
+            stack.push(node);
             while let Some(i) = stack.pop() {
+                if emitted[i as usize] {
+                    continue;
+                }
+                emitted[i as usize] = true;
                 order.push(i);
-                let (a, b) = (start[i as usize] as usize, start[i as usize + 1] as usize);
-                for &c in kids[a..b].iter().rev() {
-                    if !visited[c as usize] {
-                        visited[c as usize] = true;
-                        stack.push(c);
-                    }
+                let mut c = first[i as usize];
+                while c != NO_PARENT {
+                    stack.push(c);
+                    c = next[c as usize];
                 }
             }
         };
-        for i in 0..n {
-            if self.parents[i] == NO_PARENT {
-                walk(i as u32, &mut self.order, &mut visited);
+        for k in 0..n {
+            let p = self.parents[k];
+            if p == NO_PARENT || emitted[p as usize] {
+                emit(
+                    k as u32,
+                    &mut self.order,
+                    &mut emitted,
+                    &mut stack,
+                    &first_waiting,
+                    &next_waiting,
+                );
+            } else {
+                next_waiting[k] = first_waiting[p as usize];
+                first_waiting[p as usize] = k as u32;
             }
         }
         // Whatever is left hangs off a loop of parent links: walk up from it
         // to the first node met twice, which lies on the loop, and cut there.
         let mut stamp = vec![NO_PARENT; n];
         for i in 0..n {
-            if !visited[i] {
+            if !emitted[i] {
                 let mut j = i;
                 while stamp[j] != i as u32 {
                     stamp[j] = i as u32;
@@ -99,9 +109,17 @@ impl Topology {
                 }
                 self.parents[j] = NO_PARENT;
                 self.cycles_broken += 1;
-                walk(j as u32, &mut self.order, &mut visited);
+                emit(
+                    j as u32,
+                    &mut self.order,
+                    &mut emitted,
+                    &mut stack,
+                    &first_waiting,
+                    &next_waiting,
+                );
             }
         }
+        self.identity = self.order.iter().enumerate().all(|(i, &o)| i == o as usize);
     }
 
     /// Number of nodes.
@@ -208,23 +226,74 @@ pub fn propagate_slices(
             return Err(LengthMismatch { nodes, slice, len });
         }
     }
+    Ok(run_kernel(
+        topology, locals, inherit, dirty, worlds, changed,
+    ))
+}
+
+/// Where the kernel writes world transforms: a flat slice, or the `World`'s
+/// own archetype columns.
+///
+/// `get` returns a reference: returning the 48-byte value made the compiler
+/// copy it through the stack in pieces and stall on store forwarding
+/// (measured: the kernel ran at half speed).
+trait WorldSink {
+    fn get(&self, i: usize) -> &WorldTransform;
+    fn set(&mut self, i: usize, w: WorldTransform);
+}
+
+impl WorldSink for [WorldTransform] {
+    #[inline(always)]
+    fn get(&self, i: usize) -> &WorldTransform {
+        &self[i]
+    }
+    #[inline(always)]
+    fn set(&mut self, i: usize, w: WorldTransform) {
+        self[i] = w;
+    }
+}
+
+/// The kernel proper; the lengths are checked by the callers.
+#[inline(always)]
+fn run_kernel<S: WorldSink + ?Sized>(
+    topology: &Topology,
+    locals: &[LocalTransform],
+    inherit: &[Inherit],
+    dirty: &[bool],
+    worlds: &mut S,
+    changed: &mut [bool],
+) -> usize {
     let parents = topology.parents();
     let mut updated = 0;
-    for &i in topology.order() {
-        let i = i as usize;
-        let p = parents[i];
-        let recompute = dirty[i] || (p != NO_PARENT && changed[p as usize]);
-        changed[i] = recompute;
-        if recompute {
-            updated += 1;
-            worlds[i] = if p == NO_PARENT {
-                WorldTransform::from(locals[i])
-            } else {
-                worlds[p as usize].compose(&locals[i], inherit[i])
-            };
+    // Two copies of one loop body: a closure called per node was measured
+    // to run slower than the plain loop (it was not inlined).
+    macro_rules! step {
+        ($i:expr) => {{
+            let i = $i;
+            let p = parents[i];
+            let recompute = dirty[i] || (p != NO_PARENT && changed[p as usize]);
+            changed[i] = recompute;
+            if recompute {
+                updated += 1;
+                let w = if p == NO_PARENT {
+                    WorldTransform::from(locals[i])
+                } else {
+                    worlds.get(p as usize).compose(&locals[i], inherit[i])
+                };
+                worlds.set(i, w);
+            }
+        }};
+    }
+    if topology.identity {
+        for i in 0..topology.len() {
+            step!(i);
+        }
+    } else {
+        for &i in topology.order() {
+            step!(i as usize);
         }
     }
-    Ok(updated)
+    updated
 }
 
 /// What one [`propagate_transforms`] pass did and found.
@@ -248,11 +317,12 @@ pub struct PropagationStats {
 
 /// State [`propagate_transforms`] keeps across frames: the flat,
 /// topologically sorted view of the hierarchy and the last propagated local
-/// and world transforms. Use one cache per `World`.
+/// transforms and flags. Use one cache per `World`.
 ///
-/// Every array is indexed by the position of the node in the `hecs` query
-/// over nodes, so gathering and scattering walk the `World`'s storage in
-/// order; the topology gives the parents-first order for the kernel.
+/// Its arrays are indexed by the position of the node in the `hecs` query
+/// over nodes, so the gather walks the `World`'s storage in order; the
+/// kernel then writes each `WorldTransform` straight into its archetype
+/// column.
 #[derive(Debug, Default)]
 pub struct TransformCache {
     entities: Vec<Entity>,
@@ -261,12 +331,40 @@ pub struct TransformCache {
     inherit: Vec<Inherit>,
     dirty: Vec<bool>,
     changed: Vec<bool>,
-    worlds: Vec<WorldTransform>,
+    /// (node archetype number, row) of each node.
+    location: Vec<(u32, u32)>,
     topology: Topology,
     orphans: usize,
     /// Entity id → query position, reused across rebuilds.
     slot_of_id: Vec<u32>,
     parent_index: Vec<u32>,
+    /// Some node is dirty (else the kernel has nothing to do).
+    any_dirty: bool,
+}
+
+/// Whether an archetype holds nodes (the set `hecs` queries over nodes
+/// visit, in the same order).
+fn holds_nodes(archetype: &hecs::Archetype) -> bool {
+    archetype.has::<LocalTransform>() && archetype.has::<WorldTransform>()
+}
+
+/// The `World`'s `WorldTransform` columns, addressed by node position.
+struct Columns<'a, 'c> {
+    columns: &'c mut [&'a mut [WorldTransform]],
+    location: &'c [(u32, u32)],
+}
+
+impl WorldSink for Columns<'_, '_> {
+    #[inline(always)]
+    fn get(&self, i: usize) -> &WorldTransform {
+        let (a, r) = self.location[i];
+        &self.columns[a as usize][r as usize]
+    }
+    #[inline(always)]
+    fn set(&mut self, i: usize, w: WorldTransform) {
+        let (a, r) = self.location[i];
+        self.columns[a as usize][r as usize] = w;
+    }
 }
 
 impl TransformCache {
@@ -291,24 +389,32 @@ impl TransformCache {
     /// order in storage or a parent link differs from the cache.
     fn gather(&mut self, world: &mut World) -> bool {
         let n = self.entities.len();
+        self.any_dirty = false;
         let mut k = 0;
+        let mut cached = self
+            .entities
+            .iter()
+            .zip(&self.parent_entities)
+            .zip(self.locals.iter_mut().zip(&mut self.inherit))
+            .zip(&mut self.dirty);
         for (entity, local, parent, inherit) in world.query_mut::<With<
             (Entity, &LocalTransform, Option<&Parent>, Option<&Inherit>),
             &WorldTransform,
         >>() {
-            if k >= n
-                || self.entities[k] != entity
-                || self.parent_entities[k] != parent.map(|p| p.0)
-            {
+            let Some((((&e, &p), (old_local, old_inherit)), dirty)) = cached.next() else {
+                return false;
+            };
+            if e != entity || p != parent.map(|p| p.0) {
                 return false;
             }
             let inherit = inherit.copied().unwrap_or_default();
-            let dirty = self.locals[k] != *local || self.inherit[k] != inherit;
-            if dirty {
-                self.locals[k] = *local;
-                self.inherit[k] = inherit;
+            let changed = *old_local != *local || *old_inherit != inherit;
+            if changed {
+                *old_local = *local;
+                *old_inherit = inherit;
             }
-            self.dirty[k] = dirty;
+            *dirty = changed;
+            self.any_dirty |= changed;
             k += 1;
         }
         k == n
@@ -331,6 +437,12 @@ impl TransformCache {
             self.inherit.push(inherit.copied().unwrap_or_default());
         }
         let n = self.entities.len();
+        self.location.clear();
+        for (a, archetype) in world.archetypes().filter(|a| holds_nodes(a)).enumerate() {
+            self.location
+                .extend((0..archetype.len()).map(|row| (a as u32, row)));
+        }
+        debug_assert_eq!(self.location.len(), n);
         self.slot_of_id.clear();
         for (k, e) in self.entities.iter().enumerate() {
             let id = e.id() as usize;
@@ -357,19 +469,36 @@ impl TransformCache {
         self.topology.rebuild(&self.parent_index);
         self.dirty.clear();
         self.dirty.resize(n, true);
+        self.any_dirty = true;
         self.changed.clear();
         self.changed.resize(n, false);
-        self.worlds.clear();
-        self.worlds.resize(n, WorldTransform::IDENTITY);
     }
 
-    fn scatter(&self, world: &mut World) {
-        let rows = world.query_mut::<With<&mut WorldTransform, &LocalTransform>>();
-        for ((out, &changed), w) in rows.into_iter().zip(&self.changed).zip(&self.worlds) {
-            if changed {
-                *out = *w;
-            }
+    fn run(&mut self, world: &World) -> usize {
+        if !self.any_dirty {
+            // Nothing to do. `changed` keeps stale entries, which is fine:
+            // the kernel writes each entry before any child reads it.
+            return 0;
         }
+        let mut guards: SmallVec<[ArchetypeColumnMut<'_, WorldTransform>; 8]> = world
+            .archetypes()
+            .filter(|a| holds_nodes(a))
+            .filter_map(|a| a.get::<&mut WorldTransform>())
+            .collect();
+        let mut columns: SmallVec<[&mut [WorldTransform]; 8]> =
+            guards.iter_mut().map(|g| &mut **g).collect();
+        let mut sink = Columns {
+            columns: &mut columns,
+            location: &self.location,
+        };
+        run_kernel(
+            &self.topology,
+            &self.locals,
+            &self.inherit,
+            &self.dirty,
+            &mut sink,
+            &mut self.changed,
+        )
     }
 }
 
@@ -439,16 +568,7 @@ pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> Pr
     if rebuilt {
         cache.rebuild(world);
     }
-    let updated = propagate_slices(
-        &cache.topology,
-        &cache.locals,
-        &cache.inherit,
-        &cache.dirty,
-        &mut cache.worlds,
-        &mut cache.changed,
-    )
-    .unwrap_or(0);
-    cache.scatter(world);
+    let updated = cache.run(world);
     PropagationStats {
         nodes: cache.entities.len(),
         updated,

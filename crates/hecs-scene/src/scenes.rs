@@ -1,0 +1,444 @@
+//! The standard benchmark scenes and workloads.
+//!
+//! Every performance figure of the project is measured on these scenes
+//! (the text they follow is kept in `docs/PERFORMANCE.md`), so that the
+//! criterion benches, the CLI's `bench` and outside comparisons describe
+//! the same work. A [`ScenePlan`] is the scene as plain arrays (parent
+//! index and local transform per node, nodes in spawn order, each parent
+//! before its children); [`ScenePlan::spawn`] builds it in a `World`.
+
+use glam::{Quat, Vec3};
+use hecs::{Entity, World};
+use hecs_scene_graph::{LocalTransform, NO_PARENT, SceneGraphExt};
+use std::fmt;
+use std::str::FromStr;
+
+/// The 68-joint humanoid skeleton of the `humanoids` scene: joint name and
+/// parent joint index (`-1` for the rig's root). Copied from the project's
+/// `shared/bench/humanoid68.json`.
+pub const HUMANOID68: [(&str, i32); 68] = [
+    ("root", -1),
+    ("hips", 0),
+    ("spine1", 1),
+    ("spine2", 2),
+    ("spine3", 3),
+    ("neck", 4),
+    ("head", 5),
+    ("jaw", 6),
+    ("eye_l", 6),
+    ("eye_r", 6),
+    ("clavicle_l", 4),
+    ("upperarm_l", 10),
+    ("upperarm_twist_l", 11),
+    ("forearm_l", 11),
+    ("forearm_twist_l", 13),
+    ("hand_l", 13),
+    ("thumb1_l", 15),
+    ("thumb2_l", 16),
+    ("thumb3_l", 17),
+    ("index1_l", 15),
+    ("index2_l", 19),
+    ("index3_l", 20),
+    ("middle1_l", 15),
+    ("middle2_l", 22),
+    ("middle3_l", 23),
+    ("ring1_l", 15),
+    ("ring2_l", 25),
+    ("ring3_l", 26),
+    ("pinky1_l", 15),
+    ("pinky2_l", 28),
+    ("pinky3_l", 29),
+    ("clavicle_r", 4),
+    ("upperarm_r", 31),
+    ("upperarm_twist_r", 32),
+    ("forearm_r", 32),
+    ("forearm_twist_r", 34),
+    ("hand_r", 34),
+    ("thumb1_r", 36),
+    ("thumb2_r", 37),
+    ("thumb3_r", 38),
+    ("index1_r", 36),
+    ("index2_r", 40),
+    ("index3_r", 41),
+    ("middle1_r", 36),
+    ("middle2_r", 43),
+    ("middle3_r", 44),
+    ("ring1_r", 36),
+    ("ring2_r", 46),
+    ("ring3_r", 47),
+    ("pinky1_r", 36),
+    ("pinky2_r", 49),
+    ("pinky3_r", 50),
+    ("thigh_l", 1),
+    ("thigh_twist_l", 52),
+    ("calf_l", 52),
+    ("calf_twist_l", 54),
+    ("foot_l", 54),
+    ("ball_l", 56),
+    ("toe_l", 57),
+    ("thigh_r", 1),
+    ("thigh_twist_r", 59),
+    ("calf_r", 59),
+    ("calf_twist_r", 61),
+    ("foot_r", 61),
+    ("ball_r", 63),
+    ("toe_r", 64),
+    ("ik_foot_root", 0),
+    ("weapon", 36),
+];
+
+/// Nodes per `forest` tree (fan-out 4, 4, 3, 3, 2, 2 below the root).
+const FOREST_FANOUT: [usize; 6] = [4, 4, 3, 3, 2, 2];
+
+/// One of the five standard scenes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum StandardScene {
+    /// 48 trees of 1,077 nodes (fan-out 4, 4, 3, 3, 2, 2), spawned depth
+    /// first, then 12,000 single nodes: 63,696 nodes.
+    Forest,
+    /// 4,000 copies of the 68-joint [`HUMANOID68`] rig: 272,000 nodes.
+    Humanoids,
+    /// One root with 99,999 children.
+    Wide,
+    /// 40 chains of 2,500 nodes.
+    Chain,
+    /// 1,000,000 nodes in 1,000 random trees of depth up to 1,000.
+    Random,
+}
+
+impl StandardScene {
+    /// All five, in the order of the table.
+    pub const ALL: [Self; 5] = [
+        Self::Forest,
+        Self::Humanoids,
+        Self::Wide,
+        Self::Chain,
+        Self::Random,
+    ];
+
+    /// The scene's name as written in the table (`forest`, …).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Forest => "forest",
+            Self::Humanoids => "humanoids",
+            Self::Wide => "wide",
+            Self::Chain => "chain",
+            Self::Random => "random",
+        }
+    }
+
+    /// The scene as plain arrays.
+    #[must_use]
+    pub fn plan(self) -> ScenePlan {
+        let parents = match self {
+            Self::Forest => forest_parents(),
+            Self::Humanoids => humanoid_parents(4_000),
+            Self::Wide => (0..100_000u32)
+                .map(|i| if i == 0 { NO_PARENT } else { 0 })
+                .collect(),
+            Self::Chain => (0..100_000u32)
+                .map(|i| if i % 2_500 == 0 { NO_PARENT } else { i - 1 })
+                .collect(),
+            Self::Random => random_parents(1_000_000),
+        };
+        ScenePlan::from_parents(parents)
+    }
+}
+
+impl fmt::Display for StandardScene {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An unknown scene or workload name.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct UnknownName {
+    /// What was asked for.
+    pub name: String,
+    /// What exists.
+    pub expected: &'static str,
+}
+
+impl fmt::Display for UnknownName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "unknown name `{}` (expected one of: {})",
+            self.name, self.expected
+        )
+    }
+}
+
+impl std::error::Error for UnknownName {}
+
+impl FromStr for StandardScene {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
+        Self::ALL
+            .into_iter()
+            .find(|scene| scene.name() == s)
+            .ok_or_else(|| UnknownName {
+                name: s.to_owned(),
+                expected: "forest, humanoids, wide, chain, random",
+            })
+    }
+}
+
+fn forest_parents() -> Vec<u32> {
+    fn grow(parents: &mut Vec<u32>, parent: u32, level: usize) {
+        let Some(&fanout) = FOREST_FANOUT.get(level) else {
+            return;
+        };
+        for _ in 0..fanout {
+            let me = parents.len() as u32;
+            parents.push(parent);
+            grow(parents, me, level + 1);
+        }
+    }
+    let mut parents = Vec::with_capacity(63_696);
+    for _ in 0..48 {
+        let root = parents.len() as u32;
+        parents.push(NO_PARENT);
+        grow(&mut parents, root, 0);
+    }
+    parents.extend(std::iter::repeat_n(NO_PARENT, 12_000));
+    parents
+}
+
+/// `rigs` copies of [`HUMANOID68`]; joint `k` of rig `r` is node `68 r + k`.
+#[must_use]
+pub fn humanoid_parents(rigs: usize) -> Vec<u32> {
+    let mut parents = Vec::with_capacity(rigs * HUMANOID68.len());
+    for r in 0..rigs {
+        let base = (r * HUMANOID68.len()) as u32;
+        parents.extend(HUMANOID68.iter().map(
+            |&(_, p)| {
+                if p < 0 { NO_PARENT } else { base + p as u32 }
+            },
+        ));
+    }
+    parents
+}
+
+/// The xorshift64 generator of SCENES.md.
+#[derive(Clone, Debug)]
+pub struct XorShift64(u64);
+
+impl XorShift64 {
+    /// The generator with the scenes' seed `0x9E3779B97F4A7C15`.
+    #[must_use]
+    pub fn new() -> Self {
+        Self(0x9E37_79B9_7F4A_7C15)
+    }
+
+    /// The next output.
+    pub fn next_u64(&mut self) -> u64 {
+        let mut s = self.0;
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        self.0 = s;
+        s
+    }
+}
+
+impl Default for XorShift64 {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+fn random_parents(n: u32) -> Vec<u32> {
+    let mut rng = XorShift64::new();
+    (0..n)
+        .map(|i| {
+            if i % 1_000 == 0 {
+                NO_PARENT
+            } else {
+                let m = u64::from((i % 1_000).min(64));
+                i - 1 - (rng.next_u64() % m) as u32
+            }
+        })
+        .collect()
+}
+
+/// The local transform of node `i` in every standard scene.
+#[must_use]
+pub fn standard_local(i: usize) -> LocalTransform {
+    LocalTransform::new(
+        Vec3::new(0.01 * (i % 97) as f32, 0.5, 0.02 * (i % 13) as f32),
+        Quat::from_rotation_y(0.001 * (i % 360) as f32),
+        Vec3::ONE,
+    )
+}
+
+/// A scene as plain arrays, nodes in spawn order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenePlan {
+    /// Parent index of each node ([`NO_PARENT`] for roots); always smaller
+    /// than the node's own index.
+    pub parents: Vec<u32>,
+    /// Local transform of each node.
+    pub locals: Vec<LocalTransform>,
+}
+
+impl ScenePlan {
+    /// A plan with the standard local transforms.
+    #[must_use]
+    pub fn from_parents(parents: Vec<u32>) -> Self {
+        let locals = (0..parents.len()).map(standard_local).collect();
+        Self { parents, locals }
+    }
+
+    /// Number of nodes.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.parents.len()
+    }
+
+    /// Whether the plan has no nodes.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.parents.is_empty()
+    }
+
+    /// Spawns the nodes in index order through the hierarchy API and
+    /// returns their entities, `entities[i]` for node `i`.
+    pub fn spawn(&self, world: &mut World) -> Vec<Entity> {
+        let mut entities: Vec<Entity> = Vec::with_capacity(self.len());
+        for (&p, &local) in self.parents.iter().zip(&self.locals) {
+            let parent = entities.get(p as usize).copied();
+            let e = match parent {
+                Some(parent) => world
+                    .spawn_child(parent, local)
+                    .unwrap_or_else(|_| world.spawn_node(local)),
+                None => world.spawn_node(local),
+            };
+            entities.push(e);
+        }
+        entities
+    }
+}
+
+/// What changes before each measured frame (SCENES.md, "Workloads").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Workload {
+    /// Every node's local translation.x += 0.0001.
+    Dynamic,
+    /// Nodes with `i mod 100 == frame mod 100` get translation.x += 0.0001.
+    Sparse,
+    /// Nothing changes.
+    Static,
+    /// 0.1 % of the non-root nodes move to another parent, keeping their
+    /// world transform.
+    Reparent,
+}
+
+impl Workload {
+    /// The workloads of the graph benches.
+    pub const ALL: [Self; 4] = [Self::Dynamic, Self::Sparse, Self::Static, Self::Reparent];
+
+    /// The workload's name (`dynamic`, …).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Dynamic => "dynamic",
+            Self::Sparse => "sparse",
+            Self::Static => "static",
+            Self::Reparent => "reparent",
+        }
+    }
+
+    /// Makes the change for `frame` to the scene spawned from `plan` as
+    /// `entities` (and mirrors it into `plan`, so a plain-array baseline can
+    /// replay the same frames from the same plan).
+    ///
+    /// `Reparent`: node `i` moves when `i mod 1000 == frame mod 1000` and it
+    /// is not a root; its new parent is the first node `j`, counting up
+    /// from `(i + n/2 + frame) mod n` and wrapping, that is neither `i`, its
+    /// current parent nor one of its descendants.
+    pub fn apply(self, world: &mut World, entities: &[Entity], plan: &mut ScenePlan, frame: usize) {
+        match self {
+            Self::Static => {}
+            Self::Dynamic => {
+                for local in world.query_mut::<&mut LocalTransform>() {
+                    local.translation.x += 0.0001;
+                }
+                for local in &mut plan.locals {
+                    local.translation.x += 0.0001;
+                }
+            }
+            Self::Sparse => {
+                for i in (frame % 100..entities.len()).step_by(100) {
+                    if let Ok(mut local) = world.get::<&mut LocalTransform>(entities[i]) {
+                        local.translation.x += 0.0001;
+                    }
+                    plan.locals[i].translation.x += 0.0001;
+                }
+            }
+            Self::Reparent => {
+                let n = entities.len();
+                for i in (frame % 1_000..n).step_by(1_000) {
+                    if plan.parents[i] == NO_PARENT {
+                        continue;
+                    }
+                    let mut j = (i + n / 2 + frame) % n;
+                    for _ in 0..n {
+                        if j != i && plan.parents[i] != j as u32 && !plan.is_descendant(j, i) {
+                            break;
+                        }
+                        j = (j + 1) % n;
+                    }
+                    if world
+                        .set_parent_keep_world(entities[i], entities[j])
+                        .is_ok()
+                    {
+                        plan.parents[i] = j as u32;
+                        if let Ok(local) = world.get::<&LocalTransform>(entities[i]) {
+                            plan.locals[i] = *local;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl ScenePlan {
+    /// Whether `node` is `ancestor` or lies below it.
+    #[must_use]
+    pub fn is_descendant(&self, node: usize, ancestor: usize) -> bool {
+        let mut cur = node as u32;
+        for _ in 0..=self.len() {
+            if cur as usize == ancestor {
+                return true;
+            }
+            cur = match self.parents.get(cur as usize) {
+                Some(&p) if p != NO_PARENT => p,
+                _ => return false,
+            };
+        }
+        false
+    }
+}
+
+impl fmt::Display for Workload {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Workload {
+    type Err = UnknownName;
+    fn from_str(s: &str) -> Result<Self, UnknownName> {
+        Self::ALL
+            .into_iter()
+            .find(|w| w.name() == s)
+            .ok_or_else(|| UnknownName {
+                name: s.to_owned(),
+                expected: "dynamic, sparse, static, reparent",
+            })
+    }
+}
