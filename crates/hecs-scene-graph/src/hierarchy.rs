@@ -389,7 +389,13 @@ fn attach(world: &mut World, child: Entity, parent: Entity) {
         }
         None => {
             let _ = world.insert_one(child, Parent(parent));
-            link_child(world, parent, child);
+            // A `Parent` removed by hand may have left the entry behind.
+            let listed = world
+                .get::<&Children>(parent)
+                .is_ok_and(|c| c.contains(&child));
+            if !listed {
+                link_child(world, parent, child);
+            }
         }
     }
 }

@@ -107,6 +107,14 @@ impl Topology {
                     stamp[j] = i as u32;
                     j = self.parents[j] as usize;
                 }
+                // `j` is on the loop; cut it at its smallest index.
+                let mut cut = j;
+                let mut k = self.parents[j] as usize;
+                while k != j {
+                    cut = cut.min(k);
+                    k = self.parents[k] as usize;
+                }
+                let j = cut;
                 self.parents[j] = NO_PARENT;
                 self.cycles_broken += 1;
                 emit(
@@ -340,6 +348,9 @@ pub struct TransformCache {
     parent_index: Vec<u32>,
     /// Some node is dirty (else the kernel has nothing to do).
     any_dirty: bool,
+    /// Length of each node archetype at the last rebuild: with the entity
+    /// sequence, this pins down `location`.
+    archetype_lens: Vec<u32>,
 }
 
 /// Whether an archetype holds nodes (the set `hecs` queries over nodes
@@ -385,9 +396,25 @@ impl TransformCache {
         &self.topology
     }
 
+    /// Whether the node archetypes still have the lengths `location` was
+    /// built from. An entity that moved between archetypes can keep its
+    /// position in the query while its (archetype, row) changes; this
+    /// catches it.
+    fn same_archetypes(&self, world: &World) -> bool {
+        let mut lens = world
+            .archetypes()
+            .filter(|a| holds_nodes(a))
+            .map(|a| a.len());
+        self.archetype_lens.iter().all(|&l| lens.next() == Some(l)) && lens.all(|l| l == 0)
+    }
+
     /// Gathers from the world; returns `false` when the set of nodes, their
-    /// order in storage or a parent link differs from the cache.
+    /// order in storage, their archetypes or a parent link differs from the
+    /// cache.
     fn gather(&mut self, world: &mut World) -> bool {
+        if !self.same_archetypes(world) {
+            return false;
+        }
         let n = self.entities.len();
         self.any_dirty = false;
         let mut k = 0;
@@ -438,7 +465,9 @@ impl TransformCache {
         }
         let n = self.entities.len();
         self.location.clear();
+        self.archetype_lens.clear();
         for (a, archetype) in world.archetypes().filter(|a| holds_nodes(a)).enumerate() {
+            self.archetype_lens.push(archetype.len());
             self.location
                 .extend((0..archetype.len()).map(|row| (a as u32, row)));
         }

@@ -2,6 +2,11 @@
 
 pub mod scenes;
 
+/// The user guide (`docs/GUIDE.md`), here so that its examples are compiled
+/// and run as doctests.
+#[doc = include_str!("../../../docs/GUIDE.md")]
+pub mod guide {}
+
 pub use hecs;
 pub use hecs_scene_graph as graph;
 pub use hecs_scene_graph::*;

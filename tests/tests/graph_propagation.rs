@@ -1,0 +1,1071 @@
+//! Behaviour tests of `propagate_transforms`, its slice kernel
+//! `propagate_slices` and `Topology::from_parents`: results against the
+//! recursive reference, change detection whatever path a write takes, exact
+//! statistics, and the edges (orphans, hand-made cycles, empty world).
+
+use glam::{Quat, Vec3};
+use hecs::{Entity, World};
+use hecs_scene::{
+    Inherit, LengthMismatch, LocalTransform, NO_PARENT, Parent, SceneGraphExt, Topology,
+    TransformCache, TransformSpace, WorldTransform, propagate_slices, propagate_transforms,
+};
+use hecs_scene_tests::{
+    Rng, TOLERANCE, assert_propagated_matches_reference, assert_transform_near,
+    is_ancestor_or_self, reference_slices, stored_local, stored_world, subtree,
+};
+
+/// `n` nodes with random transforms and inherit flags; most hang under an
+/// earlier node, and a few earlier nodes are then moved under later ones so
+/// that storage order is not parents-first.
+fn random_scene(world: &mut World, rng: &mut Rng, n: usize) -> Vec<Entity> {
+    let mut nodes: Vec<Entity> = Vec::with_capacity(n);
+    for i in 0..n {
+        let local = rng.local();
+        let e = if i == 0 || rng.chance(0.2) {
+            world.spawn_node(local)
+        } else {
+            let parent = nodes[rng.below(i)];
+            world.spawn_child(parent, local).unwrap()
+        };
+        let inherit = rng.inherit(0.25);
+        world.node_mut(e).unwrap().set_inherit(inherit);
+        nodes.push(e);
+    }
+    for _ in 0..n / 4 {
+        let (a, b) = (nodes[rng.below(n)], nodes[rng.below(n)]);
+        if !is_ancestor_or_self(world, a, b) {
+            world.set_parent(a, b).unwrap();
+        }
+    }
+    nodes
+}
+
+#[test]
+fn first_pass_writes_every_node_equal_to_the_reference() {
+    for seed in 1..=8 {
+        let mut world = World::new();
+        let nodes = random_scene(&mut world, &mut Rng::new(seed), 60);
+        let stats = propagate_transforms(&mut world, &mut TransformCache::new());
+        assert_eq!(stats.nodes, nodes.len());
+        assert_eq!(stats.updated, nodes.len());
+        assert!(stats.rebuilt);
+        assert_eq!((stats.orphans, stats.cycles_broken), (0, 0));
+        assert_propagated_matches_reference(&world, TOLERANCE);
+    }
+}
+
+#[test]
+fn propagated_values_equal_the_handles_derived_values() {
+    let mut world = World::new();
+    let nodes = random_scene(&mut world, &mut Rng::new(42), 40);
+    propagate_transforms(&mut world, &mut TransformCache::new());
+    for e in nodes {
+        assert_transform_near(
+            &stored_world(&world, e),
+            &world.node(e).unwrap().world_transform(),
+            TOLERANCE,
+            &format!("{e:?}"),
+        );
+    }
+}
+
+#[test]
+fn static_second_pass_updates_nothing() {
+    let mut world = World::new();
+    random_scene(&mut world, &mut Rng::new(7), 50);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stats.nodes, 50);
+    assert_eq!(stats.updated, 0);
+    assert!(!stats.rebuilt);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn edit_of_one_node_updates_exactly_that_node_and_its_descendants() {
+    let mut world = World::new();
+    let mut rng = Rng::new(99);
+    let nodes = random_scene(&mut world, &mut rng, 50);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    for _ in 0..20 {
+        let e = nodes[rng.below(nodes.len())];
+        world
+            .node_mut(e)
+            .unwrap()
+            .translate(Vec3::new(0.5, -0.25, 1.0), TransformSpace::Local)
+            .unwrap();
+        let stats = propagate_transforms(&mut world, &mut cache);
+        assert!(!stats.rebuilt);
+        assert_eq!(stats.nodes, nodes.len());
+        assert_eq!(stats.updated, subtree(&world, e).len(), "edit of {e:?}");
+        assert_propagated_matches_reference(&world, TOLERANCE);
+    }
+}
+
+#[test]
+fn edits_of_two_nodes_update_the_union_of_their_subtrees() {
+    let mut world = World::new();
+    let root = world.spawn_node(LocalTransform::IDENTITY);
+    let a = world.spawn_child(root, LocalTransform::IDENTITY).unwrap();
+    let a1 = world.spawn_child(a, LocalTransform::IDENTITY).unwrap();
+    let _a2 = world.spawn_child(a1, LocalTransform::IDENTITY).unwrap();
+    let b = world.spawn_child(root, LocalTransform::IDENTITY).unwrap();
+    let _b1 = world.spawn_child(b, LocalTransform::IDENTITY).unwrap();
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+
+    world.node_mut(a).unwrap().scale(Vec3::splat(2.0)).unwrap();
+    world
+        .node_mut(a1)
+        .unwrap()
+        .roll(0.3, TransformSpace::Local)
+        .unwrap();
+    world.node_mut(b).unwrap().set_position(Vec3::X).unwrap();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    // a, a1, a2 (a1 counted once), b, b1.
+    assert_eq!(stats.updated, 5);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn write_through_query_mut_is_picked_up() {
+    let mut world = World::new();
+    let nodes = random_scene(&mut world, &mut Rng::new(3), 30);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    let target = nodes[5];
+    for (e, local) in world.query_mut::<(Entity, &mut LocalTransform)>() {
+        if e == target {
+            local.rotation = Quat::from_rotation_x(1.0) * local.rotation;
+            local.scale.z *= 2.0;
+        }
+    }
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stats.updated, subtree(&world, target).len());
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn write_through_world_get_mut_is_picked_up() {
+    let mut world = World::new();
+    let nodes = random_scene(&mut world, &mut Rng::new(4), 30);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    let target = nodes[0];
+    world
+        .get::<&mut LocalTransform>(target)
+        .unwrap()
+        .translation
+        .x += 3.0;
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert!(!stats.rebuilt);
+    assert_eq!(stats.updated, subtree(&world, target).len());
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn replacing_the_local_transform_component_is_picked_up() {
+    let mut world = World::new();
+    let nodes = random_scene(&mut world, &mut Rng::new(5), 30);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    let target = nodes[1];
+    world
+        .insert_one(target, LocalTransform::from_translation(Vec3::splat(9.0)))
+        .unwrap();
+    propagate_transforms(&mut world, &mut cache);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn writing_an_identical_value_updates_nothing() {
+    let mut world = World::new();
+    let nodes = random_scene(&mut world, &mut Rng::new(6), 20);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    let same = stored_local(&world, nodes[2]);
+    *world.get::<&mut LocalTransform>(nodes[2]).unwrap() = same;
+    assert_eq!(propagate_transforms(&mut world, &mut cache).updated, 0);
+}
+
+#[test]
+fn inherit_changes_are_picked_up() {
+    let mut world = World::new();
+    let g = world.spawn_node(LocalTransform::new(
+        Vec3::new(1.0, 2.0, 3.0),
+        Quat::from_rotation_y(1.0),
+        Vec3::new(2.0, 0.5, 1.0),
+    ));
+    let p = world
+        .spawn_child(
+            g,
+            LocalTransform::new(
+                Vec3::X,
+                Quat::from_rotation_z(0.5),
+                Vec3::new(1.0, 3.0, 1.0),
+            ),
+        )
+        .unwrap();
+    let c = world
+        .spawn_child(p, LocalTransform::from_translation(Vec3::Y))
+        .unwrap();
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+
+    world.node_mut(p).unwrap().set_inherit_orientation(false);
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stats.updated, 2);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+    assert_eq!(stored_world(&world, p).rotation, Quat::from_rotation_z(0.5));
+
+    *world.get::<&mut Inherit>(p).unwrap() = Inherit::NONE;
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stats.updated, 2);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+    assert_eq!(stored_world(&world, p).scale, Vec3::new(1.0, 3.0, 1.0));
+
+    world.insert_one(c, Inherit::NONE).unwrap();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stats.updated, 1);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn removing_the_inherit_component_restores_full_inheritance() {
+    let mut world = World::new();
+    let g = world.spawn_node(LocalTransform::new(
+        Vec3::ZERO,
+        Quat::from_rotation_x(0.8),
+        Vec3::new(1.0, 2.0, 3.0),
+    ));
+    let c = world.spawn_child(g, LocalTransform::IDENTITY).unwrap();
+    world.node_mut(c).unwrap().set_inherit(Inherit::NONE);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stored_world(&world, c).scale, Vec3::ONE);
+    world.remove_one::<Inherit>(c).unwrap();
+    propagate_transforms(&mut world, &mut cache);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+    assert_eq!(stored_world(&world, c).scale, Vec3::new(1.0, 2.0, 3.0));
+}
+
+#[test]
+fn rebuilt_is_reported_only_when_the_hierarchy_or_the_node_set_changes() {
+    let mut world = World::new();
+    let nodes = random_scene(&mut world, &mut Rng::new(11), 20);
+    let mut cache = TransformCache::new();
+    assert!(propagate_transforms(&mut world, &mut cache).rebuilt);
+
+    world
+        .node_mut(nodes[3])
+        .unwrap()
+        .translate(Vec3::X, TransformSpace::Parent)
+        .unwrap();
+    assert!(
+        !propagate_transforms(&mut world, &mut cache).rebuilt,
+        "local edit"
+    );
+
+    world.node_mut(nodes[3]).unwrap().set_inherit(Inherit::NONE);
+    assert!(
+        !propagate_transforms(&mut world, &mut cache).rebuilt,
+        "inherit edit"
+    );
+
+    world.spawn(("not a node", 5u32));
+    assert!(
+        !propagate_transforms(&mut world, &mut cache).rebuilt,
+        "non-node spawned"
+    );
+
+    let (a, b) = (nodes[0], nodes[19]);
+    let (child, parent) = if is_ancestor_or_self(&world, a, b) {
+        (b, a)
+    } else {
+        (a, b)
+    };
+    world.set_parent(child, parent).unwrap();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert!(stats.rebuilt, "re-parented");
+    assert_eq!(stats.updated, stats.nodes);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+
+    let extra = world.spawn_node(LocalTransform::IDENTITY);
+    assert!(
+        propagate_transforms(&mut world, &mut cache).rebuilt,
+        "node spawned"
+    );
+    world.despawn_node(extra).unwrap();
+    assert!(
+        propagate_transforms(&mut world, &mut cache).rebuilt,
+        "node despawned"
+    );
+    assert!(
+        !propagate_transforms(&mut world, &mut cache).rebuilt,
+        "static"
+    );
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn reparenting_between_two_existing_parents_is_picked_up() {
+    let mut world = World::new();
+    let a = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    let b = world.spawn_node(LocalTransform::from_translation(Vec3::Y));
+    let c = world
+        .spawn_child(a, LocalTransform::from_translation(Vec3::Z))
+        .unwrap();
+    world.spawn_child(b, LocalTransform::IDENTITY).unwrap();
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    assert_eq!(
+        stored_world(&world, c).translation,
+        Vec3::new(1.0, 0.0, 1.0)
+    );
+    world.set_parent(c, b).unwrap();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert!(stats.rebuilt);
+    assert_eq!(
+        stored_world(&world, c).translation,
+        Vec3::new(0.0, 1.0, 1.0)
+    );
+}
+
+#[test]
+fn despawn_behind_the_api_makes_the_child_an_orphan_root() {
+    let mut world = World::new();
+    let g = world.spawn_node(LocalTransform::new(
+        Vec3::new(5.0, 0.0, 0.0),
+        Quat::from_rotation_z(1.0),
+        Vec3::splat(2.0),
+    ));
+    let p = world
+        .spawn_child(g, LocalTransform::from_translation(Vec3::Y))
+        .unwrap();
+    let c1 = world
+        .spawn_child(
+            p,
+            LocalTransform::new(
+                Vec3::X,
+                Quat::from_rotation_y(0.3),
+                Vec3::new(1.0, 2.0, 3.0),
+            ),
+        )
+        .unwrap();
+    let c2 = world
+        .spawn_child(p, LocalTransform::from_translation(Vec3::Z))
+        .unwrap();
+    let leaf = world
+        .spawn_child(c1, LocalTransform::from_translation(Vec3::X))
+        .unwrap();
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+
+    world.despawn(p).unwrap();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert!(stats.rebuilt);
+    assert_eq!(stats.nodes, 4);
+    assert_eq!(stats.orphans, 2);
+    for orphan in [c1, c2] {
+        assert_eq!(
+            stored_world(&world, orphan),
+            WorldTransform::from(stored_local(&world, orphan))
+        );
+    }
+    assert_propagated_matches_reference(&world, TOLERANCE);
+    // The leaf now hangs under the orphan's own transform only.
+    let c1_local = stored_local(&world, c1);
+    let expected = c1_local.translation + c1_local.rotation * (c1_local.scale * Vec3::X);
+    assert!(
+        stored_world(&world, leaf)
+            .translation
+            .abs_diff_eq(expected, 1e-5)
+    );
+
+    // The orphans stay orphans (and are counted) until re-parented.
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!((stats.orphans, stats.updated), (2, 0));
+    world.set_parent(c1, g).unwrap();
+    world.detach(c2).unwrap();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stats.orphans, 0);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn parent_that_stops_being_a_node_makes_an_orphan() {
+    let mut world = World::new();
+    let p = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    let c = world
+        .spawn_child(p, LocalTransform::from_translation(Vec3::Y))
+        .unwrap();
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    world.remove_one::<WorldTransform>(p).unwrap();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!((stats.nodes, stats.orphans), (1, 1));
+    assert_eq!(stored_world(&world, c).translation, Vec3::Y);
+}
+
+/// `a ↔ b` made a loop by moving `Parent` components by hand; `t` (which
+/// gave up its `Parent`) is left a root. Returns `(a, b, t)`.
+fn hand_made_loop(world: &mut World) -> (Entity, Entity, Entity) {
+    let a = world.spawn_node(LocalTransform::new(
+        Vec3::X,
+        Quat::from_rotation_y(0.4),
+        Vec3::new(1.0, 2.0, 1.0),
+    ));
+    let b = world
+        .spawn_child(
+            a,
+            LocalTransform::new(Vec3::Y, Quat::from_rotation_x(0.7), Vec3::splat(0.5)),
+        )
+        .unwrap();
+    let t = world
+        .spawn_child(b, LocalTransform::from_translation(Vec3::Z))
+        .unwrap();
+    let to_b = world.remove_one::<Parent>(t).unwrap();
+    world.insert_one(a, to_b).unwrap();
+    (a, b, t)
+}
+
+#[test]
+fn hand_made_cycle_does_not_hang_and_is_reported_broken() {
+    let mut world = World::new();
+    let (a, b, t) = hand_made_loop(&mut world);
+    let below = world
+        .spawn_child(b, LocalTransform::from_translation(Vec3::X))
+        .unwrap();
+    let mut cache = TransformCache::new();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stats.cycles_broken, 1);
+    assert_eq!(stats.nodes, 4);
+    assert_eq!(stats.updated, 4);
+
+    // One loop node became a root, the other hangs below it.
+    let (wa, wb) = (stored_world(&world, a), stored_world(&world, b));
+    let (la, lb) = (stored_local(&world, a), stored_local(&world, b));
+    let a_root = wa == WorldTransform::from(la);
+    let b_root = wb == WorldTransform::from(lb);
+    assert!(a_root != b_root, "exactly one of the loop becomes a root");
+    let (root_w, child_l, child_w) = if a_root { (wa, lb, wb) } else { (wb, la, wa) };
+    let expected = WorldTransform {
+        translation: root_w.rotation * (root_w.scale * child_l.translation) + root_w.translation,
+        rotation: root_w.rotation * child_l.rotation,
+        scale: root_w.scale * child_l.scale,
+    };
+    assert_transform_near(&child_w, &expected, TOLERANCE, "child of the cut loop");
+    // `below` hangs under `b`, whichever way the loop was cut.
+    let wb = stored_world(&world, b);
+    let expected_below = wb.translation + wb.rotation * (wb.scale * Vec3::X);
+    assert!(
+        stored_world(&world, below)
+            .translation
+            .abs_diff_eq(expected_below, 1e-4)
+    );
+    assert_eq!(stored_world(&world, t).translation, Vec3::Z);
+
+    // Still reported on a static pass; gone once repaired through the API.
+    assert_eq!(
+        propagate_transforms(&mut world, &mut cache).cycles_broken,
+        1
+    );
+    world.detach(a).unwrap();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stats.cycles_broken, 0);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn two_hand_made_cycles_are_both_broken() {
+    let mut world = World::new();
+    hand_made_loop(&mut world);
+    hand_made_loop(&mut world);
+    let stats = propagate_transforms(&mut world, &mut TransformCache::new());
+    assert_eq!(stats.cycles_broken, 2);
+    for (_, w) in world.query_mut::<(Entity, &WorldTransform)>() {
+        assert!(w.translation.is_finite() && w.rotation.is_finite() && w.scale.is_finite());
+    }
+}
+
+#[test]
+fn adding_an_unrelated_component_to_a_node_still_gives_correct_results() {
+    struct Tag;
+    let mut world = World::new();
+    let nodes = random_scene(&mut world, &mut Rng::new(21), 40);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    for (i, &e) in nodes.iter().enumerate().step_by(3) {
+        world.insert_one(e, Tag).unwrap();
+        world.get::<&mut LocalTransform>(e).unwrap().translation.y += i as f32;
+        propagate_transforms(&mut world, &mut cache);
+        assert_propagated_matches_reference(&world, TOLERANCE);
+    }
+    // Edits after the moves, without further structural change.
+    for &e in nodes.iter().step_by(5) {
+        world
+            .node_mut(e)
+            .unwrap()
+            .rotate(Quat::from_rotation_x(0.2), TransformSpace::World)
+            .unwrap();
+    }
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert!(!stats.rebuilt);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+    for &e in nodes.iter().step_by(6) {
+        world.remove_one::<Tag>(e).ok();
+    }
+    propagate_transforms(&mut world, &mut cache);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn adding_an_unrelated_component_to_the_last_node_of_its_archetype_still_gives_correct_results() {
+    struct Tag;
+    let mut world = World::new();
+    let p = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    let c = world
+        .spawn_child(p, LocalTransform::from_translation(Vec3::Y))
+        .unwrap();
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    // `c` moves to a new archetype; the query still visits `p`, then `c`.
+    world.insert_one(c, Tag).unwrap();
+    world.get::<&mut LocalTransform>(c).unwrap().translation.z = 2.0;
+    propagate_transforms(&mut world, &mut cache);
+    assert_eq!(
+        stored_world(&world, c).translation,
+        Vec3::new(1.0, 1.0, 2.0)
+    );
+    world.remove_one::<Tag>(c).unwrap();
+    world.get::<&mut LocalTransform>(p).unwrap().translation.x = 3.0;
+    propagate_transforms(&mut world, &mut cache);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn look_at_with_a_new_fixed_yaw_axis_is_propagated() {
+    let mut world = World::new();
+    let p = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    let c = world
+        .spawn_child(p, LocalTransform::from_translation(Vec3::Y))
+        .unwrap();
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    // `set_fixed_yaw_axis` adds a `FixedYawAxis` component to `c`.
+    let mut node = world.node_mut(c).unwrap();
+    node.set_fixed_yaw_axis(Some(Vec3::Y)).unwrap();
+    node.look_at(Vec3::new(5.0, 1.0, 0.0), TransformSpace::World)
+        .unwrap();
+    propagate_transforms(&mut world, &mut cache);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}
+
+#[test]
+fn moving_a_node_into_an_earlier_archetype_writes_only_its_own_world_transform() {
+    struct Tag;
+    let mut world = World::new();
+    // An archetype of tagged nodes that comes before the plain one, left empty.
+    let mut builder = hecs::EntityBuilder::new();
+    builder
+        .add_bundle(hecs_scene::node_bundle(LocalTransform::IDENTITY))
+        .add(Tag);
+    let t = world.spawn(builder.build());
+    let a = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    let b = world.spawn_node(LocalTransform::from_translation(Vec3::Y));
+    world.despawn(t).unwrap();
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+
+    // `a` moves to the tagged archetype: the query still visits `a`, then `b`.
+    world.insert_one(a, Tag).unwrap();
+    world.get::<&mut LocalTransform>(a).unwrap().translation = Vec3::Z;
+    propagate_transforms(&mut world, &mut cache);
+    assert_eq!(
+        stored_world(&world, b).translation,
+        Vec3::Y,
+        "b was overwritten"
+    );
+    assert_eq!(
+        stored_world(&world, a).translation,
+        Vec3::Z,
+        "a was not written"
+    );
+}
+
+#[test]
+fn nodes_without_an_inherit_component_inherit_everything() {
+    let mut world = World::new();
+    let p = world.spawn_node(LocalTransform::new(
+        Vec3::ONE,
+        Quat::from_rotation_z(0.9),
+        Vec3::new(2.0, 3.0, 4.0),
+    ));
+    let local = LocalTransform::new(Vec3::X, Quat::from_rotation_x(0.5), Vec3::splat(0.5));
+    let c = world.spawn((local, WorldTransform::IDENTITY));
+    world.set_parent(c, p).unwrap();
+    propagate_transforms(&mut world, &mut TransformCache::new());
+    assert_propagated_matches_reference(&world, TOLERANCE);
+    let pw = stored_world(&world, p);
+    assert!(
+        stored_world(&world, c)
+            .scale
+            .abs_diff_eq(pw.scale * 0.5, 1e-5)
+    );
+}
+
+#[test]
+fn hand_written_world_transform_is_replaced_once_the_node_changes() {
+    let mut world = World::new();
+    let p = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    let c = world
+        .spawn_child(p, LocalTransform::from_translation(Vec3::Y))
+        .unwrap();
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    *world.get::<&mut WorldTransform>(c).unwrap() = WorldTransform::IDENTITY;
+    world
+        .node_mut(p)
+        .unwrap()
+        .translate(Vec3::Z, TransformSpace::Parent)
+        .unwrap();
+    propagate_transforms(&mut world, &mut cache);
+    assert_eq!(
+        stored_world(&world, c).translation,
+        Vec3::new(1.0, 1.0, 1.0)
+    );
+}
+
+#[test]
+fn cleared_cache_rebuilds_and_recomputes_every_node() {
+    let mut world = World::new();
+    random_scene(&mut world, &mut Rng::new(13), 25);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    for (_, w) in world.query_mut::<(Entity, &mut WorldTransform)>() {
+        *w = WorldTransform::IDENTITY;
+    }
+    cache.clear();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert!(stats.rebuilt);
+    assert_eq!(stats.updated, 25);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+    assert_eq!(cache.topology().len(), 25);
+}
+
+#[test]
+fn empty_world_propagates_nothing() {
+    let mut world = World::new();
+    let mut cache = TransformCache::new();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(
+        (
+            stats.nodes,
+            stats.updated,
+            stats.orphans,
+            stats.cycles_broken
+        ),
+        (0, 0, 0, 0)
+    );
+    assert!(cache.topology().is_empty());
+
+    world.spawn(("only non-nodes",));
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!((stats.nodes, stats.updated), (0, 0));
+
+    let n = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!((stats.nodes, stats.updated), (1, 1));
+    assert!(stats.rebuilt);
+    assert_eq!(stored_world(&world, n).translation, Vec3::X);
+
+    world.despawn_node(n).unwrap();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!((stats.nodes, stats.updated), (0, 0));
+    assert!(stats.rebuilt);
+}
+
+#[test]
+fn single_root_world_transform_is_its_local_transform() {
+    let mut world = World::new();
+    let local = LocalTransform::new(
+        Vec3::new(1.0, -2.0, 3.0),
+        Quat::from_rotation_y(2.0),
+        Vec3::new(0.5, 1.0, 7.0),
+    );
+    let n = world.spawn_node(local);
+    *world.get::<&mut WorldTransform>(n).unwrap() = WorldTransform::IDENTITY;
+    propagate_transforms(&mut world, &mut TransformCache::new());
+    assert_eq!(stored_world(&world, n), WorldTransform::from(local));
+}
+
+// ---- the slice kernel and the topology ------------------------------------
+
+/// Random parents for `n` nodes: mostly earlier or later indices (no loops:
+/// a random permutation decides who may be whose parent), some roots, some
+/// out-of-range entries.
+fn random_parents(rng: &mut Rng, n: usize) -> Vec<u32> {
+    let mut rank: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        rank.swap(i, rng.below(i + 1));
+    }
+    // rank[k] is the node at position k; parents come earlier in rank order.
+    let mut parents = vec![NO_PARENT; n];
+    for k in 1..n {
+        let node = rank[k];
+        parents[node] = match rng.below(10) {
+            0 => NO_PARENT,
+            1 => (n + rng.below(5)) as u32,
+            _ => rank[rng.below(k)] as u32,
+        };
+    }
+    parents
+}
+
+fn assert_parents_first(topology: &Topology) {
+    let n = topology.len();
+    let order = topology.order();
+    assert_eq!(order.len(), n);
+    let mut position = vec![usize::MAX; n];
+    for (k, &i) in order.iter().enumerate() {
+        assert_eq!(position[i as usize], usize::MAX, "node {i} listed twice");
+        position[i as usize] = k;
+    }
+    for (i, &p) in topology.parents().iter().enumerate() {
+        if p != NO_PARENT {
+            assert!(
+                position[p as usize] < position[i],
+                "{p} after its child {i}"
+            );
+        }
+    }
+}
+
+#[test]
+fn topology_order_lists_every_node_once_parents_first() {
+    let mut rng = Rng::new(5);
+    for n in [0, 1, 2, 3, 10, 57, 200] {
+        let parents = random_parents(&mut rng, n);
+        let topology = Topology::from_parents(&parents);
+        assert_eq!(topology.len(), n);
+        assert_eq!(topology.is_empty(), n == 0);
+        assert_eq!(topology.cycles_broken(), 0);
+        assert_parents_first(&topology);
+        for (i, &p) in parents.iter().enumerate() {
+            let expected = if (p as usize) < n { p } else { NO_PARENT };
+            assert_eq!(topology.parents()[i], expected);
+        }
+    }
+}
+
+#[test]
+fn topology_keeps_index_order_for_parents_first_input() {
+    let parents = [NO_PARENT, 0, 1, 0, NO_PARENT, 4];
+    let topology = Topology::from_parents(&parents);
+    assert_parents_first(&topology);
+    assert_eq!(topology.parents(), &parents);
+}
+
+#[test]
+fn topology_treats_out_of_range_parents_as_roots() {
+    let topology = Topology::from_parents(&[7, 0, NO_PARENT, 4]);
+    assert_eq!(topology.parents(), &[NO_PARENT, 0, NO_PARENT, NO_PARENT]);
+    assert_parents_first(&topology);
+    assert_eq!(topology.cycles_broken(), 0);
+}
+
+#[test]
+fn topology_breaks_parent_loops_and_counts_them() {
+    let cases: [(&[u32], usize); 5] = [
+        (&[0], 1),
+        (&[1, 0], 1),
+        (&[1, 2, 0, 2], 1),
+        (&[1, 0, 3, 2, NO_PARENT, 4], 2),
+        (&[2, 2, 1, 0, 3], 1),
+    ];
+    for (parents, loops) in cases {
+        let topology = Topology::from_parents(parents);
+        assert_eq!(topology.cycles_broken(), loops, "{parents:?}");
+        assert_parents_first(&topology);
+        // Exactly one parent link per loop was cut; the rest are kept.
+        let cut = parents
+            .iter()
+            .zip(topology.parents())
+            .filter(|(a, b)| a != b)
+            .count();
+        assert_eq!(cut, loops, "{parents:?}");
+        for (&before, &after) in parents.iter().zip(topology.parents()) {
+            assert!(after == before || after == NO_PARENT);
+        }
+    }
+}
+
+#[test]
+fn topology_cuts_each_loop_at_its_first_node_by_index() {
+    // Node 0 hangs off the loop 1 ↔ 2: the documented cut is at node 1.
+    let topology = Topology::from_parents(&[2, 2, 1]);
+    assert_eq!(topology.cycles_broken(), 1);
+    assert_eq!(topology.parents(), &[2, NO_PARENT, 1]);
+}
+
+fn slice_fixture(rng: &mut Rng, n: usize) -> (Vec<u32>, Vec<LocalTransform>, Vec<Inherit>) {
+    let parents = random_parents(rng, n);
+    let locals = (0..n).map(|_| rng.local()).collect();
+    let inherit = (0..n).map(|_| rng.inherit(0.3)).collect();
+    (parents, locals, inherit)
+}
+
+#[test]
+fn propagate_slices_with_every_node_dirty_equals_the_reference() {
+    let mut rng = Rng::new(17);
+    for n in [1, 5, 40, 150] {
+        let (parents, locals, inherit) = slice_fixture(&mut rng, n);
+        let topology = Topology::from_parents(&parents);
+        let mut worlds = vec![WorldTransform::IDENTITY; n];
+        let mut changed = vec![false; n];
+        let updated = propagate_slices(
+            &topology,
+            &locals,
+            &inherit,
+            &vec![true; n],
+            &mut worlds,
+            &mut changed,
+        )
+        .unwrap();
+        assert_eq!(updated, n);
+        assert!(changed.iter().all(|&c| c));
+        let expected = reference_slices(&parents, &locals, &inherit);
+        for i in 0..n {
+            assert_transform_near(
+                &worlds[i],
+                &expected[i].unwrap(),
+                TOLERANCE,
+                &format!("node {i} of {n}"),
+            );
+        }
+    }
+}
+
+#[test]
+fn propagate_slices_recomputes_only_dirty_nodes_and_their_descendants() {
+    let mut rng = Rng::new(23);
+    let n = 60;
+    let (parents, mut locals, inherit) = slice_fixture(&mut rng, n);
+    let topology = Topology::from_parents(&parents);
+    let mut worlds = vec![WorldTransform::IDENTITY; n];
+    let mut changed = vec![false; n];
+    propagate_slices(
+        &topology,
+        &locals,
+        &inherit,
+        &vec![true; n],
+        &mut worlds,
+        &mut changed,
+    )
+    .unwrap();
+
+    for _ in 0..10 {
+        let edited = rng.below(n);
+        locals[edited].translation += Vec3::new(1.0, 2.0, 3.0);
+        let mut dirty = vec![false; n];
+        dirty[edited] = true;
+        let before = worlds.clone();
+        let updated = propagate_slices(
+            &topology,
+            &locals,
+            &inherit,
+            &dirty,
+            &mut worlds,
+            &mut changed,
+        )
+        .unwrap();
+        let in_subtree = |mut i: usize| loop {
+            if i == edited {
+                return true;
+            }
+            match topology.parents()[i] {
+                NO_PARENT => return false,
+                p => i = p as usize,
+            }
+        };
+        let expected_changed: Vec<bool> = (0..n).map(in_subtree).collect();
+        assert_eq!(changed, expected_changed, "edit of {edited}");
+        assert_eq!(updated, expected_changed.iter().filter(|&&c| c).count());
+        for i in 0..n {
+            if !expected_changed[i] {
+                assert_eq!(worlds[i], before[i], "untouched node {i} rewritten");
+            }
+        }
+        let expected = reference_slices(&parents, &locals, &inherit);
+        for i in 0..n {
+            assert_transform_near(&worlds[i], &expected[i].unwrap(), TOLERANCE, "after edit");
+        }
+    }
+}
+
+#[test]
+fn propagate_slices_with_nothing_dirty_changes_nothing() {
+    let mut rng = Rng::new(29);
+    let (parents, locals, inherit) = slice_fixture(&mut rng, 20);
+    let topology = Topology::from_parents(&parents);
+    let sentinel = WorldTransform::from(LocalTransform::from_translation(Vec3::splat(-7.0)));
+    let mut worlds = vec![sentinel; 20];
+    let mut changed = vec![true; 20];
+    let updated = propagate_slices(
+        &topology,
+        &locals,
+        &inherit,
+        &[false; 20],
+        &mut worlds,
+        &mut changed,
+    )
+    .unwrap();
+    assert_eq!(updated, 0);
+    assert!(worlds.iter().all(|w| *w == sentinel));
+    assert!(changed.iter().all(|&c| !c));
+}
+
+#[test]
+fn propagate_slices_refuses_mismatched_lengths_and_writes_nothing() {
+    let topology = Topology::from_parents(&[NO_PARENT, 0, 1]);
+    let locals = [LocalTransform::from_translation(Vec3::X); 3];
+    let inherit = [Inherit::ALL; 3];
+    let dirty = [true; 3];
+    let sentinel = WorldTransform::from(LocalTransform::from_translation(Vec3::splat(5.0)));
+
+    let mismatch = |slice: &'static str, len: usize| LengthMismatch {
+        nodes: 3,
+        slice,
+        len,
+    };
+    let mut worlds = [sentinel; 3];
+    let mut changed = [false; 3];
+    assert_eq!(
+        propagate_slices(
+            &topology,
+            &locals[..2],
+            &inherit,
+            &dirty,
+            &mut worlds,
+            &mut changed
+        ),
+        Err(mismatch("locals", 2))
+    );
+    assert_eq!(
+        propagate_slices(
+            &topology,
+            &locals,
+            &inherit[..1],
+            &dirty,
+            &mut worlds,
+            &mut changed
+        ),
+        Err(mismatch("inherit", 1))
+    );
+    assert_eq!(
+        propagate_slices(
+            &topology,
+            &locals,
+            &inherit,
+            &[true; 4],
+            &mut worlds,
+            &mut changed
+        ),
+        Err(mismatch("dirty", 4))
+    );
+    assert_eq!(
+        propagate_slices(
+            &topology,
+            &locals,
+            &inherit,
+            &dirty,
+            &mut worlds[..2],
+            &mut changed
+        ),
+        Err(mismatch("worlds", 2))
+    );
+    assert_eq!(
+        propagate_slices(
+            &topology,
+            &locals,
+            &inherit,
+            &dirty,
+            &mut worlds,
+            &mut [false; 5]
+        ),
+        Err(mismatch("changed", 5))
+    );
+    assert_eq!(worlds, [sentinel; 3]);
+    assert_eq!(changed, [false; 3]);
+    let message = mismatch("worlds", 2).to_string();
+    assert!(message.contains("worlds") && message.contains('2') && message.contains('3'));
+
+    propagate_slices(
+        &topology,
+        &locals,
+        &inherit,
+        &dirty,
+        &mut worlds,
+        &mut changed,
+    )
+    .unwrap();
+    assert_eq!(worlds[2].translation, Vec3::new(3.0, 0.0, 0.0));
+}
+
+#[test]
+fn propagate_slices_on_an_empty_topology_does_nothing() {
+    let topology = Topology::from_parents(&[]);
+    assert_eq!(
+        propagate_slices(&topology, &[], &[], &[], &mut [], &mut []),
+        Ok(0)
+    );
+}
+
+#[test]
+fn propagate_slices_after_a_broken_cycle_treats_the_cut_node_as_root() {
+    let parents = [1, 0, 1];
+    let topology = Topology::from_parents(&parents);
+    let locals = [
+        LocalTransform::from_translation(Vec3::X),
+        LocalTransform::from_translation(Vec3::Y),
+        LocalTransform::from_translation(Vec3::Z),
+    ];
+    let mut worlds = [WorldTransform::IDENTITY; 3];
+    let mut changed = [false; 3];
+    propagate_slices(
+        &topology,
+        &locals,
+        &[Inherit::ALL; 3],
+        &[true; 3],
+        &mut worlds,
+        &mut changed,
+    )
+    .unwrap();
+    let expected = reference_slices(topology.parents(), &locals, &[Inherit::ALL; 3]);
+    for i in 0..3 {
+        assert_transform_near(&worlds[i], &expected[i].unwrap(), TOLERANCE, "cut loop");
+    }
+}
+
+#[test]
+fn cache_topology_describes_the_live_hierarchy() {
+    let mut world = World::new();
+    random_scene(&mut world, &mut Rng::new(31), 30);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    let topology = cache.topology();
+    assert_eq!(topology.len(), 30);
+    assert_parents_first(topology);
+    let roots = topology
+        .parents()
+        .iter()
+        .filter(|&&p| p == NO_PARENT)
+        .count();
+    let world_roots = world
+        .iter()
+        .filter(|e| hecs_scene_tests::reference_parent(&world, e.entity()).is_none())
+        .count();
+    assert_eq!(roots, world_roots);
+}
