@@ -314,3 +314,29 @@ pub enum TransformSpace {
     /// World space.
     World,
 }
+
+/// A node's name: what animation tracks and scene files refer to it by.
+/// Names are not required to be unique in a `World`; binding by name looks
+/// only under one root and refuses ambiguous names.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Default)]
+pub struct Name(pub String);
+
+impl Name {
+    /// The name as a string slice.
+    #[must_use]
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl From<&str> for Name {
+    fn from(s: &str) -> Self {
+        Self(s.to_owned())
+    }
+}
+
+impl std::fmt::Display for Name {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}

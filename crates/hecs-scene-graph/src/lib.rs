@@ -48,8 +48,8 @@ mod propagate;
 mod validate;
 
 pub use components::{
-    Children, FixedYawAxis, Inherit, InitialTransform, LocalTransform, Parent, TransformSpace,
-    WorldTransform,
+    Children, FixedYawAxis, Inherit, InitialTransform, LocalTransform, Name, Parent,
+    TransformSpace, WorldTransform,
 };
 pub use error::{HierarchyError, NodeError};
 pub use hierarchy::{SceneGraphExt, node_bundle, parent_of};

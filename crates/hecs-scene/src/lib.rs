@@ -1,5 +1,6 @@
 #![doc = include_str!("../../../README.md")]
 
+mod scene;
 pub mod scenes;
 
 /// The user guide (`docs/GUIDE.md`), here so that its examples are compiled
@@ -8,13 +9,20 @@ pub mod scenes;
 pub mod guide {}
 
 pub use hecs;
+pub use hecs_scene_animation as animation;
 pub use hecs_scene_graph as graph;
 pub use hecs_scene_graph::*;
+pub use scene::{FrameReport, Scene};
 
 /// The names a game needs, in one `use`.
 pub mod prelude {
+    pub use crate::{FrameReport, Scene};
+    pub use hecs_scene_animation::{
+        AnimatedBy, AnimationPlayer, ApplyMode, Binding, BlendMode, Clip, ClipId, ClipLibrary,
+        Interpolation, LoopMode, RotationMode, StateId, bind_clip, unbind_clip,
+    };
     pub use hecs_scene_graph::{
-        Children, Inherit, InitialTransform, LocalTransform, NodeMut, NodeRef, Parent,
+        Children, Inherit, InitialTransform, LocalTransform, Name, NodeMut, NodeRef, Parent,
         SceneGraphExt, TransformCache, TransformSpace, WorldTransform, propagate_transforms,
     };
 }

@@ -9,6 +9,10 @@
 
 use glam::{Quat, Vec3};
 use hecs::{Entity, World};
+use hecs_scene_animation::{
+    AnimationPlayer, ApplyMode, BindError, Binding, Clip, ClipLibrary, Interpolation, RotationMode,
+    bind_clip,
+};
 use hecs_scene_graph::{LocalTransform, NO_PARENT, SceneGraphExt};
 use std::fmt;
 use std::str::FromStr;
@@ -440,5 +444,130 @@ impl FromStr for Workload {
                 name: s.to_owned(),
                 expected: "dynamic, sparse, static, reparent",
             })
+    }
+}
+
+/// The shared clip of the `animated` workload: 68 tracks (one per
+/// [`HUMANOID68`] joint, targets named after the joints), linear
+/// interpolation with nlerp rotations, 30 keys per track at `k / 29` s,
+/// length 1 s. Key `k` of joint `j`: translation = the joint's rest
+/// translation + `(0, 0.01 sin(2πk/29 + j), 0)`; rotation about +X by
+/// `0.3 sin(2πk/29 + j)`; scale 1. The rest translation of joint `j` is
+/// that of node `j` (rig 0): one clip serves every rig.
+///
+/// # Panics
+///
+/// Never: the clip is valid by construction (checked by a unit test).
+#[must_use]
+pub fn animated_clip() -> Clip {
+    let mut builder = Clip::builder("animated", 1.0);
+    for (j, &(name, _)) in HUMANOID68.iter().enumerate() {
+        let rest = standard_local(j).translation;
+        let wave = |k: usize| (std::f32::consts::TAU * k as f32 / 29.0 + j as f32).sin();
+        builder = builder
+            .translation(
+                name,
+                Interpolation::Linear,
+                (0..30).map(|k| (k as f32 / 29.0, rest + Vec3::new(0.0, 0.01 * wave(k), 0.0))),
+            )
+            .rotation(
+                name,
+                Interpolation::Linear,
+                RotationMode::Nlerp,
+                (0..30).map(|k| (k as f32 / 29.0, Quat::from_rotation_x(0.3 * wave(k)))),
+            )
+            .scale(
+                name,
+                Interpolation::Linear,
+                (0..30).map(|k| (k as f32 / 29.0, Vec3::ONE)),
+            );
+    }
+    match builder.build() {
+        Ok(clip) => clip,
+        Err(e) => unreachable!("the animated clip is valid: {e}"),
+    }
+}
+
+/// Sets up the `animated` workload on a `humanoids` scene spawned from
+/// [`StandardScene::Humanoids`] as `entities`: adds [`animated_clip`] to
+/// `library` and, for each rig `r`, spawns a player entity that plays it in
+/// absolute mode on the rig's 68 joints at time offset `0.01 r`. Returns the
+/// player entities.
+///
+/// # Errors
+///
+/// A [`BindError`] if `entities` is not a whole number of rigs or its nodes
+/// are already animated.
+pub fn setup_animated(
+    world: &mut World,
+    library: &mut ClipLibrary,
+    entities: &[Entity],
+) -> Result<Vec<Entity>, BindError> {
+    let clip = library.add(animated_clip());
+    let rigs = entities.chunks(HUMANOID68.len());
+    let mut players = Vec::with_capacity(rigs.len());
+    for (r, joints) in rigs.enumerate() {
+        let player = world.spawn(());
+        let state = bind_clip(
+            world,
+            player,
+            library,
+            clip,
+            &Binding::Entities(joints.to_vec()),
+            ApplyMode::Absolute,
+        )?;
+        if let Ok(mut p) = world.get::<&mut AnimationPlayer>(player)
+            && let Some(s) = p.state_mut(state)
+        {
+            s.playback.set_time(0.01 * r as f32);
+        }
+        players.push(player);
+    }
+    Ok(players)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn animated_clip_has_one_track_per_joint_with_thirty_keys() {
+        let clip = animated_clip();
+        assert_eq!(clip.tracks().len(), 68);
+        assert!(
+            clip.tracks()
+                .iter()
+                .all(|t| t.rotation().map(|c| c.len()) == Some(30))
+        );
+    }
+
+    #[test]
+    fn scenes_have_the_documented_node_counts() {
+        let counts: Vec<usize> = StandardScene::ALL.iter().map(|s| s.plan().len()).collect();
+        assert_eq!(counts, [63_696, 272_000, 100_000, 100_000, 1_000_000]);
+        for scene in StandardScene::ALL {
+            let plan = scene.plan();
+            assert!(
+                plan.parents
+                    .iter()
+                    .enumerate()
+                    .all(|(i, &p)| p == NO_PARENT || (p as usize) < i),
+                "{scene}: parents come first"
+            );
+        }
+    }
+
+    #[test]
+    fn random_scene_follows_the_generator() {
+        let plan = StandardScene::Random.plan();
+        let mut rng = XorShift64::new();
+        let first = rng.next_u64();
+        // Node 1: m = 1, so its parent is 0 whatever the draw.
+        assert_eq!(plan.parents[1], 0);
+        // Node 2: m = 2, parent 1 - (x_2 mod 2).
+        let second = rng.next_u64();
+        assert_eq!(plan.parents[2], 1 - (second % 2) as u32);
+        assert_ne!(first, second);
+        assert_eq!(plan.parents[1000], NO_PARENT);
     }
 }

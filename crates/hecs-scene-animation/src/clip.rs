@@ -1,0 +1,791 @@
+use crate::quat::squad_tangents;
+use glam::{Quat, Vec3};
+use std::fmt;
+
+/// How a channel interpolates between keys (SEMANTICS §5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Interpolation {
+    /// The value of the last key at or before the time.
+    Step,
+    /// Linear: lerp for vectors; nlerp or slerp for rotations (see
+    /// [`RotationMode`]).
+    #[default]
+    Linear,
+    /// OGRE's `IM_SPLINE`: Catmull-Rom by key index (key spacing ignored),
+    /// squad for rotations; a curve whose first and last values are equal
+    /// is closed.
+    Spline,
+    /// glTF `CUBICSPLINE`: Hermite with per-key in/out tangents scaled by
+    /// the key spacing; rotations are normalised after.
+    Cubic,
+}
+
+/// How a rotation channel interpolates linearly, and how a relative-mode
+/// clip weights its rotation (OGRE's `RotationInterpolationMode`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum RotationMode {
+    /// Normalised lerp along the shortest path (OGRE `RIM_LINEAR`).
+    #[default]
+    Nlerp,
+    /// Spherical lerp along the shortest path (OGRE `RIM_SPHERICAL`; glTF).
+    Slerp,
+}
+
+/// One of a track's three channels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ChannelKind {
+    /// Translation.
+    Translation,
+    /// Rotation.
+    Rotation,
+    /// Scale.
+    Scale,
+}
+
+impl fmt::Display for ChannelKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Translation => "translation",
+            Self::Rotation => "rotation",
+            Self::Scale => "scale",
+        })
+    }
+}
+
+/// Unvalidated keys of one channel, the input of [`Clip::new`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RawChannel<T> {
+    /// Interpolation between the keys.
+    pub interpolation: Interpolation,
+    /// Key times, strictly increasing, in `[0, length]`.
+    pub times: Vec<f32>,
+    /// One value per key.
+    pub values: Vec<T>,
+    /// `Cubic` only: one `(in, out)` tangent pair per key; empty otherwise.
+    pub tangents: Vec<(T, T)>,
+}
+
+impl<T> RawChannel<T> {
+    /// A channel from `(time, value)` keys.
+    pub fn new(interpolation: Interpolation, keys: impl IntoIterator<Item = (f32, T)>) -> Self {
+        let (times, values) = keys.into_iter().unzip();
+        Self {
+            interpolation,
+            times,
+            values,
+            tangents: Vec::new(),
+        }
+    }
+
+    /// A `Cubic` channel from `(time, in_tangent, value, out_tangent)` keys.
+    pub fn cubic(keys: impl IntoIterator<Item = (f32, T, T, T)>) -> Self {
+        let mut c = Self {
+            interpolation: Interpolation::Cubic,
+            times: Vec::new(),
+            values: Vec::new(),
+            tangents: Vec::new(),
+        };
+        for (t, a, v, b) in keys {
+            c.times.push(t);
+            c.values.push(v);
+            c.tangents.push((a, b));
+        }
+        c
+    }
+}
+
+/// Unvalidated track: the channels that drive one target node.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RawTrack {
+    /// The target node's name (matched against `Name` when binding by name).
+    pub target: String,
+    /// Translation keys.
+    pub translation: Option<RawChannel<Vec3>>,
+    /// Rotation keys (need not be normalised; zero quaternions are refused).
+    pub rotation: Option<RawChannel<Quat>>,
+    /// How rotations interpolate linearly and are weighted.
+    pub rotation_mode: RotationMode,
+    /// Scale keys.
+    pub scale: Option<RawChannel<Vec3>>,
+}
+
+/// Unvalidated clip, the input of [`Clip::new`] (ozz's `RawAnimation`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RawClip {
+    /// The clip's name, used in error messages and lookups.
+    pub name: String,
+    /// Length in seconds, `≥ 0`.
+    pub length: f32,
+    /// At most one track per target.
+    pub tracks: Vec<RawTrack>,
+    /// Named times in `[0, length]`, reported when playback crosses them.
+    pub markers: Vec<(String, f32)>,
+}
+
+/// What is wrong with a [`RawClip`].
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum ClipErrorKind {
+    /// The length is negative.
+    NegativeLength(f32),
+    /// The length is NaN or infinite.
+    NonFiniteLength,
+    /// The track has no channel.
+    NoChannels,
+    /// The channel has no key.
+    NoKeys,
+    /// `values` (or `tangents` of a cubic channel) has another length than
+    /// `times`.
+    KeyCountMismatch {
+        /// Number of times.
+        times: usize,
+        /// Number of values or tangent pairs.
+        found: usize,
+    },
+    /// A non-cubic channel has tangents.
+    UnexpectedTangents,
+    /// A key time is NaN or infinite.
+    NonFiniteTime,
+    /// A key time is not greater than the one before.
+    UnsortedTimes {
+        /// The previous key's time.
+        previous: f32,
+        /// This key's time.
+        time: f32,
+    },
+    /// Two keys have the same time.
+    DuplicateTime(f32),
+    /// A key time lies outside `[0, length]`.
+    TimeOutOfRange {
+        /// The time.
+        time: f32,
+        /// The clip length.
+        length: f32,
+    },
+    /// A value or tangent has a NaN or infinite component.
+    NonFiniteValue,
+    /// A rotation key is a zero quaternion.
+    ZeroRotation,
+    /// Another track already targets this node.
+    DuplicateTarget {
+        /// Index of the first track with this target.
+        first: usize,
+    },
+    /// The builder was given this channel twice.
+    DuplicateChannel,
+    /// A marker time is not finite or outside `[0, length]`.
+    MarkerOutOfRange {
+        /// The marker's name.
+        name: String,
+        /// Its time.
+        time: f32,
+    },
+}
+
+/// A clip that failed validation, with where: clip, track, channel, key.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClipError {
+    /// The clip's name.
+    pub clip: String,
+    /// Index and target of the track, when the problem is in one.
+    pub track: Option<(usize, String)>,
+    /// The channel, when the problem is in one.
+    pub channel: Option<ChannelKind>,
+    /// The key index, when the problem is in one.
+    pub key: Option<usize>,
+    /// The problem.
+    pub kind: ClipErrorKind,
+}
+
+impl fmt::Display for ClipError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "clip `{}`", self.clip)?;
+        if let Some((i, target)) = &self.track {
+            write!(f, ", track {i} (`{target}`)")?;
+        }
+        if let Some(c) = self.channel {
+            write!(f, ", {c} channel")?;
+        }
+        if let Some(k) = self.key {
+            write!(f, ", key {k}")?;
+        }
+        f.write_str(": ")?;
+        match &self.kind {
+            ClipErrorKind::NegativeLength(l) => write!(f, "length {l} is negative"),
+            ClipErrorKind::NonFiniteLength => write!(f, "length is not finite"),
+            ClipErrorKind::NoChannels => write!(f, "track has no channel"),
+            ClipErrorKind::NoKeys => write!(f, "channel has no key"),
+            ClipErrorKind::KeyCountMismatch { times, found } => {
+                write!(f, "{times} key times but {found} values or tangent pairs")
+            }
+            ClipErrorKind::UnexpectedTangents => {
+                write!(f, "tangents are only allowed on cubic channels")
+            }
+            ClipErrorKind::NonFiniteTime => write!(f, "time is not finite"),
+            ClipErrorKind::UnsortedTimes { previous, time } => {
+                write!(f, "times are not increasing ({time} after {previous})")
+            }
+            ClipErrorKind::DuplicateTime(t) => write!(f, "two keys at time {t}"),
+            ClipErrorKind::TimeOutOfRange { time, length } => {
+                write!(f, "time {time} is outside [0, {length}]")
+            }
+            ClipErrorKind::NonFiniteValue => write!(f, "value is not finite"),
+            ClipErrorKind::ZeroRotation => write!(f, "rotation is a zero quaternion"),
+            ClipErrorKind::DuplicateTarget { first } => {
+                write!(f, "track {first} already targets this node")
+            }
+            ClipErrorKind::DuplicateChannel => write!(f, "channel given twice"),
+            ClipErrorKind::MarkerOutOfRange { name, time } => {
+                write!(f, "marker `{name}` at {time} is outside the clip")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ClipError {}
+
+/// A validated channel: keys with strictly increasing times, finite values,
+/// unit rotations, and precomputed spline tangents.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Channel<T> {
+    pub(crate) interpolation: Interpolation,
+    pub(crate) times: Box<[f32]>,
+    pub(crate) values: Box<[T]>,
+    /// `Spline`: one tangent per key (Catmull-Rom, or squad's `aᵢ`);
+    /// `Cubic`: `in, out` per key, interleaved; empty otherwise.
+    pub(crate) tangents: Box<[T]>,
+}
+
+impl<T: Copy> Channel<T> {
+    /// The interpolation mode.
+    #[must_use]
+    pub fn interpolation(&self) -> Interpolation {
+        self.interpolation
+    }
+
+    /// The key times.
+    #[must_use]
+    pub fn times(&self) -> &[f32] {
+        &self.times
+    }
+
+    /// The key values (rotations normalised).
+    #[must_use]
+    pub fn values(&self) -> &[T] {
+        &self.values
+    }
+
+    /// Number of keys.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.times.len()
+    }
+
+    /// Whether there is no key (never true for a built clip).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.times.is_empty()
+    }
+}
+
+/// A validated track.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    pub(crate) target: String,
+    pub(crate) translation: Option<Channel<Vec3>>,
+    pub(crate) rotation: Option<Channel<Quat>>,
+    pub(crate) rotation_mode: RotationMode,
+    pub(crate) scale: Option<Channel<Vec3>>,
+}
+
+impl Track {
+    /// The target node's name.
+    #[must_use]
+    pub fn target(&self) -> &str {
+        &self.target
+    }
+
+    /// The translation channel.
+    #[must_use]
+    pub fn translation(&self) -> Option<&Channel<Vec3>> {
+        self.translation.as_ref()
+    }
+
+    /// The rotation channel.
+    #[must_use]
+    pub fn rotation(&self) -> Option<&Channel<Quat>> {
+        self.rotation.as_ref()
+    }
+
+    /// How rotations interpolate linearly and are weighted.
+    #[must_use]
+    pub fn rotation_mode(&self) -> RotationMode {
+        self.rotation_mode
+    }
+
+    /// The scale channel.
+    #[must_use]
+    pub fn scale(&self) -> Option<&Channel<Vec3>> {
+        self.scale.as_ref()
+    }
+}
+
+/// A named time on a clip.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Marker {
+    /// Its name.
+    pub name: String,
+    /// Its time in `[0, length]`.
+    pub time: f32,
+}
+
+/// A validated keyframe clip: a name, a length and tracks, each driving one
+/// node. Built once with [`Clip::new`] or [`ClipBuilder`]; sampling a built
+/// clip cannot fail.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clip {
+    pub(crate) name: String,
+    pub(crate) length: f32,
+    pub(crate) tracks: Vec<Track>,
+    pub(crate) markers: Vec<Marker>,
+}
+
+impl Clip {
+    /// Validates `raw` and builds the clip: rotations are normalised,
+    /// spline tangents precomputed, markers sorted by time.
+    ///
+    /// # Errors
+    ///
+    /// A [`ClipError`] naming clip, track, channel and key for: a negative
+    /// or non-finite length; a track without channels or a channel without
+    /// keys; unsorted or duplicate times; times outside `[0, length]`;
+    /// non-finite values; zero quaternions; value or tangent counts that do
+    /// not match the times; two tracks for one target; markers outside the
+    /// clip.
+    pub fn new(raw: RawClip) -> Result<Self, ClipError> {
+        let err = |track: Option<(usize, String)>,
+                   channel: Option<ChannelKind>,
+                   key: Option<usize>,
+                   kind: ClipErrorKind| ClipError {
+            clip: raw.name.clone(),
+            track,
+            channel,
+            key,
+            kind,
+        };
+        let length = raw.length;
+        if !length.is_finite() {
+            return Err(err(None, None, None, ClipErrorKind::NonFiniteLength));
+        }
+        if length < 0.0 {
+            return Err(err(None, None, None, ClipErrorKind::NegativeLength(length)));
+        }
+        let mut markers = Vec::with_capacity(raw.markers.len());
+        for (name, time) in &raw.markers {
+            if !(time.is_finite() && (0.0..=length).contains(time)) {
+                return Err(err(
+                    None,
+                    None,
+                    None,
+                    ClipErrorKind::MarkerOutOfRange {
+                        name: name.clone(),
+                        time: *time,
+                    },
+                ));
+            }
+            markers.push(Marker {
+                name: name.clone(),
+                time: *time,
+            });
+        }
+        markers.sort_by(|a, b| a.time.total_cmp(&b.time));
+
+        let mut tracks = Vec::with_capacity(raw.tracks.len());
+        for (i, t) in raw.tracks.iter().enumerate() {
+            let here = || Some((i, t.target.clone()));
+            if let Some(first) = raw.tracks[..i].iter().position(|o| o.target == t.target) {
+                return Err(err(
+                    here(),
+                    None,
+                    None,
+                    ClipErrorKind::DuplicateTarget { first },
+                ));
+            }
+            if t.translation.is_none() && t.rotation.is_none() && t.scale.is_none() {
+                return Err(err(here(), None, None, ClipErrorKind::NoChannels));
+            }
+            let vec_channel = |c: &RawChannel<Vec3>, kind: ChannelKind| {
+                check_channel(c, length, |v| v.is_finite(), |_| true)
+                    .map(|()| build_vec3(c))
+                    .map_err(|(key, e)| err(here(), Some(kind), key, e))
+            };
+            let translation = t
+                .translation
+                .as_ref()
+                .map(|c| vec_channel(c, ChannelKind::Translation))
+                .transpose()?;
+            let scale = t
+                .scale
+                .as_ref()
+                .map(|c| vec_channel(c, ChannelKind::Scale))
+                .transpose()?;
+            let rotation = t
+                .rotation
+                .as_ref()
+                .map(|c| {
+                    check_channel(c, length, |q| q.is_finite(), |q| q.length_squared() > 0.0)
+                        .map(|()| build_quat(c))
+                        .map_err(|(key, e)| err(here(), Some(ChannelKind::Rotation), key, e))
+                })
+                .transpose()?;
+            tracks.push(Track {
+                target: t.target.clone(),
+                translation,
+                rotation,
+                rotation_mode: t.rotation_mode,
+                scale,
+            });
+        }
+        Ok(Self {
+            name: raw.name,
+            length,
+            tracks,
+            markers,
+        })
+    }
+
+    /// A builder for a clip of `length` seconds.
+    #[must_use]
+    pub fn builder(name: impl Into<String>, length: f32) -> ClipBuilder {
+        ClipBuilder::new(name, length)
+    }
+
+    /// The name.
+    #[must_use]
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The length in seconds.
+    #[must_use]
+    pub fn length(&self) -> f32 {
+        self.length
+    }
+
+    /// The tracks.
+    #[must_use]
+    pub fn tracks(&self) -> &[Track] {
+        &self.tracks
+    }
+
+    /// The index of the track that targets `name`.
+    #[must_use]
+    pub fn track_index(&self, name: &str) -> Option<usize> {
+        self.tracks.iter().position(|t| t.target == name)
+    }
+
+    /// The markers, sorted by time.
+    #[must_use]
+    pub fn markers(&self) -> &[Marker] {
+        &self.markers
+    }
+}
+
+/// Checks one raw channel; the error carries the key index.
+fn check_channel<T: Copy>(
+    c: &RawChannel<T>,
+    length: f32,
+    finite: impl Fn(&T) -> bool,
+    nonzero: impl Fn(&T) -> bool,
+) -> Result<(), (Option<usize>, ClipErrorKind)> {
+    let n = c.times.len();
+    if n == 0 {
+        return Err((None, ClipErrorKind::NoKeys));
+    }
+    if c.values.len() != n {
+        return Err((
+            None,
+            ClipErrorKind::KeyCountMismatch {
+                times: n,
+                found: c.values.len(),
+            },
+        ));
+    }
+    match c.interpolation {
+        Interpolation::Cubic if c.tangents.len() != n => {
+            return Err((
+                None,
+                ClipErrorKind::KeyCountMismatch {
+                    times: n,
+                    found: c.tangents.len(),
+                },
+            ));
+        }
+        Interpolation::Cubic => {}
+        _ if !c.tangents.is_empty() => return Err((None, ClipErrorKind::UnexpectedTangents)),
+        _ => {}
+    }
+    for (k, (&time, value)) in c.times.iter().zip(&c.values).enumerate() {
+        if !time.is_finite() {
+            return Err((Some(k), ClipErrorKind::NonFiniteTime));
+        }
+        if !(0.0..=length).contains(&time) {
+            return Err((Some(k), ClipErrorKind::TimeOutOfRange { time, length }));
+        }
+        if k > 0 {
+            let previous = c.times[k - 1];
+            if time == previous {
+                return Err((Some(k), ClipErrorKind::DuplicateTime(time)));
+            }
+            if time < previous {
+                return Err((Some(k), ClipErrorKind::UnsortedTimes { previous, time }));
+            }
+        }
+        if !finite(value) {
+            return Err((Some(k), ClipErrorKind::NonFiniteValue));
+        }
+        if !nonzero(value) {
+            return Err((Some(k), ClipErrorKind::ZeroRotation));
+        }
+        if let Some((a, b)) = c.tangents.get(k)
+            && (!finite(a) || !finite(b))
+        {
+            return Err((Some(k), ClipErrorKind::NonFiniteValue));
+        }
+    }
+    Ok(())
+}
+
+fn cubic_tangents<T: Copy>(c: &RawChannel<T>) -> Box<[T]> {
+    c.tangents.iter().flat_map(|&(a, b)| [a, b]).collect()
+}
+
+fn build_vec3(c: &RawChannel<Vec3>) -> Channel<Vec3> {
+    let tangents = match c.interpolation {
+        Interpolation::Spline => catmull_rom_tangents(&c.values).into(),
+        Interpolation::Cubic => cubic_tangents(c),
+        _ => Box::default(),
+    };
+    Channel {
+        interpolation: c.interpolation,
+        times: c.times.clone().into(),
+        values: c.values.clone().into(),
+        tangents,
+    }
+}
+
+fn build_quat(c: &RawChannel<Quat>) -> Channel<Quat> {
+    let values: Vec<Quat> = c.values.iter().map(|q| q.normalize()).collect();
+    let tangents = match c.interpolation {
+        Interpolation::Spline => squad_tangents(&values).into(),
+        Interpolation::Cubic => cubic_tangents(c),
+        _ => Box::default(),
+    };
+    Channel {
+        interpolation: c.interpolation,
+        times: c.times.clone().into(),
+        values: values.into(),
+        tangents,
+    }
+}
+
+/// OGRE's `SimpleSpline::recalcTangents`: `Tᵢ = ½(pᵢ₊₁ − pᵢ₋₁)`, ends
+/// `T₀ = ½(p₁ − p₀)`, `T_N = ½(p_N − p_{N−1})`; closed (`p_N == p₀`):
+/// `T₀ = T_N = ½(p₁ − p_{N−1})`.
+fn catmull_rom_tangents(p: &[Vec3]) -> Vec<Vec3> {
+    let n = p.len();
+    if n < 2 {
+        return vec![Vec3::ZERO; n];
+    }
+    let closed = p[0] == p[n - 1];
+    let mut t: Vec<Vec3> = (0..n)
+        .map(|i| {
+            if i == 0 {
+                if closed {
+                    0.5 * (p[1] - p[n - 2])
+                } else {
+                    0.5 * (p[1] - p[0])
+                }
+            } else if i == n - 1 {
+                0.5 * (p[i] - p[i - 1])
+            } else {
+                0.5 * (p[i + 1] - p[i - 1])
+            }
+        })
+        .collect();
+    if closed {
+        t[n - 1] = t[0];
+    }
+    t
+}
+
+/// Builds a [`Clip`] channel by channel.
+///
+/// # Examples
+///
+/// ```
+/// use glam::{Quat, Vec3};
+/// use hecs_scene_animation::{Clip, Interpolation, RotationMode};
+///
+/// let clip = Clip::builder("wave", 1.0)
+///     .translation("hand", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::Y)])
+///     .rotation("hand", Interpolation::Linear, RotationMode::Slerp,
+///         [(0.0, Quat::IDENTITY), (1.0, Quat::from_rotation_z(1.0))])
+///     .marker("peak", 0.5)
+///     .build()?;
+/// assert_eq!(clip.tracks().len(), 1);
+///
+/// // Every problem is found at build time, with its place.
+/// let err = Clip::builder("bad", 1.0)
+///     .scale("hand", Interpolation::Linear, [(0.5, Vec3::ONE), (0.25, Vec3::ONE)])
+///     .build()
+///     .unwrap_err();
+/// assert_eq!(err.to_string(), "clip `bad`, track 0 (`hand`), scale channel, key 1: times are not increasing (0.25 after 0.5)");
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct ClipBuilder {
+    raw: RawClip,
+    duplicate: Option<(usize, ChannelKind)>,
+}
+
+impl ClipBuilder {
+    /// A builder for a clip of `length` seconds.
+    #[must_use]
+    pub fn new(name: impl Into<String>, length: f32) -> Self {
+        Self {
+            raw: RawClip {
+                name: name.into(),
+                length,
+                ..RawClip::default()
+            },
+            duplicate: None,
+        }
+    }
+
+    fn track(&mut self, target: &str) -> (usize, &mut RawTrack) {
+        let i = match self.raw.tracks.iter().position(|t| t.target == target) {
+            Some(i) => i,
+            None => {
+                self.raw.tracks.push(RawTrack {
+                    target: target.to_owned(),
+                    ..RawTrack::default()
+                });
+                self.raw.tracks.len() - 1
+            }
+        };
+        (i, &mut self.raw.tracks[i])
+    }
+
+    fn set<T>(
+        mut self,
+        target: &str,
+        kind: ChannelKind,
+        pick: impl FnOnce(&mut RawTrack) -> &mut Option<RawChannel<T>>,
+        channel: RawChannel<T>,
+    ) -> Self {
+        let (i, track) = self.track(target);
+        let slot = pick(track);
+        let twice = slot.is_some();
+        *slot = Some(channel);
+        if twice && self.duplicate.is_none() {
+            self.duplicate = Some((i, kind));
+        }
+        self
+    }
+
+    /// Sets the translation keys of `target`.
+    #[must_use]
+    pub fn translation(
+        self,
+        target: &str,
+        interpolation: Interpolation,
+        keys: impl IntoIterator<Item = (f32, Vec3)>,
+    ) -> Self {
+        self.translation_channel(target, RawChannel::new(interpolation, keys))
+    }
+
+    /// Sets the translation channel of `target`.
+    #[must_use]
+    pub fn translation_channel(self, target: &str, channel: RawChannel<Vec3>) -> Self {
+        self.set(
+            target,
+            ChannelKind::Translation,
+            |t| &mut t.translation,
+            channel,
+        )
+    }
+
+    /// Sets the rotation keys of `target` and its rotation mode.
+    #[must_use]
+    pub fn rotation(
+        self,
+        target: &str,
+        interpolation: Interpolation,
+        mode: RotationMode,
+        keys: impl IntoIterator<Item = (f32, Quat)>,
+    ) -> Self {
+        self.rotation_channel(target, mode, RawChannel::new(interpolation, keys))
+    }
+
+    /// Sets the rotation channel of `target` and its rotation mode.
+    #[must_use]
+    pub fn rotation_channel(
+        mut self,
+        target: &str,
+        mode: RotationMode,
+        channel: RawChannel<Quat>,
+    ) -> Self {
+        self.track(target).1.rotation_mode = mode;
+        self.set(target, ChannelKind::Rotation, |t| &mut t.rotation, channel)
+    }
+
+    /// Sets the scale keys of `target`.
+    #[must_use]
+    pub fn scale(
+        self,
+        target: &str,
+        interpolation: Interpolation,
+        keys: impl IntoIterator<Item = (f32, Vec3)>,
+    ) -> Self {
+        self.scale_channel(target, RawChannel::new(interpolation, keys))
+    }
+
+    /// Sets the scale channel of `target`.
+    #[must_use]
+    pub fn scale_channel(self, target: &str, channel: RawChannel<Vec3>) -> Self {
+        self.set(target, ChannelKind::Scale, |t| &mut t.scale, channel)
+    }
+
+    /// Adds a marker.
+    #[must_use]
+    pub fn marker(mut self, name: impl Into<String>, time: f32) -> Self {
+        self.raw.markers.push((name.into(), time));
+        self
+    }
+
+    /// The raw clip built so far.
+    #[must_use]
+    pub fn into_raw(self) -> RawClip {
+        self.raw
+    }
+
+    /// Validates and builds the clip.
+    ///
+    /// # Errors
+    ///
+    /// As [`Clip::new`], plus [`ClipErrorKind::DuplicateChannel`] when one
+    /// channel of one target was set twice.
+    pub fn build(self) -> Result<Clip, ClipError> {
+        if let Some((i, kind)) = self.duplicate {
+            return Err(ClipError {
+                clip: self.raw.name.clone(),
+                track: Some((i, self.raw.tracks[i].target.clone())),
+                channel: Some(kind),
+                key: None,
+                kind: ClipErrorKind::DuplicateChannel,
+            });
+        }
+        Clip::new(self.raw)
+    }
+}

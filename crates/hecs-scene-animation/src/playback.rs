@@ -1,0 +1,285 @@
+use crate::clip::Marker;
+
+/// What happens at the ends of a clip.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum LoopMode {
+    /// Wrap around: `set_time(x)` takes `x mod L` (the default, OGRE's
+    /// `setLoop(true)`).
+    #[default]
+    Loop,
+    /// Play once: the time is clamped to `[0, L]`.
+    Once,
+    /// Go back and forth: the time runs `0 → L → 0` with period `2L`.
+    PingPong,
+}
+
+/// A marker crossed by [`Playback::advance`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct MarkerHit {
+    /// Index into [`Clip::markers`](crate::Clip::markers).
+    pub marker: usize,
+    /// The marker's name.
+    pub name: String,
+    /// The marker's time on the clip.
+    pub time: f32,
+}
+
+/// At most this many markers are reported by one `advance`; the rest are
+/// counted in [`Advance::markers_dropped`].
+pub const MAX_MARKER_HITS: usize = 4096;
+
+/// What one [`Playback::advance`] did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Advance {
+    /// Markers crossed, in the order playback met them.
+    pub markers: Vec<MarkerHit>,
+    /// Markers crossed beyond [`MAX_MARKER_HITS`] (a huge step over a short
+    /// clip), counted, not listed.
+    pub markers_dropped: u64,
+    /// Whether this step ended a `Once` clip.
+    pub ended: bool,
+}
+
+/// The playback state of one clip instance (OGRE's `AnimationState`):
+/// time, length, loop mode, enabled, weight, speed (SEMANTICS §5).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Playback {
+    time: f32,
+    /// Ping-pong phase in `[0, 2L)`; equals `time` for the other modes.
+    phase: f32,
+    length: f32,
+    /// What happens at the ends.
+    pub loop_mode: LoopMode,
+    /// Whether the clip contributes to the pose.
+    pub enabled: bool,
+    /// Blend weight, default 1.
+    pub weight: f32,
+    /// Time scale for [`advance`](Self::advance), default 1; negative plays
+    /// backwards.
+    pub speed: f32,
+}
+
+impl Playback {
+    /// A state at time 0 for a clip of `length` seconds (a non-finite or
+    /// negative length is taken as 0): looping, enabled, weight 1, speed 1.
+    #[must_use]
+    pub fn new(length: f32) -> Self {
+        let length = if length.is_finite() && length > 0.0 {
+            length
+        } else {
+            0.0
+        };
+        Self {
+            time: 0.0,
+            phase: 0.0,
+            length,
+            loop_mode: LoopMode::Loop,
+            enabled: true,
+            weight: 1.0,
+            speed: 1.0,
+        }
+    }
+
+    /// The current clip time, in `[0, L)` when looping, `[0, L]` otherwise.
+    #[must_use]
+    pub fn time(&self) -> f32 {
+        self.time
+    }
+
+    /// The clip length.
+    #[must_use]
+    pub fn length(&self) -> f32 {
+        self.length
+    }
+
+    /// Whether the loop mode is [`LoopMode::Loop`].
+    #[must_use]
+    pub fn is_looping(&self) -> bool {
+        self.loop_mode == LoopMode::Loop
+    }
+
+    /// `Loop` → `x mod L`, plus `L` when negative (so `x = L` gives 0);
+    /// `Once` → `x` clamped to `[0, L]`; `PingPong` → `x mod 2L` folded back
+    /// into `[0, L]`. With `L = 0` the time is always 0; a NaN `x` is
+    /// ignored.
+    pub fn set_time(&mut self, x: f32) {
+        if x.is_nan() {
+            return;
+        }
+        let l = self.length;
+        if l == 0.0 {
+            self.time = 0.0;
+            self.phase = 0.0;
+            return;
+        }
+        match self.loop_mode {
+            LoopMode::Loop => {
+                self.time = wrap(x, l);
+                self.phase = self.time;
+            }
+            LoopMode::Once => {
+                self.time = x.clamp(0.0, l);
+                self.phase = self.time;
+            }
+            LoopMode::PingPong => {
+                self.phase = wrap(x, 2.0 * l);
+                self.time = if self.phase > l {
+                    2.0 * l - self.phase
+                } else {
+                    self.phase
+                };
+            }
+        }
+    }
+
+    /// `!looping && t ≥ L` (a ping-pong clip never ends).
+    #[must_use]
+    pub fn has_ended(&self) -> bool {
+        self.loop_mode == LoopMode::Once && self.time >= self.length
+    }
+
+    /// `set_time(t + speed · dt)`, reporting the `markers` crossed on the
+    /// way, in order, in both directions and across any number of wraps.
+    /// A marker is crossed when playback moves onto or past it (a marker at
+    /// the start time is not re-reported).
+    pub fn advance(&mut self, dt: f32, markers: &[Marker]) -> Advance {
+        let mut out = Advance::default();
+        let d = self.speed * dt;
+        if !d.is_finite() || d == 0.0 {
+            return out;
+        }
+        let was_ended = self.has_ended();
+        let l = self.length;
+        if l > 0.0 && !markers.is_empty() {
+            match self.loop_mode {
+                LoopMode::Loop => crossings(self.phase, d, l, markers, false, &mut out),
+                LoopMode::Once => {
+                    let end = (self.phase + d).clamp(0.0, l);
+                    crossings(self.phase, end - self.phase, l, markers, true, &mut out);
+                }
+                LoopMode::PingPong => ping_pong_crossings(self.phase, d, l, markers, &mut out),
+            }
+        }
+        let from = if self.loop_mode == LoopMode::PingPong {
+            self.phase
+        } else {
+            self.time
+        };
+        self.set_time(from + d);
+        out.ended = !was_ended && self.has_ended();
+        out
+    }
+}
+
+/// `x mod m` in `[0, m)`.
+fn wrap(x: f32, m: f32) -> f32 {
+    let mut r = x % m;
+    if r < 0.0 {
+        r += m;
+    }
+    // Rounding can land exactly on `m` (e.g. a tiny negative x).
+    if r >= m { 0.0 } else { r }
+}
+
+fn hit(out: &mut Advance, markers: &[Marker], i: usize) {
+    out.markers.push(MarkerHit {
+        marker: i,
+        name: markers[i].name.clone(),
+        time: markers[i].time,
+    });
+}
+
+/// Markers met moving from `start` by `d` on a line where marker `m` sits
+/// at `m.time + k·l` for every integer `k` (or only `k = 0` when `once`).
+/// Forward: `start < x ≤ start + d`; backward: `start + d ≤ x < start`.
+fn crossings(start: f32, d: f32, l: f32, markers: &[Marker], once: bool, out: &mut Advance) {
+    let forward = d > 0.0;
+    let (lo, hi) = if forward {
+        (f64::from(start), f64::from(start) + f64::from(d))
+    } else {
+        (f64::from(start) + f64::from(d), f64::from(start))
+    };
+    let inside = |x: f64| {
+        if forward {
+            x > lo && x <= hi
+        } else {
+            x >= lo && x < hi
+        }
+    };
+    let before = out.markers.len();
+    if once {
+        lap(0.0, 0.0, markers, forward, &inside, out);
+        return;
+    }
+    let l = f64::from(l);
+    // Exact number of crossings, so that what is not listed is counted.
+    let total: f64 = markers
+        .iter()
+        .map(|m| {
+            let m = f64::from(m.time);
+            if forward {
+                ((hi - m) / l).floor() - ((lo - m) / l).floor()
+            } else {
+                ((hi - m) / l).ceil() - ((lo - m) / l).ceil()
+            }
+        })
+        .sum();
+    let (mut k, end, step) = if forward {
+        ((lo / l).floor() - 1.0, (hi / l).floor() + 1.0, 1.0)
+    } else {
+        ((hi / l).floor() + 1.0, (lo / l).floor() - 1.0, -1.0)
+    };
+    while out.markers.len() < MAX_MARKER_HITS && (k - end) * step <= 0.0 {
+        lap(k, l, markers, forward, &inside, out);
+        k += step;
+    }
+    let listed = (out.markers.len() - before) as f64;
+    out.markers_dropped += (total - listed).max(0.0) as u64;
+}
+
+fn lap(
+    k: f64,
+    l: f64,
+    markers: &[Marker],
+    forward: bool,
+    inside: &impl Fn(f64) -> bool,
+    out: &mut Advance,
+) {
+    let mut visit = |i: usize| {
+        if out.markers.len() < MAX_MARKER_HITS && inside(f64::from(markers[i].time) + k * l) {
+            hit(out, markers, i);
+        }
+    };
+    if forward {
+        (0..markers.len()).for_each(&mut visit);
+    } else {
+        (0..markers.len()).rev().for_each(&mut visit);
+    }
+}
+
+/// Ping-pong: in phase space `[0, 2L)` marker `m` sits at `m` and `2L − m`,
+/// repeating every `2L`.
+fn ping_pong_crossings(start: f32, d: f32, l: f32, markers: &[Marker], out: &mut Advance) {
+    let mut mirrored: Vec<(usize, f32)> = Vec::with_capacity(markers.len() * 2);
+    for (i, m) in markers.iter().enumerate() {
+        mirrored.push((i, m.time));
+        let back = 2.0 * l - m.time;
+        if back != m.time && back < 2.0 * l {
+            mirrored.push((i, back));
+        }
+    }
+    mirrored.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let phase_markers: Vec<Marker> = mirrored
+        .iter()
+        .map(|&(i, t)| Marker {
+            name: markers[i].name.clone(),
+            time: t,
+        })
+        .collect();
+    let mut tmp = Advance::default();
+    crossings(start, d, 2.0 * l, &phase_markers, false, &mut tmp);
+    for h in tmp.markers {
+        hit(out, markers, mirrored[h.marker].0);
+    }
+    out.markers_dropped += tmp.markers_dropped;
+}

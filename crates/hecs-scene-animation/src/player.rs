@@ -1,0 +1,574 @@
+use crate::library::{ClipId, ClipLibrary};
+use crate::playback::Playback;
+use hecs::{Entity, World};
+use hecs_scene_graph::{Children, LocalTransform, Name, WorldTransform};
+use std::collections::{HashMap, HashSet};
+use std::fmt;
+
+/// Marks a node as driven by the animation player on entity `.get()`.
+///
+/// Inserted by [`bind_clip`], removed by [`unbind_clip`], [`remove_player`]
+/// and [`release_stale_claims`]. A node carries at most one, so at most one
+/// player drives it (the seed's rule: two players on one node would each
+/// start from the initial state and one's effect would be lost).
+#[derive(Debug, PartialEq, Eq, Hash)]
+pub struct AnimatedBy(pub(crate) Entity);
+
+impl AnimatedBy {
+    /// The player entity.
+    #[must_use]
+    pub fn get(&self) -> Entity {
+        self.0
+    }
+}
+
+/// How a clip state's samples reach the node (SEMANTICS §5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ApplyMode {
+    /// OGRE's model: the node is reset to its initial state, then each
+    /// enabled state adds its weighted delta, in enable order.
+    #[default]
+    Relative,
+    /// glTF's model: sampled values replace the local TRS of the channels
+    /// present, blended from the rest pose (the initial state) when the
+    /// weight is below 1.
+    Absolute,
+}
+
+/// How several enabled states of one player combine their weights.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum BlendMode {
+    /// Weights are used as given.
+    #[default]
+    Cumulative,
+    /// Per node and channel, weights are divided by their sum when it
+    /// exceeds 1.
+    Average,
+}
+
+/// Identifies a clip state within its player. Ids are never reused by
+/// the same player.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct StateId(pub(crate) u32);
+
+/// No slot: a track whose target is unbound.
+pub(crate) const NO_SLOT: u32 = u32::MAX;
+
+/// One clip played by a player: its playback state and its bindings.
+#[derive(Clone, Debug)]
+pub struct ClipState {
+    pub(crate) id: StateId,
+    pub(crate) clip: ClipId,
+    /// Time, length, loop mode, weight, speed.
+    pub playback: Playback,
+    /// How samples are applied.
+    pub mode: ApplyMode,
+    pub(crate) enabled: bool,
+    pub(crate) enable_stamp: u64,
+    /// Target node per track.
+    pub(crate) targets: Vec<Option<Entity>>,
+    /// Player slot (index into `AnimationPlayer::targets`) per track.
+    pub(crate) slots: Vec<u32>,
+    /// Key cursors per track: translation, rotation, scale.
+    pub(crate) cursors: Vec<[u32; 3]>,
+}
+
+impl ClipState {
+    /// This state's id.
+    #[must_use]
+    pub fn id(&self) -> StateId {
+        self.id
+    }
+
+    /// The clip it plays.
+    #[must_use]
+    pub fn clip(&self) -> ClipId {
+        self.clip
+    }
+
+    /// Whether it contributes to the pose (and advances).
+    #[must_use]
+    pub fn is_enabled(&self) -> bool {
+        self.enabled
+    }
+
+    /// The node bound to each track (`None` once a node has disappeared).
+    #[must_use]
+    pub fn targets(&self) -> &[Option<Entity>] {
+        &self.targets
+    }
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct Fade {
+    pub(crate) from: StateId,
+    pub(crate) to: StateId,
+    pub(crate) from_weight: f32,
+    pub(crate) to_weight: f32,
+    pub(crate) elapsed: f32,
+    pub(crate) duration: f32,
+}
+
+/// The component that plays clips on nodes: its clip states, how they
+/// blend, and the union of the nodes they drive.
+///
+/// States are added by [`bind_clip`]; everything else (time, weight,
+/// speed, enabling, cross-fades) is edited here.
+#[derive(Clone, Debug, Default)]
+pub struct AnimationPlayer {
+    pub(crate) states: Vec<ClipState>,
+    /// How enabled states combine.
+    pub blend: BlendMode,
+    pub(crate) targets: Vec<Entity>,
+    pub(crate) next_id: u32,
+    pub(crate) next_stamp: u64,
+    pub(crate) fades: Vec<Fade>,
+}
+
+impl AnimationPlayer {
+    /// A player with no states.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The states, in the order they were bound.
+    #[must_use]
+    pub fn states(&self) -> &[ClipState] {
+        &self.states
+    }
+
+    /// A state by id.
+    #[must_use]
+    pub fn state(&self, id: StateId) -> Option<&ClipState> {
+        self.states.iter().find(|s| s.id == id)
+    }
+
+    /// A state by id, to edit its playback or mode.
+    pub fn state_mut(&mut self, id: StateId) -> Option<&mut ClipState> {
+        self.states.iter_mut().find(|s| s.id == id)
+    }
+
+    /// Every node this player drives.
+    #[must_use]
+    pub fn targets(&self) -> &[Entity] {
+        &self.targets
+    }
+
+    /// Enables or disables a state; enabling puts it last in the order in
+    /// which relative deltas are applied. Returns `false` for an unknown id.
+    pub fn set_enabled(&mut self, id: StateId, enabled: bool) -> bool {
+        let stamp = self.next_stamp;
+        let Some(s) = self.states.iter_mut().find(|s| s.id == id) else {
+            return false;
+        };
+        let newly = enabled && !s.enabled;
+        if newly {
+            s.enable_stamp = stamp;
+        }
+        s.enabled = enabled;
+        if newly {
+            self.next_stamp += 1;
+        }
+        true
+    }
+
+    /// Moves the weight from state `from` to state `to` over `duration`
+    /// seconds of [`advance_players`](crate::advance_players) time: `to` is
+    /// enabled at weight 0 and rises linearly to `from`'s current weight,
+    /// which falls to 0; then `from` is disabled and its weight restored.
+    /// A zero (or negative) duration switches at once. Returns `false` if
+    /// either id is unknown or they are the same.
+    pub fn cross_fade(&mut self, from: StateId, to: StateId, duration: f32) -> bool {
+        if from == to || self.state(from).is_none() || self.state(to).is_none() {
+            return false;
+        }
+        self.fades
+            .retain(|f| f.from != from && f.to != to && f.from != to && f.to != from);
+        let from_weight = self.state(from).map_or(1.0, |s| s.playback.weight);
+        self.set_enabled(to, true);
+        let duration = if duration.is_finite() {
+            duration.max(0.0)
+        } else {
+            0.0
+        };
+        let fade = Fade {
+            from,
+            to,
+            from_weight,
+            to_weight: from_weight,
+            elapsed: 0.0,
+            duration,
+        };
+        if let Some(s) = self.state_mut(to) {
+            s.playback.weight = 0.0;
+        }
+        self.fades.push(fade);
+        self.step_fades(0.0);
+        true
+    }
+
+    /// Whether a cross-fade involving `id` is running.
+    #[must_use]
+    pub fn is_fading(&self, id: StateId) -> bool {
+        self.fades.iter().any(|f| f.from == id || f.to == id)
+    }
+
+    pub(crate) fn step_fades(&mut self, dt: f32) {
+        let mut fades = std::mem::take(&mut self.fades);
+        fades.retain_mut(|f| {
+            f.elapsed += dt.max(0.0);
+            let k = if f.duration > 0.0 {
+                (f.elapsed / f.duration).min(1.0)
+            } else {
+                1.0
+            };
+            if let Some(s) = self.state_mut(f.to) {
+                s.playback.weight = f.to_weight * k;
+            }
+            let done = k >= 1.0;
+            if let Some(s) = self.state_mut(f.from) {
+                s.playback.weight = if done {
+                    f.from_weight
+                } else {
+                    f.from_weight * (1.0 - k)
+                };
+            }
+            if done {
+                self.set_enabled(f.from, false);
+            }
+            !done
+        });
+        self.fades = fades;
+    }
+
+    /// Recomputes the union of targets and each track's slot.
+    pub(crate) fn reindex(&mut self) {
+        let mut slot_of: HashMap<Entity, u32> = HashMap::new();
+        self.targets.clear();
+        for s in &mut self.states {
+            s.slots.clear();
+            for t in &s.targets {
+                let slot = match t {
+                    Some(e) => *slot_of.entry(*e).or_insert_with(|| {
+                        self.targets.push(*e);
+                        (self.targets.len() - 1) as u32
+                    }),
+                    None => NO_SLOT,
+                };
+                s.slots.push(slot);
+            }
+        }
+    }
+}
+
+/// How [`bind_clip`] finds the node of each track.
+#[derive(Clone, Debug)]
+pub enum Binding {
+    /// By [`Name`], among `root` and its descendants.
+    Names {
+        /// The subtree to search.
+        root: Entity,
+    },
+    /// From track target name to node.
+    Map(HashMap<String, Entity>),
+    /// One node per track, in track order (as the glTF importer returns).
+    Entities(Vec<Entity>),
+}
+
+/// Why [`bind_clip`] refused; nothing was claimed or changed.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum BindError {
+    /// The player entity does not exist.
+    NoSuchPlayer(Entity),
+    /// The clip is not in the library.
+    UnknownClip(ClipId),
+    /// No node was found for a track.
+    MissingTarget {
+        /// The clip's name.
+        clip: String,
+        /// The track index.
+        track: usize,
+        /// The track's target name.
+        target: String,
+    },
+    /// Two nodes under the root carry the track's target name.
+    AmbiguousName {
+        /// The name.
+        name: String,
+        /// Two of the nodes carrying it.
+        nodes: [Entity; 2],
+    },
+    /// The entity given for a track is dead or not a scene node.
+    NotANode(Entity),
+    /// Two tracks were bound to the same node.
+    SharedTarget {
+        /// The node.
+        node: Entity,
+        /// The two track indices.
+        tracks: [usize; 2],
+    },
+    /// The node is already driven by another player.
+    AlreadyAnimated {
+        /// The node.
+        node: Entity,
+        /// The player that drives it.
+        by: Entity,
+    },
+    /// [`Binding::Entities`] has another length than the clip has tracks.
+    TrackCount {
+        /// Tracks in the clip.
+        tracks: usize,
+        /// Entities given.
+        given: usize,
+    },
+}
+
+impl fmt::Display for BindError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NoSuchPlayer(e) => write!(f, "player entity {e:?} does not exist"),
+            Self::UnknownClip(id) => write!(f, "clip {id:?} is not in the library"),
+            Self::MissingTarget {
+                clip,
+                track,
+                target,
+            } => write!(
+                f,
+                "clip `{clip}`, track {track}: no node named `{target}` to bind"
+            ),
+            Self::AmbiguousName { name, nodes } => write!(
+                f,
+                "two nodes are named `{name}` ({:?} and {:?})",
+                nodes[0], nodes[1]
+            ),
+            Self::NotANode(e) => write!(f, "entity {e:?} is dead or not a scene node"),
+            Self::SharedTarget { node, tracks } => write!(
+                f,
+                "tracks {} and {} would both drive node {node:?}",
+                tracks[0], tracks[1]
+            ),
+            Self::AlreadyAnimated { node, by } => {
+                write!(f, "node {node:?} is already animated by player {by:?}")
+            }
+            Self::TrackCount { tracks, given } => {
+                write!(
+                    f,
+                    "the clip has {tracks} tracks but {given} entities were given"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for BindError {}
+
+fn is_node(world: &World, e: Entity) -> bool {
+    world
+        .entity(e)
+        .is_ok_and(|r| r.has::<LocalTransform>() && r.has::<WorldTransform>())
+}
+
+/// Whether `by` is a live player (a claim by anything else is stale).
+fn is_live_player(world: &World, by: Entity) -> bool {
+    world.get::<&AnimationPlayer>(by).is_ok()
+}
+
+fn names_under(world: &World, root: Entity) -> Result<HashMap<String, Entity>, BindError> {
+    let mut names: HashMap<String, Entity> = HashMap::new();
+    let mut seen = HashSet::from([root]);
+    let mut todo = vec![root];
+    while let Some(e) = todo.pop() {
+        if let Ok(name) = world.get::<&Name>(e) {
+            if let Some(&other) = names.get(name.as_str()) {
+                return Err(BindError::AmbiguousName {
+                    name: name.0.clone(),
+                    nodes: [other, e],
+                });
+            }
+            names.insert(name.0.clone(), e);
+        }
+        if let Ok(children) = world.get::<&Children>(e) {
+            todo.extend(children.iter().copied().filter(|c| seen.insert(*c)));
+        }
+    }
+    Ok(names)
+}
+
+/// Adds a state playing `clip` to the player on `player` (inserting an
+/// [`AnimationPlayer`] if the entity has none) and claims every target node
+/// with [`AnimatedBy`]. The state starts enabled, at time 0, looping,
+/// weight 1, speed 1, and is last in the enable order.
+///
+/// Binding is atomic: all targets are resolved and checked before anything
+/// changes. A node already claimed by this player (through another state)
+/// is fine; a claim by an entity that is no longer a player is stale and is
+/// taken over.
+///
+/// # Errors
+///
+/// [`BindError::AlreadyAnimated`] when a target is driven by another live
+/// player; [`BindError::MissingTarget`], [`BindError::AmbiguousName`],
+/// [`BindError::NotANode`], [`BindError::SharedTarget`],
+/// [`BindError::TrackCount`] when the targets cannot be resolved;
+/// [`BindError::NoSuchPlayer`], [`BindError::UnknownClip`].
+pub fn bind_clip(
+    world: &mut World,
+    player: Entity,
+    library: &ClipLibrary,
+    clip_id: ClipId,
+    binding: &Binding,
+    mode: ApplyMode,
+) -> Result<StateId, BindError> {
+    if !world.contains(player) {
+        return Err(BindError::NoSuchPlayer(player));
+    }
+    let clip = library
+        .get(clip_id)
+        .ok_or(BindError::UnknownClip(clip_id))?;
+    let tracks = clip.tracks();
+    let names = match binding {
+        Binding::Names { root } => {
+            if !is_node(world, *root) {
+                return Err(BindError::NotANode(*root));
+            }
+            Some(names_under(world, *root)?)
+        }
+        Binding::Entities(v) if v.len() != tracks.len() => {
+            return Err(BindError::TrackCount {
+                tracks: tracks.len(),
+                given: v.len(),
+            });
+        }
+        _ => None,
+    };
+    let resolve = |i: usize, target: &str| -> Result<Entity, BindError> {
+        let found = match (binding, &names) {
+            (Binding::Map(map), _) | (Binding::Names { .. }, Some(map)) => map.get(target).copied(),
+            (Binding::Entities(v), _) => v.get(i).copied(),
+            (Binding::Names { .. }, None) => None,
+        };
+        found.ok_or_else(|| BindError::MissingTarget {
+            clip: clip.name().to_owned(),
+            track: i,
+            target: target.to_owned(),
+        })
+    };
+    let mut targets = Vec::with_capacity(tracks.len());
+    let mut track_of: HashMap<Entity, usize> = HashMap::with_capacity(tracks.len());
+    for (i, track) in tracks.iter().enumerate() {
+        let node = resolve(i, track.target())?;
+        if !is_node(world, node) {
+            return Err(BindError::NotANode(node));
+        }
+        if let Some(&first) = track_of.get(&node) {
+            return Err(BindError::SharedTarget {
+                node,
+                tracks: [first, i],
+            });
+        }
+        track_of.insert(node, i);
+        if let Ok(by) = world.get::<&AnimatedBy>(node)
+            && by.0 != player
+            && is_live_player(world, by.0)
+        {
+            return Err(BindError::AlreadyAnimated { node, by: by.0 });
+        }
+        targets.push(Some(node));
+    }
+
+    // Checked: now change.
+    for node in targets.iter().flatten() {
+        let _ = world.insert_one(*node, AnimatedBy(player));
+    }
+    if world.get::<&AnimationPlayer>(player).is_err() {
+        let _ = world.insert_one(player, AnimationPlayer::new());
+    }
+    let mut p = world
+        .get::<&mut AnimationPlayer>(player)
+        .map_err(|_| BindError::NoSuchPlayer(player))?;
+    let id = StateId(p.next_id);
+    p.next_id += 1;
+    let stamp = p.next_stamp;
+    p.next_stamp += 1;
+    p.states.push(ClipState {
+        id,
+        clip: clip_id,
+        playback: Playback::new(clip.length()),
+        mode,
+        enabled: true,
+        enable_stamp: stamp,
+        cursors: vec![[0; 3]; targets.len()],
+        slots: Vec::new(),
+        targets,
+    });
+    p.reindex();
+    Ok(id)
+}
+
+/// Releases the claims of `player` on nodes that none of its states drive
+/// any more.
+fn release_unused(world: &mut World, player: Entity, before: &[Entity]) {
+    let still: HashSet<Entity> = world
+        .get::<&AnimationPlayer>(player)
+        .map(|p| p.targets.iter().copied().collect())
+        .unwrap_or_default();
+    for &node in before {
+        if !still.contains(&node) {
+            let ours = world.get::<&AnimatedBy>(node).is_ok_and(|a| a.0 == player);
+            if ours {
+                let _ = world.remove_one::<AnimatedBy>(node);
+            }
+        }
+    }
+}
+
+/// Removes state `state` from the player on `player` and releases the nodes
+/// no other state of that player drives. Returns the removed state, or
+/// `None` if there is no such player or state (nothing changes then).
+pub fn unbind_clip(world: &mut World, player: Entity, state: StateId) -> Option<ClipState> {
+    let (removed, before) = {
+        let mut p = world.get::<&mut AnimationPlayer>(player).ok()?;
+        let i = p.states.iter().position(|s| s.id == state)?;
+        let before = p.targets.clone();
+        let removed = p.states.remove(i);
+        p.fades.retain(|f| f.from != state && f.to != state);
+        p.reindex();
+        (removed, before)
+    };
+    release_unused(world, player, &before);
+    Some(removed)
+}
+
+/// Removes the [`AnimationPlayer`] from `player` and releases all its
+/// claims. Returns the player, or `None` if the entity had none.
+pub fn remove_player(world: &mut World, player: Entity) -> Option<AnimationPlayer> {
+    let removed = world.remove_one::<AnimationPlayer>(player).ok()?;
+    release_unused(world, player, &removed.targets);
+    Some(removed)
+}
+
+/// Removes every [`AnimatedBy`] whose player entity is dead or no longer
+/// has an [`AnimationPlayer`] (a player despawned with plain `hecs`).
+/// Returns how many claims were released.
+///
+/// [`bind_clip`] already ignores such stale claims; this sweep makes
+/// `AnimatedBy` tell the truth again. The facade's per-frame update runs it
+/// whenever the set of players changed.
+///
+/// # Reads and writes
+///
+/// Reads `AnimatedBy`, `AnimationPlayer`; removes `AnimatedBy`.
+pub fn release_stale_claims(world: &mut World) -> usize {
+    let stale: Vec<Entity> = world
+        .query::<(Entity, &AnimatedBy)>()
+        .iter()
+        .filter(|(_, by)| !is_live_player(world, by.0))
+        .map(|(e, _)| e)
+        .collect();
+    for &e in &stale {
+        let _ = world.remove_one::<AnimatedBy>(e);
+    }
+    stale.len()
+}

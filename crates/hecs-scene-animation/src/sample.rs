@@ -1,0 +1,163 @@
+use crate::clip::{Channel, Interpolation, RotationMode, Track};
+use crate::quat::{nlerp, slerp, squad};
+use glam::{Quat, Vec3, Vec4};
+
+/// Where a time falls among a channel's keys: key `k` and the fraction `u`
+/// towards key `k + 1` (`u = 0` means exactly key `k`'s value).
+///
+/// `cursor` is the `k` of the previous lookup on this channel: forward
+/// playback finds the next segment in a step or two (amortised O(1)); a jump
+/// or a wrap falls back to a binary search. Any cursor value gives the same
+/// answer as a fresh search; only the speed differs.
+#[must_use]
+#[inline]
+pub fn locate(times: &[f32], t: f32, cursor: &mut u32) -> (usize, f32) {
+    let n = times.len();
+    let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
+        return (0, 0.0);
+    };
+    if t <= first || t.is_nan() {
+        // A NaN time reads the first key.
+        *cursor = 0;
+        return (0, 0.0);
+    }
+    if t >= last {
+        *cursor = (n - 1) as u32;
+        return (n - 1, 0.0);
+    }
+    // Here n ≥ 2 and times[0] < t < times[n-1].
+    let mut k = (*cursor as usize).min(n - 2);
+    if times[k] <= t {
+        let mut steps = 0;
+        while times[k + 1] <= t {
+            k += 1;
+            steps += 1;
+            if steps == 4 {
+                k += times[k..].partition_point(|&x| x <= t) - 1;
+                break;
+            }
+        }
+    } else {
+        k = times[..k].partition_point(|&x| x <= t) - 1;
+    }
+    *cursor = k as u32;
+    let (t1, t2) = (times[k], times[k + 1]);
+    (k, (t - t1) / (t2 - t1))
+}
+
+/// The Hermite basis `(h00, h10, h01, h11)` at `u`.
+#[inline]
+fn hermite(u: f32) -> (f32, f32, f32, f32) {
+    let u2 = u * u;
+    let u3 = u2 * u;
+    (
+        2.0 * u3 - 3.0 * u2 + 1.0,
+        u3 - 2.0 * u2 + u,
+        -2.0 * u3 + 3.0 * u2,
+        u3 - u2,
+    )
+}
+
+/// Samples a translation or scale channel at clip time `t`.
+#[must_use]
+#[inline]
+pub fn sample_vec3(channel: &Channel<Vec3>, t: f32, cursor: &mut u32) -> Vec3 {
+    let (k, u) = locate(&channel.times, t, cursor);
+    let v = &channel.values;
+    if u == 0.0 {
+        return v[k];
+    }
+    match channel.interpolation {
+        Interpolation::Step => v[k],
+        Interpolation::Linear => v[k].lerp(v[k + 1], u),
+        Interpolation::Spline => {
+            let tg = &channel.tangents;
+            let (h00, h10, h01, h11) = hermite(u);
+            h00 * v[k] + h10 * tg[k] + h01 * v[k + 1] + h11 * tg[k + 1]
+        }
+        Interpolation::Cubic => {
+            let tg = &channel.tangents;
+            let dt = channel.times[k + 1] - channel.times[k];
+            let (h00, h10, h01, h11) = hermite(u);
+            h00 * v[k] + h10 * dt * tg[2 * k + 1] + h01 * v[k + 1] + h11 * dt * tg[2 * k + 2]
+        }
+    }
+}
+
+/// Samples a rotation channel at clip time `t`; the result is a unit
+/// quaternion.
+#[must_use]
+#[inline]
+pub fn sample_quat(channel: &Channel<Quat>, mode: RotationMode, t: f32, cursor: &mut u32) -> Quat {
+    let (k, u) = locate(&channel.times, t, cursor);
+    let v = &channel.values;
+    if u == 0.0 {
+        return v[k];
+    }
+    match channel.interpolation {
+        Interpolation::Step => v[k],
+        Interpolation::Linear => match mode {
+            RotationMode::Nlerp => nlerp(u, v[k], v[k + 1], true),
+            RotationMode::Slerp => slerp(u, v[k], v[k + 1], true),
+        },
+        Interpolation::Spline => {
+            let tg = &channel.tangents;
+            squad(u, v[k], tg[k], tg[k + 1], v[k + 1])
+        }
+        Interpolation::Cubic => {
+            let tg = &channel.tangents;
+            let dt = channel.times[k + 1] - channel.times[k];
+            let (h00, h10, h01, h11) = hermite(u);
+            let q = h00 * Vec4::from(v[k])
+                + h10 * dt * Vec4::from(tg[2 * k + 1])
+                + h01 * Vec4::from(v[k + 1])
+                + h11 * dt * Vec4::from(tg[2 * k + 2]);
+            Quat::from_vec4(q.normalize_or(Vec4::from(v[k])))
+        }
+    }
+}
+
+/// A track sampled at one time: the channels the track has.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TrackSample {
+    /// Sampled translation, if the track has the channel.
+    pub translation: Option<Vec3>,
+    /// Sampled rotation (unit), if the track has the channel.
+    pub rotation: Option<Quat>,
+    /// Sampled scale, if the track has the channel.
+    pub scale: Option<Vec3>,
+}
+
+/// Samples every channel of `track` at clip time `t`, with one cursor per
+/// channel (translation, rotation, scale).
+#[must_use]
+#[inline]
+pub fn sample_track(track: &Track, t: f32, cursors: &mut [u32; 3]) -> TrackSample {
+    let [ct, cr, cs] = cursors;
+    TrackSample {
+        translation: track.translation.as_ref().map(|c| sample_vec3(c, t, ct)),
+        rotation: track
+            .rotation
+            .as_ref()
+            .map(|c| sample_quat(c, track.rotation_mode, t, cr)),
+        scale: track.scale.as_ref().map(|c| sample_vec3(c, t, cs)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn locate_with_any_cursor_equals_fresh_search() {
+        let times = [0.0, 0.5, 1.0, 1.5, 2.0, 4.0, 8.0];
+        for &t in &[-1.0, 0.0, 0.1, 0.5, 0.7, 1.0, 1.9, 3.0, 7.9, 8.0, 9.0] {
+            let mut fresh = 0;
+            let expected = locate(&times, t, &mut fresh);
+            for c in 0..10 {
+                let mut cursor = c;
+                assert_eq!(locate(&times, t, &mut cursor), expected, "t={t} cursor={c}");
+            }
+        }
+    }
+}

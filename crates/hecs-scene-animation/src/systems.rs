@@ -1,0 +1,482 @@
+use crate::clip::{Clip, RotationMode};
+use crate::library::{ClipId, ClipLibrary};
+use crate::playback::MarkerHit;
+use crate::player::{AnimationPlayer, ApplyMode, BlendMode, NO_SLOT, StateId, unbind_clip};
+use crate::quat::weighted;
+use crate::sample::{TrackSample, sample_track};
+use glam::{Quat, Vec3, Vec4};
+use hecs::{Entity, World};
+use hecs_scene_graph::{InitialTransform, LocalTransform};
+
+/// Something playback met in [`advance_players`].
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum AnimationEvent {
+    /// A marker was crossed.
+    Marker {
+        /// The player entity.
+        player: Entity,
+        /// The state whose playback crossed it.
+        state: StateId,
+        /// The marker.
+        hit: MarkerHit,
+    },
+    /// More markers were crossed in one step than are listed
+    /// ([`MAX_MARKER_HITS`](crate::MAX_MARKER_HITS)).
+    MarkersDropped {
+        /// The player entity.
+        player: Entity,
+        /// The state.
+        state: StateId,
+        /// How many were not listed.
+        count: u64,
+    },
+    /// A `Once` state reached its end in this step.
+    Ended {
+        /// The player entity.
+        player: Entity,
+        /// The state.
+        state: StateId,
+    },
+}
+
+/// Advances every enabled clip state of every [`AnimationPlayer`] by `dt`
+/// seconds (times its speed), steps the cross-fades, and appends the markers
+/// crossed and the ends reached to `events`. Disabled states keep their
+/// time.
+///
+/// # Reads and writes
+///
+/// Writes `AnimationPlayer` (playback times, fade weights); reads the clips'
+/// markers from `library`.
+///
+/// # Ordering
+///
+/// First of the animation systems each frame, before
+/// [`sample_animations`].
+pub fn advance_players(
+    world: &mut World,
+    library: &ClipLibrary,
+    dt: f32,
+    events: &mut Vec<AnimationEvent>,
+) {
+    for (player, p) in world.query_mut::<(Entity, &mut AnimationPlayer)>() {
+        p.step_fades(dt);
+        for s in p.states.iter_mut().filter(|s| s.enabled) {
+            let markers = library.get(s.clip).map_or(&[][..], Clip::markers);
+            let step = s.playback.advance(dt, markers);
+            let state = s.id;
+            events.extend(step.markers.into_iter().map(|hit| AnimationEvent::Marker {
+                player,
+                state,
+                hit,
+            }));
+            if step.markers_dropped > 0 {
+                events.push(AnimationEvent::MarkersDropped {
+                    player,
+                    state,
+                    count: step.markers_dropped,
+                });
+            }
+            if step.ended {
+                events.push(AnimationEvent::Ended { player, state });
+            }
+        }
+    }
+}
+
+/// What [`sample_animations`] skipped, and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum SampleEvent {
+    /// A bound node no longer exists (or lost its `LocalTransform`); it was
+    /// unbound from the player, which keeps playing its other nodes.
+    TargetMissing {
+        /// The player entity.
+        player: Entity,
+        /// The node that disappeared.
+        node: Entity,
+    },
+    /// A state's clip was removed from the library; the state was removed
+    /// from the player (its claims released).
+    ClipRemoved {
+        /// The player entity.
+        player: Entity,
+        /// The removed state.
+        state: StateId,
+        /// The clip id that no longer resolves.
+        clip: ClipId,
+    },
+}
+
+/// What one [`sample_animations`] pass did.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SampleReport {
+    /// Tracks sampled.
+    pub tracks_sampled: usize,
+    /// Nodes whose `LocalTransform` was written.
+    pub nodes_written: usize,
+    /// What was skipped.
+    pub events: Vec<SampleEvent>,
+}
+
+/// Per-node accumulator of the multi-state path.
+#[derive(Clone, Copy, Debug)]
+struct Acc {
+    t: Vec3,
+    tw: f32,
+    r: Vec4,
+    rw: f32,
+    s: Vec3,
+    sw: f32,
+    relative: bool,
+    dp: Vec3,
+    dq: Quat,
+    ds: Vec3,
+    /// Weight sums for `BlendMode::Average`: translation, rotation, scale,
+    /// relative.
+    sums: [f32; 4],
+}
+
+impl Default for Acc {
+    fn default() -> Self {
+        Self {
+            t: Vec3::ZERO,
+            tw: 0.0,
+            r: Vec4::ZERO,
+            rw: 0.0,
+            s: Vec3::ZERO,
+            sw: 0.0,
+            relative: false,
+            dp: Vec3::ZERO,
+            dq: Quat::IDENTITY,
+            ds: Vec3::ONE,
+            sums: [0.0; 4],
+        }
+    }
+}
+
+/// Buffers [`sample_animations`] reuses across frames (no allocation per
+/// frame once warm).
+#[derive(Debug, Default)]
+pub struct SampleScratch {
+    order: Vec<usize>,
+    acc: Vec<Acc>,
+    missing: Vec<(Entity, Entity)>,
+    removed: Vec<(Entity, StateId, ClipId)>,
+}
+
+impl SampleScratch {
+    /// Empty buffers.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+/// The relative-mode delta of one key with weight `w` applied to `local`:
+/// `p += w·Δp`, `q = q * wq`, `s = s ∘ lerp(1, Δs, w)`.
+#[inline]
+fn add_delta(local: &mut LocalTransform, sample: &TrackSample, w: f32, spherical: bool) {
+    if let Some(dp) = sample.translation {
+        local.translation += w * dp;
+    }
+    if let Some(dq) = sample.rotation {
+        local.rotation *= weighted(dq, w, spherical);
+    }
+    if let Some(ds) = sample.scale {
+        local.scale *= Vec3::ONE + (ds - Vec3::ONE) * w;
+    }
+}
+
+fn align(q: Vec4, reference: Vec4) -> Vec4 {
+    if q.dot(reference) < 0.0 { -q } else { q }
+}
+
+/// Samples every enabled clip state of every [`AnimationPlayer`] at its
+/// current time and writes the bound nodes' [`LocalTransform`]s
+/// (SEMANTICS §5):
+///
+/// - `Absolute` states blend, per channel present, `Σ wᵢ vᵢ + (1 − Σ wᵢ) · rest`
+///   (rotations: the same sum over sign-aligned quaternions, normalised —
+///   nlerp), where the rest pose is the node's [`InitialTransform`];
+///   channels no state has keep their current value.
+/// - `Relative` states: the node is reset to its initial state, then each
+///   state adds its weighted delta in enable order (translations add,
+///   rotations post-multiply, scales multiply).
+/// - A node driven by both kinds gets the absolute blend as the base and the
+///   relative deltas on top.
+/// - [`BlendMode::Average`] divides the weights of a node's channel by
+///   their sum when it exceeds 1.
+///
+/// Nodes whose player has no enabled state keep their last pose. Nodes that
+/// disappeared and clips removed from the library are skipped, unbound and
+/// reported, never a panic.
+///
+/// # Reads and writes
+///
+/// Reads `AnimationPlayer` (and updates its key cursors and bindings),
+/// `InitialTransform`; writes `LocalTransform`; removes states whose clip
+/// was removed (releasing their `AnimatedBy` claims).
+///
+/// # Ordering
+///
+/// After [`advance_players`], before
+/// [`propagate_transforms`](hecs_scene_graph::propagate_transforms).
+pub fn sample_animations(
+    world: &mut World,
+    library: &ClipLibrary,
+    scratch: &mut SampleScratch,
+) -> SampleReport {
+    let mut report = SampleReport::default();
+    scratch.missing.clear();
+    scratch.removed.clear();
+    {
+        let world: &World = world;
+        let mut nodes = world.view::<(&mut LocalTransform, Option<&InitialTransform>)>();
+        let mut players = world.query::<(Entity, &mut AnimationPlayer)>();
+        for (entity, player) in players.iter() {
+            sample_player(entity, player, library, &mut nodes, scratch, &mut report);
+        }
+    }
+    for &(player, node) in &scratch.missing {
+        report
+            .events
+            .push(SampleEvent::TargetMissing { player, node });
+        if let Ok(mut p) = world.get::<&mut AnimationPlayer>(player) {
+            for s in &mut p.states {
+                for t in &mut s.targets {
+                    if *t == Some(node) {
+                        *t = None;
+                    }
+                }
+            }
+            p.reindex();
+        }
+    }
+    for &(player, state, clip) in &scratch.removed {
+        report.events.push(SampleEvent::ClipRemoved {
+            player,
+            state,
+            clip,
+        });
+        unbind_clip(world, player, state);
+    }
+    report
+}
+
+type NodeView<'w> = hecs::ViewBorrow<
+    'w,
+    (
+        &'static mut LocalTransform,
+        Option<&'static InitialTransform>,
+    ),
+>;
+
+fn sample_player(
+    entity: Entity,
+    player: &mut AnimationPlayer,
+    library: &ClipLibrary,
+    nodes: &mut NodeView<'_>,
+    scratch: &mut SampleScratch,
+    report: &mut SampleReport,
+) {
+    scratch.order.clear();
+    for (i, s) in player.states.iter().enumerate() {
+        if !s.enabled {
+            continue;
+        }
+        if library.get(s.clip).is_none() {
+            scratch.removed.push((entity, s.id, s.clip));
+            continue;
+        }
+        scratch.order.push(i);
+    }
+    if scratch.order.is_empty() {
+        return;
+    }
+    let average = player.blend == BlendMode::Average;
+    if scratch.order.len() == 1 {
+        let s = &mut player.states[scratch.order[0]];
+        let Some(clip) = library.get(s.clip) else {
+            return;
+        };
+        let t = s.playback.time();
+        let mut w = s.playback.weight;
+        if average && w > 1.0 {
+            w = 1.0;
+        }
+        for ((track, target), cursors) in clip.tracks().iter().zip(&s.targets).zip(&mut s.cursors) {
+            let Some(node) = *target else { continue };
+            let sample = sample_track(track, t, cursors);
+            report.tracks_sampled += 1;
+            let Some((local, initial)) = nodes.get_mut(node) else {
+                scratch.missing.push((entity, node));
+                continue;
+            };
+            let rest = initial.map_or(LocalTransform::IDENTITY, |i| i.0);
+            match s.mode {
+                ApplyMode::Absolute if w == 1.0 => {
+                    if let Some(v) = sample.translation {
+                        local.translation = v;
+                    }
+                    if let Some(v) = sample.rotation {
+                        local.rotation = v;
+                    }
+                    if let Some(v) = sample.scale {
+                        local.scale = v;
+                    }
+                }
+                ApplyMode::Absolute => {
+                    if let Some(v) = sample.translation {
+                        local.translation = w * v + (1.0 - w) * rest.translation;
+                    }
+                    if let Some(v) = sample.rotation {
+                        let r = Vec4::from(rest.rotation);
+                        let q = w * align(Vec4::from(v), r) + (1.0 - w) * r;
+                        local.rotation = Quat::from_vec4(q.normalize_or(r));
+                    }
+                    if let Some(v) = sample.scale {
+                        local.scale = w * v + (1.0 - w) * rest.scale;
+                    }
+                }
+                ApplyMode::Relative => {
+                    *local = rest;
+                    add_delta(
+                        local,
+                        &sample,
+                        w,
+                        track.rotation_mode() == RotationMode::Slerp,
+                    );
+                }
+            }
+            report.nodes_written += 1;
+        }
+        return;
+    }
+
+    // Several states: accumulate per node slot, then write once.
+    let order = &mut scratch.order;
+    order.sort_by_key(|&i| player.states[i].enable_stamp);
+    scratch.acc.clear();
+    scratch.acc.resize(player.targets.len(), Acc::default());
+    let acc = &mut scratch.acc;
+    if average {
+        for &i in order.iter() {
+            let s = &player.states[i];
+            let Some(clip) = library.get(s.clip) else {
+                continue;
+            };
+            let w = s.playback.weight;
+            for (track, &slot) in clip.tracks().iter().zip(&s.slots) {
+                let Some(a) = acc.get_mut(slot as usize) else {
+                    continue;
+                };
+                match s.mode {
+                    ApplyMode::Absolute => {
+                        for (k, present) in [
+                            track.translation().is_some(),
+                            track.rotation().is_some(),
+                            track.scale().is_some(),
+                        ]
+                        .into_iter()
+                        .enumerate()
+                        {
+                            if present {
+                                a.sums[k] += w;
+                            }
+                        }
+                    }
+                    ApplyMode::Relative => a.sums[3] += w,
+                }
+            }
+        }
+    }
+    let norm = |sum: f32, w: f32| if average && sum > 1.0 { w / sum } else { w };
+    for &i in order.iter() {
+        let s = &mut player.states[i];
+        let Some(clip) = library.get(s.clip) else {
+            continue;
+        };
+        let t = s.playback.time();
+        let w = s.playback.weight;
+        for ((track, &slot), cursors) in clip.tracks().iter().zip(&s.slots).zip(&mut s.cursors) {
+            if slot == NO_SLOT {
+                continue;
+            }
+            let Some(a) = acc.get_mut(slot as usize) else {
+                continue;
+            };
+            let sample = sample_track(track, t, cursors);
+            report.tracks_sampled += 1;
+            match s.mode {
+                ApplyMode::Absolute => {
+                    if let Some(v) = sample.translation {
+                        let w = norm(a.sums[0], w);
+                        a.t += w * v;
+                        a.tw += w;
+                    }
+                    if let Some(v) = sample.rotation {
+                        let w = norm(a.sums[1], w);
+                        let q = Vec4::from(v);
+                        let q = if a.rw > 0.0 { align(q, a.r) } else { q };
+                        a.r += w * q;
+                        a.rw += w;
+                    }
+                    if let Some(v) = sample.scale {
+                        let w = norm(a.sums[2], w);
+                        a.s += w * v;
+                        a.sw += w;
+                    }
+                }
+                ApplyMode::Relative => {
+                    let w = norm(a.sums[3], w);
+                    a.relative = true;
+                    let mut delta = LocalTransform {
+                        translation: a.dp,
+                        rotation: a.dq,
+                        scale: a.ds,
+                    };
+                    add_delta(
+                        &mut delta,
+                        &sample,
+                        w,
+                        track.rotation_mode() == RotationMode::Slerp,
+                    );
+                    a.dp = delta.translation;
+                    a.dq = delta.rotation;
+                    a.ds = delta.scale;
+                }
+            }
+        }
+    }
+    for (a, &node) in acc.iter().zip(&player.targets) {
+        let touched = a.relative || a.tw > 0.0 || a.rw > 0.0 || a.sw > 0.0;
+        if !touched {
+            continue;
+        }
+        let Some((local, initial)) = nodes.get_mut(node) else {
+            scratch.missing.push((entity, node));
+            continue;
+        };
+        let rest = initial.map_or(LocalTransform::IDENTITY, |i| i.0);
+        let mut base = if a.relative { rest } else { *local };
+        if a.tw > 0.0 {
+            base.translation = a.t + (1.0 - a.tw) * rest.translation;
+        }
+        if a.rw > 0.0 {
+            let r = align(Vec4::from(rest.rotation), a.r);
+            base.rotation = Quat::from_vec4((a.r + (1.0 - a.rw) * r).normalize_or(r));
+        }
+        if a.sw > 0.0 {
+            base.scale = a.s + (1.0 - a.sw) * rest.scale;
+        }
+        if a.relative {
+            base.translation += a.dp;
+            base.rotation = (base.rotation * a.dq).normalize();
+            base.scale *= a.ds;
+        }
+        *local = base;
+        report.nodes_written += 1;
+    }
+}

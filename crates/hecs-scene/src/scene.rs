@@ -1,0 +1,159 @@
+use hecs::{Entity, World};
+use hecs_scene_animation::{
+    AnimationEvent, AnimationPlayer, ClipLibrary, SampleReport, SampleScratch, advance_players,
+    release_stale_claims, sample_animations,
+};
+use hecs_scene_graph::{PropagationStats, TransformCache, propagate_transforms};
+
+/// Everything the per-frame systems keep across frames for one `World`:
+/// the clip library, the propagation cache, sampling buffers and the
+/// events of the last frame.
+///
+/// # Examples
+///
+/// A game loop with the user's own systems around the scene's:
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene::prelude::*;
+///
+/// # fn player_input(_: &mut hecs::World) {}
+/// # fn render(_: &hecs::World) {}
+/// let mut world = hecs::World::new();
+/// let mut scene = Scene::new();
+/// let hips = world.spawn_node(LocalTransform::IDENTITY);
+/// world.insert_one(hips, Name::from("hips"))?;
+/// let clip = scene.clips.add(
+///     Clip::builder("bob", 1.0)
+///         .translation("hips", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::Y)])
+///         .build()?,
+/// );
+/// let player = world.spawn(());
+/// bind_clip(&mut world, player, &scene.clips, clip, &Binding::Names { root: hips }, ApplyMode::Absolute)?;
+///
+/// for _frame in 0..3 {
+///     player_input(&mut world);          // your systems: write LocalTransform, edit players
+///     scene.update(&mut world, 1.0 / 60.0); // advance → sample → propagate
+///     render(&world);                    // read WorldTransform
+/// }
+/// let y = world.get::<&WorldTransform>(hips)?.translation.y;
+/// assert!((y - 3.0 / 60.0).abs() < 1e-5);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Default)]
+pub struct Scene {
+    /// The clips every player plays.
+    pub clips: ClipLibrary,
+    cache: TransformCache,
+    scratch: SampleScratch,
+    events: Vec<AnimationEvent>,
+    players: Vec<Entity>,
+}
+
+/// What one [`Scene::update`] did.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct FrameReport {
+    /// The sampling pass: tracks sampled, nodes written, what was skipped.
+    pub sampling: SampleReport,
+    /// The propagation pass.
+    pub propagation: PropagationStats,
+    /// Claims of despawned players released this frame.
+    pub stale_claims_released: usize,
+}
+
+impl Scene {
+    /// An empty scene state.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Runs one frame of the scene systems, in this order:
+    ///
+    /// 1. [`release_stale_claims`], only when the set of player entities
+    ///    changed since the last frame;
+    /// 2. [`advance_players`] by `dt` (markers and ends go to
+    ///    [`events`](Self::events));
+    /// 3. [`sample_animations`] into `LocalTransform`;
+    /// 4. [`propagate_transforms`] into `WorldTransform`.
+    ///
+    /// After it, the world transforms of animated nodes are those of this
+    /// frame.
+    ///
+    /// # Ordering
+    ///
+    /// Run your systems that write `LocalTransform` or edit players before
+    /// it, and those that read `WorldTransform` after it.
+    pub fn update(&mut self, world: &mut World, dt: f32) -> FrameReport {
+        let stale_claims_released = self.advance(world, dt);
+        let sampling = self.sample(world);
+        let propagation = self.propagate(world);
+        FrameReport {
+            sampling,
+            propagation,
+            stale_claims_released,
+        }
+    }
+
+    /// Steps 1 and 2 of [`update`](Self::update): sweeps stale claims if
+    /// the players changed (returns how many), then advances the players.
+    pub fn advance(&mut self, world: &mut World, dt: f32) -> usize {
+        let released = if self.players_changed(world) {
+            release_stale_claims(world)
+        } else {
+            0
+        };
+        self.events.clear();
+        advance_players(world, &self.clips, dt, &mut self.events);
+        released
+    }
+
+    /// Step 3 of [`update`](Self::update): samples into `LocalTransform`.
+    pub fn sample(&mut self, world: &mut World) -> SampleReport {
+        sample_animations(world, &self.clips, &mut self.scratch)
+    }
+
+    /// Step 4 of [`update`](Self::update): propagates world transforms.
+    pub fn propagate(&mut self, world: &mut World) -> PropagationStats {
+        propagate_transforms(world, &mut self.cache)
+    }
+
+    /// The markers crossed and ends reached in the last [`update`](Self::update).
+    #[must_use]
+    pub fn events(&self) -> &[AnimationEvent] {
+        &self.events
+    }
+
+    /// The propagation cache (its flat topology, for inspection).
+    #[must_use]
+    pub fn propagate_cache(&self) -> &TransformCache {
+        &self.cache
+    }
+
+    /// Whether the player entities differ from the last call (a despawned
+    /// player leaves claims to sweep).
+    fn players_changed(&mut self, world: &mut World) -> bool {
+        let mut changed = false;
+        let mut k = 0;
+        for (e, _) in world.query_mut::<(Entity, &AnimationPlayer)>() {
+            match self.players.get_mut(k) {
+                Some(seen) if *seen == e => {}
+                Some(seen) => {
+                    *seen = e;
+                    changed = true;
+                }
+                None => {
+                    self.players.push(e);
+                    changed = true;
+                }
+            }
+            k += 1;
+        }
+        if k != self.players.len() {
+            self.players.truncate(k);
+            changed = true;
+        }
+        changed
+    }
+}
