@@ -10,7 +10,7 @@ use glam::{Quat, Vec3, Vec4};
 /// or a wrap falls back to a binary search. Any cursor value gives the same
 /// answer as a fresh search; only the speed differs.
 #[must_use]
-#[inline]
+#[inline(always)]
 pub fn locate(times: &[f32], t: f32, cursor: &mut u32) -> (usize, f32) {
     let n = times.len();
     let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
@@ -60,7 +60,7 @@ fn hermite(u: f32) -> (f32, f32, f32, f32) {
 
 /// Samples a translation or scale channel at clip time `t`.
 #[must_use]
-#[inline]
+#[inline(always)]
 pub fn sample_vec3(channel: &Channel<Vec3>, t: f32, cursor: &mut u32) -> Vec3 {
     let (k, u) = locate(&channel.times, t, cursor);
     let v = &channel.values;
@@ -87,7 +87,7 @@ pub fn sample_vec3(channel: &Channel<Vec3>, t: f32, cursor: &mut u32) -> Vec3 {
 /// Samples a rotation channel at clip time `t`; the result is a unit
 /// quaternion.
 #[must_use]
-#[inline]
+#[inline(always)]
 pub fn sample_quat(channel: &Channel<Quat>, mode: RotationMode, t: f32, cursor: &mut u32) -> Quat {
     let (k, u) = locate(&channel.times, t, cursor);
     let v = &channel.values;
@@ -131,7 +131,7 @@ pub struct TrackSample {
 /// Samples every channel of `track` at clip time `t`, with one cursor per
 /// channel (translation, rotation, scale).
 #[must_use]
-#[inline]
+#[inline(always)]
 pub fn sample_track(track: &Track, t: f32, cursors: &mut [u32; 3]) -> TrackSample {
     let [ct, cr, cs] = cursors;
     TrackSample {
