@@ -1,1 +1,125 @@
-fn main() {}
+//! `propagate_transforms` on the standard scenes (`shared/bench/SCENES.md`).
+//!
+//! Ids are `scene/workload/threads` in the group `propagate`. For
+//! `dynamic`, `sparse` and `static` only the propagation pass is timed (the
+//! workload's edit runs outside the clock); for `reparent` the hierarchy
+//! edits and the pass are timed together. `scene/baseline/1` is one full
+//! pass of the plain-array [`Baseline`] after the `dynamic` edit, the floor
+//! the ECS figures are compared with; `scene/baseline_vec3/1` is the same
+//! loop writing `WorldTransform`s (`Vec3` fields), to show the layout cost.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use hecs_scene::WorldTransform;
+use hecs_scene::scenes::{ScenePlan, StandardScene, Workload};
+use hecs_scene_benches::{Baseline, EcsScene};
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+/// Threads used by the pass; the system is single-threaded for now.
+const THREADS: usize = 1;
+
+/// Spawns the scene and checks that the ECS pass and the baseline agree
+/// bit for bit, so the two sides of every ratio do the same work.
+fn build(scene: StandardScene, plan: &ScenePlan) -> EcsScene {
+    let ecs = EcsScene::from_plan(scene, plan.clone());
+    let baseline = Baseline::from_plan(plan);
+    let aligned: Vec<WorldTransform> = baseline.worlds.iter().map(|&w| w.into()).collect();
+    assert!(
+        ecs.world_transforms() == aligned && aligned == baseline.worlds_vec3,
+        "{scene}: ECS and baseline world transforms differ"
+    );
+    ecs
+}
+
+/// Times `iters` frames of `workload`: the edit is outside the clock unless
+/// it is `reparent`, whose edits are part of what is measured.
+fn time_frames(ecs: &mut EcsScene, workload: Workload, iters: u64) -> Duration {
+    let n = ecs.len();
+    let mut total = Duration::ZERO;
+    for _ in 0..iters {
+        let stats = if workload == Workload::Reparent {
+            let start = Instant::now();
+            ecs.apply(workload);
+            let stats = ecs.propagate();
+            total += start.elapsed();
+            stats
+        } else {
+            ecs.apply(workload);
+            let start = Instant::now();
+            let stats = ecs.propagate();
+            total += start.elapsed();
+            stats
+        };
+        black_box(&stats);
+        // Make sure each frame did the work its workload names.
+        match workload {
+            Workload::Dynamic => assert!(!stats.rebuilt && stats.updated == n),
+            // A dirty root may take its whole tree along (all of `wide`).
+            Workload::Sparse => assert!(!stats.rebuilt && stats.updated > 0),
+            Workload::Static => assert!(!stats.rebuilt && stats.updated == 0),
+            Workload::Reparent => assert_eq!(stats.nodes, n),
+        }
+    }
+    total
+}
+
+fn propagate(c: &mut Criterion) {
+    let mut group = c.benchmark_group("propagate");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(2));
+    for scene in StandardScene::ALL {
+        let plan = scene.plan();
+        group.throughput(Throughput::Elements(plan.len() as u64));
+
+        let mut baseline: Option<Baseline> = None;
+        group.bench_function(format!("{scene}/baseline/{THREADS}"), |b| {
+            let baseline = baseline.get_or_insert_with(|| Baseline::from_plan(&plan));
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    baseline.apply_dynamic();
+                    let start = Instant::now();
+                    baseline.propagate();
+                    total += start.elapsed();
+                    black_box(&baseline.worlds);
+                }
+                total
+            });
+        });
+        group.bench_function(format!("{scene}/baseline_vec3/{THREADS}"), |b| {
+            let baseline = baseline.get_or_insert_with(|| Baseline::from_plan(&plan));
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    baseline.apply_dynamic();
+                    let start = Instant::now();
+                    baseline.propagate_vec3();
+                    total += start.elapsed();
+                    black_box(&baseline.worlds_vec3);
+                }
+                total
+            });
+        });
+        drop(baseline);
+
+        // Built on first use, so a filter that skips the scene skips the
+        // spawn too; `reparent` comes last because it changes the hierarchy.
+        let mut ecs: Option<EcsScene> = None;
+        let workloads: &[Workload] = match scene {
+            StandardScene::Forest | StandardScene::Humanoids => &Workload::ALL,
+            _ => &[Workload::Dynamic, Workload::Sparse, Workload::Static],
+        };
+        for &workload in workloads {
+            group.bench_function(format!("{scene}/{workload}/{THREADS}"), |b| {
+                let ecs = ecs.get_or_insert_with(|| build(scene, &plan));
+                b.iter_custom(|iters| time_frames(ecs, workload, iters));
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, propagate);
+criterion_main!(benches);

@@ -7,7 +7,8 @@ use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene::{
     Inherit, LengthMismatch, LocalTransform, NO_PARENT, Parent, SceneGraphExt, Topology,
-    TransformCache, TransformSpace, WorldTransform, propagate_slices, propagate_transforms,
+    TransformCache, TransformSpace, WorldTransform, WorldTransformA, propagate_slices,
+    propagate_transforms,
 };
 use hecs_scene_tests::{
     Rng, TOLERANCE, assert_propagated_matches_reference, assert_transform_near,
@@ -823,7 +824,7 @@ fn propagate_slices_with_every_node_dirty_equals_the_reference() {
     for n in [1, 5, 40, 150] {
         let (parents, locals, inherit) = slice_fixture(&mut rng, n);
         let topology = Topology::from_parents(&parents);
-        let mut worlds = vec![WorldTransform::IDENTITY; n];
+        let mut worlds = vec![WorldTransformA::IDENTITY; n];
         let mut changed = vec![false; n];
         let updated = propagate_slices(
             &topology,
@@ -839,7 +840,7 @@ fn propagate_slices_with_every_node_dirty_equals_the_reference() {
         let expected = reference_slices(&parents, &locals, &inherit);
         for i in 0..n {
             assert_transform_near(
-                &worlds[i],
+                &WorldTransform::from(worlds[i]),
                 &expected[i].unwrap(),
                 TOLERANCE,
                 &format!("node {i} of {n}"),
@@ -854,7 +855,7 @@ fn propagate_slices_recomputes_only_dirty_nodes_and_their_descendants() {
     let n = 60;
     let (parents, mut locals, inherit) = slice_fixture(&mut rng, n);
     let topology = Topology::from_parents(&parents);
-    let mut worlds = vec![WorldTransform::IDENTITY; n];
+    let mut worlds = vec![WorldTransformA::IDENTITY; n];
     let mut changed = vec![false; n];
     propagate_slices(
         &topology,
@@ -900,7 +901,12 @@ fn propagate_slices_recomputes_only_dirty_nodes_and_their_descendants() {
         }
         let expected = reference_slices(&parents, &locals, &inherit);
         for i in 0..n {
-            assert_transform_near(&worlds[i], &expected[i].unwrap(), TOLERANCE, "after edit");
+            assert_transform_near(
+                &WorldTransform::from(worlds[i]),
+                &expected[i].unwrap(),
+                TOLERANCE,
+                "after edit",
+            );
         }
     }
 }
@@ -910,7 +916,7 @@ fn propagate_slices_with_nothing_dirty_changes_nothing() {
     let mut rng = Rng::new(29);
     let (parents, locals, inherit) = slice_fixture(&mut rng, 20);
     let topology = Topology::from_parents(&parents);
-    let sentinel = WorldTransform::from(LocalTransform::from_translation(Vec3::splat(-7.0)));
+    let sentinel = WorldTransformA::from(LocalTransform::from_translation(Vec3::splat(-7.0)));
     let mut worlds = vec![sentinel; 20];
     let mut changed = vec![true; 20];
     let updated = propagate_slices(
@@ -933,7 +939,7 @@ fn propagate_slices_refuses_mismatched_lengths_and_writes_nothing() {
     let locals = [LocalTransform::from_translation(Vec3::X); 3];
     let inherit = [Inherit::ALL; 3];
     let dirty = [true; 3];
-    let sentinel = WorldTransform::from(LocalTransform::from_translation(Vec3::splat(5.0)));
+    let sentinel = WorldTransformA::from(LocalTransform::from_translation(Vec3::splat(5.0)));
 
     let mismatch = |slice: &'static str, len: usize| LengthMismatch {
         nodes: 3,
@@ -1011,7 +1017,7 @@ fn propagate_slices_refuses_mismatched_lengths_and_writes_nothing() {
         &mut changed,
     )
     .unwrap();
-    assert_eq!(worlds[2].translation, Vec3::new(3.0, 0.0, 0.0));
+    assert_eq!(Vec3::from(worlds[2].translation), Vec3::new(3.0, 0.0, 0.0));
 }
 
 #[test]
@@ -1032,7 +1038,7 @@ fn propagate_slices_after_a_broken_cycle_treats_the_cut_node_as_root() {
         LocalTransform::from_translation(Vec3::Y),
         LocalTransform::from_translation(Vec3::Z),
     ];
-    let mut worlds = [WorldTransform::IDENTITY; 3];
+    let mut worlds = [WorldTransformA::IDENTITY; 3];
     let mut changed = [false; 3];
     propagate_slices(
         &topology,
@@ -1045,7 +1051,12 @@ fn propagate_slices_after_a_broken_cycle_treats_the_cut_node_as_root() {
     .unwrap();
     let expected = reference_slices(topology.parents(), &locals, &[Inherit::ALL; 3]);
     for i in 0..3 {
-        assert_transform_near(&worlds[i], &expected[i].unwrap(), TOLERANCE, "cut loop");
+        assert_transform_near(
+            &WorldTransform::from(worlds[i]),
+            &expected[i].unwrap(),
+            TOLERANCE,
+            "cut loop",
+        );
     }
 }
 

@@ -49,7 +49,7 @@ mod validate;
 
 pub use components::{
     Children, FixedYawAxis, Inherit, InitialTransform, LocalTransform, Name, Parent,
-    TransformSpace, WorldTransform,
+    TransformSpace, WorldTransform, WorldTransformA,
 };
 pub use error::{HierarchyError, NodeError};
 pub use hierarchy::{SceneGraphExt, node_bundle, parent_of};

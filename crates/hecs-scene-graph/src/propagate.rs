@@ -1,4 +1,4 @@
-use crate::{Inherit, LocalTransform, Parent, WorldTransform};
+use crate::{Inherit, LocalTransform, Parent, WorldTransform, WorldTransformA};
 use hecs::{ArchetypeColumnMut, Entity, With, World};
 use smallvec::SmallVec;
 
@@ -203,15 +203,15 @@ impl std::error::Error for LengthMismatch {}
 ///
 /// ```
 /// use glam::Vec3;
-/// use hecs_scene_graph::{propagate_slices, Inherit, LocalTransform, Topology, WorldTransform, NO_PARENT};
+/// use hecs_scene_graph::{propagate_slices, Inherit, LocalTransform, Topology, WorldTransformA, NO_PARENT};
 ///
 /// let topology = Topology::from_parents(&[NO_PARENT, 0]);
 /// let locals = [LocalTransform::from_translation(Vec3::X); 2];
-/// let mut worlds = [WorldTransform::IDENTITY; 2];
+/// let mut worlds = [WorldTransformA::IDENTITY; 2];
 /// let mut changed = [false; 2];
 /// let n = propagate_slices(&topology, &locals, &[Inherit::ALL; 2], &[true, false], &mut worlds, &mut changed)?;
 /// assert_eq!(n, 2);
-/// assert_eq!(worlds[1].translation, Vec3::new(2.0, 0.0, 0.0));
+/// assert_eq!(Vec3::from(worlds[1].translation), Vec3::new(2.0, 0.0, 0.0));
 /// # Ok::<(), hecs_scene_graph::LengthMismatch>(())
 /// ```
 pub fn propagate_slices(
@@ -219,7 +219,7 @@ pub fn propagate_slices(
     locals: &[LocalTransform],
     inherit: &[Inherit],
     dirty: &[bool],
-    worlds: &mut [WorldTransform],
+    worlds: &mut [WorldTransformA],
     changed: &mut [bool],
 ) -> Result<usize, LengthMismatch> {
     let nodes = topology.len();
@@ -246,17 +246,17 @@ pub fn propagate_slices(
 /// copy it through the stack in pieces and stall on store forwarding
 /// (measured: the kernel ran at half speed).
 trait WorldSink {
-    fn get(&self, i: usize) -> &WorldTransform;
-    fn set(&mut self, i: usize, w: WorldTransform);
+    fn get(&self, i: usize) -> &WorldTransformA;
+    fn set(&mut self, i: usize, w: WorldTransformA);
 }
 
-impl WorldSink for [WorldTransform] {
+impl WorldSink for [WorldTransformA] {
     #[inline(always)]
-    fn get(&self, i: usize) -> &WorldTransform {
+    fn get(&self, i: usize) -> &WorldTransformA {
         &self[i]
     }
     #[inline(always)]
-    fn set(&mut self, i: usize, w: WorldTransform) {
+    fn set(&mut self, i: usize, w: WorldTransformA) {
         self[i] = w;
     }
 }
@@ -284,7 +284,7 @@ fn run_kernel<S: WorldSink + ?Sized>(
             if recompute {
                 updated += 1;
                 let w = if p == NO_PARENT {
-                    WorldTransform::from(locals[i])
+                    WorldTransformA::from(locals[i])
                 } else {
                     worlds.get(p as usize).compose(&locals[i], inherit[i])
                 };
@@ -341,6 +341,9 @@ pub struct TransformCache {
     changed: Vec<bool>,
     /// (node archetype number, row) of each node.
     location: Vec<(u32, u32)>,
+    /// The world transform of each node as of the last pass, in the
+    /// kernel's layout; parents are read from here.
+    worlds: Vec<WorldTransformA>,
     topology: Topology,
     orphans: usize,
     /// Entity id → query position, reused across rebuilds.
@@ -359,22 +362,25 @@ fn holds_nodes(archetype: &hecs::Archetype) -> bool {
     archetype.has::<LocalTransform>() && archetype.has::<WorldTransform>()
 }
 
-/// The `World`'s `WorldTransform` columns, addressed by node position.
+/// The `World`'s `WorldTransform` columns, addressed by node position,
+/// written through; parents are read from the flat copy in the kernel's
+/// layout (see [`WorldTransformA`] for why).
 struct Columns<'a, 'c> {
     columns: &'c mut [&'a mut [WorldTransform]],
     location: &'c [(u32, u32)],
+    flat: &'c mut [WorldTransformA],
 }
 
 impl WorldSink for Columns<'_, '_> {
     #[inline(always)]
-    fn get(&self, i: usize) -> &WorldTransform {
-        let (a, r) = self.location[i];
-        &self.columns[a as usize][r as usize]
+    fn get(&self, i: usize) -> &WorldTransformA {
+        &self.flat[i]
     }
     #[inline(always)]
-    fn set(&mut self, i: usize, w: WorldTransform) {
+    fn set(&mut self, i: usize, w: WorldTransformA) {
         let (a, r) = self.location[i];
-        self.columns[a as usize][r as usize] = w;
+        self.columns[a as usize][r as usize] = w.into();
+        self.flat[i] = w;
     }
 }
 
@@ -501,6 +507,58 @@ impl TransformCache {
         self.any_dirty = true;
         self.changed.clear();
         self.changed.resize(n, false);
+        self.worlds.clear();
+        self.worlds.resize(n, WorldTransformA::IDENTITY);
+    }
+
+    /// The fused pass, for the common case where storage order is already
+    /// parents-first (the topology is the identity): one walk over the node
+    /// query that checks, compares, recomputes and writes. Returns `None`
+    /// (having written only correct values, for the nodes before the
+    /// mismatch) when the structure differs from the cache.
+    fn fused(&mut self, world: &mut World) -> Option<usize> {
+        let n = self.entities.len();
+        if !self.topology.identity || n == 0 || !self.same_archetypes(world) {
+            return None;
+        }
+        let parents = self.topology.parents();
+        let mut updated = 0;
+        let mut k = 0;
+        for (entity, local, parent, inherit, out) in world.query_mut::<(
+            Entity,
+            &LocalTransform,
+            Option<&Parent>,
+            Option<&Inherit>,
+            &mut WorldTransform,
+        )>() {
+            if k >= n
+                || self.entities[k] != entity
+                || self.parent_entities[k] != parent.map(|p| p.0)
+            {
+                return None;
+            }
+            let inherit = inherit.copied().unwrap_or_default();
+            let dirty = self.locals[k] != *local || self.inherit[k] != inherit;
+            if dirty {
+                self.locals[k] = *local;
+                self.inherit[k] = inherit;
+            }
+            let p = parents[k];
+            let recompute = dirty || (p != NO_PARENT && self.changed[p as usize]);
+            self.changed[k] = recompute;
+            if recompute {
+                updated += 1;
+                let w = if p == NO_PARENT {
+                    WorldTransformA::from(*local)
+                } else {
+                    self.worlds[p as usize].compose(local, inherit)
+                };
+                *out = w.into();
+                self.worlds[k] = w;
+            }
+            k += 1;
+        }
+        (k == n).then_some(updated)
     }
 
     fn run(&mut self, world: &World) -> usize {
@@ -519,6 +577,7 @@ impl TransformCache {
         let mut sink = Columns {
             columns: &mut columns,
             location: &self.location,
+            flat: &mut self.worlds,
         };
         run_kernel(
             &self.topology,
@@ -593,11 +652,16 @@ impl TransformCache {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> PropagationStats {
-    let rebuilt = !cache.gather(world);
-    if rebuilt {
-        cache.rebuild(world);
-    }
-    let updated = cache.run(world);
+    let (rebuilt, updated) = match cache.fused(world) {
+        Some(updated) => (false, updated),
+        None => {
+            let rebuilt = !cache.gather(world);
+            if rebuilt {
+                cache.rebuild(world);
+            }
+            (rebuilt, cache.run(world))
+        }
+    };
     PropagationStats {
         nodes: cache.entities.len(),
         updated,
