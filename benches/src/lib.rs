@@ -205,3 +205,85 @@ impl fmt::Debug for EcsScene {
             .finish_non_exhaustive()
     }
 }
+
+/// The plain-array floor for the `animated` workload: the shared clip's
+/// keys as flat arrays (one translation, rotation and scale array of 30
+/// keys per joint), every rig's time, and the baseline hierarchy. A frame
+/// advances every time, samples every joint of every rig with a binary
+/// search and lerp / nlerp into `locals`, and runs one [`Baseline`] pass:
+/// the same work as advance + sample + propagate, with no ECS, no players,
+/// no cursors.
+#[derive(Clone, Debug)]
+pub struct AnimatedBaseline {
+    /// Key times, shared by every channel (`k / 29`).
+    pub times: Vec<f32>,
+    /// Per joint, 30 translation keys.
+    pub translations: Vec<Vec<glam::Vec3>>,
+    /// Per joint, 30 rotation keys.
+    pub rotations: Vec<Vec<glam::Quat>>,
+    /// Per joint, 30 scale keys.
+    pub scales: Vec<Vec<glam::Vec3>>,
+    /// Clip time of each rig.
+    pub rig_times: Vec<f32>,
+    /// The hierarchy and the output.
+    pub baseline: Baseline,
+}
+
+impl AnimatedBaseline {
+    /// The baseline of `rigs` humanoid rigs playing `clip` (the
+    /// [`animated_clip`](hecs_scene::scenes::animated_clip)) at time offsets
+    /// `0.01 r`.
+    #[must_use]
+    pub fn new(clip: &hecs_scene::animation::Clip, rigs: usize) -> Self {
+        let tracks = clip.tracks();
+        let times = tracks
+            .first()
+            .and_then(|t| t.translation())
+            .map_or_else(Vec::new, |c| c.times().to_vec());
+        let plan = ScenePlan::from_parents(hecs_scene::scenes::humanoid_parents(rigs));
+        Self {
+            times,
+            translations: tracks
+                .iter()
+                .map(|t| {
+                    t.translation()
+                        .map_or_else(Vec::new, |c| c.values().to_vec())
+                })
+                .collect(),
+            rotations: tracks
+                .iter()
+                .map(|t| t.rotation().map_or_else(Vec::new, |c| c.values().to_vec()))
+                .collect(),
+            scales: tracks
+                .iter()
+                .map(|t| t.scale().map_or_else(Vec::new, |c| c.values().to_vec()))
+                .collect(),
+            rig_times: (0..rigs).map(|r| (0.01 * r as f32) % 1.0).collect(),
+            baseline: Baseline::from_plan(&plan),
+        }
+    }
+
+    /// One frame: advance by `dt` (looping over 1 s), sample, propagate.
+    pub fn frame(&mut self, dt: f32) {
+        let joints = self.translations.len();
+        let times = &self.times;
+        let last = times.len().saturating_sub(1);
+        for (r, t) in self.rig_times.iter_mut().enumerate() {
+            *t = (*t + dt) % 1.0;
+            let k = times.partition_point(|&x| x <= *t).clamp(1, last.max(1)) - 1;
+            let u = ((*t - times[k]) / (times[k + 1] - times[k])).clamp(0.0, 1.0);
+            for j in 0..joints {
+                let local = &mut self.baseline.locals[r * joints + j];
+                local.translation = self.translations[j][k].lerp(self.translations[j][k + 1], u);
+                local.rotation = hecs_scene::animation::quat::nlerp(
+                    u,
+                    self.rotations[j][k],
+                    self.rotations[j][k + 1],
+                    true,
+                );
+                local.scale = self.scales[j][k].lerp(self.scales[j][k + 1], u);
+            }
+        }
+        self.baseline.propagate();
+    }
+}
