@@ -41,7 +41,10 @@ pub struct Advance {
 }
 
 /// The playback state of one clip instance (OGRE's `AnimationState`):
-/// time, length, loop mode, enabled, weight, speed (SEMANTICS §5).
+/// time, length, loop mode, weight, speed (SEMANTICS §5). The enabled flag
+/// of a played clip lives in its [`ClipState`](crate::ClipState) and is set
+/// with [`AnimationPlayer::set_enabled`](crate::AnimationPlayer::set_enabled),
+/// which also records the enable order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Playback {
     time: f32,
@@ -50,8 +53,6 @@ pub struct Playback {
     length: f32,
     /// What happens at the ends.
     pub loop_mode: LoopMode,
-    /// Whether the clip contributes to the pose.
-    pub enabled: bool,
     /// Blend weight, default 1.
     pub weight: f32,
     /// Time scale for [`advance`](Self::advance), default 1; negative plays
@@ -61,7 +62,7 @@ pub struct Playback {
 
 impl Playback {
     /// A state at time 0 for a clip of `length` seconds (a non-finite or
-    /// negative length is taken as 0): looping, enabled, weight 1, speed 1.
+    /// negative length is taken as 0): looping, weight 1, speed 1.
     #[must_use]
     pub fn new(length: f32) -> Self {
         let length = if length.is_finite() && length > 0.0 {
@@ -74,7 +75,6 @@ impl Playback {
             phase: 0.0,
             length,
             loop_mode: LoopMode::Loop,
-            enabled: true,
             weight: 1.0,
             speed: 1.0,
         }
@@ -209,6 +209,8 @@ fn crossings(start: f32, d: f32, l: f32, markers: &[Marker], once: bool, out: &m
     let before = out.markers.len();
     if once {
         lap(0.0, 0.0, markers, forward, &inside, out);
+        let total = markers.iter().filter(|m| inside(f64::from(m.time))).count();
+        out.markers_dropped += (total - (out.markers.len() - before)) as u64;
         return;
     }
     let l = f64::from(l);

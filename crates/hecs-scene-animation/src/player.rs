@@ -375,25 +375,21 @@ fn is_live_player(world: &World, by: Entity) -> bool {
     world.get::<&AnimationPlayer>(by).is_ok()
 }
 
-fn names_under(world: &World, root: Entity) -> Result<HashMap<String, Entity>, BindError> {
-    let mut names: HashMap<String, Entity> = HashMap::new();
+/// Every named node under `root` (inclusive), by name; a name carried by
+/// several nodes maps to all of them.
+fn names_under(world: &World, root: Entity) -> HashMap<String, Vec<Entity>> {
+    let mut names: HashMap<String, Vec<Entity>> = HashMap::new();
     let mut seen = HashSet::from([root]);
     let mut todo = vec![root];
     while let Some(e) = todo.pop() {
         if let Ok(name) = world.get::<&Name>(e) {
-            if let Some(&other) = names.get(name.as_str()) {
-                return Err(BindError::AmbiguousName {
-                    name: name.0.clone(),
-                    nodes: [other, e],
-                });
-            }
-            names.insert(name.0.clone(), e);
+            names.entry(name.0.clone()).or_default().push(e);
         }
         if let Ok(children) = world.get::<&Children>(e) {
             todo.extend(children.iter().copied().filter(|c| seen.insert(*c)));
         }
     }
-    Ok(names)
+    names
 }
 
 /// Adds a state playing `clip` to the player on `player` (inserting an
@@ -433,7 +429,7 @@ pub fn bind_clip(
             if !is_node(world, *root) {
                 return Err(BindError::NotANode(*root));
             }
-            Some(names_under(world, *root)?)
+            Some(names_under(world, *root))
         }
         Binding::Entities(v) if v.len() != tracks.len() => {
             return Err(BindError::TrackCount {
@@ -445,7 +441,17 @@ pub fn bind_clip(
     };
     let resolve = |i: usize, target: &str| -> Result<Entity, BindError> {
         let found = match (binding, &names) {
-            (Binding::Map(map), _) | (Binding::Names { .. }, Some(map)) => map.get(target).copied(),
+            (Binding::Map(map), _) => map.get(target).copied(),
+            (Binding::Names { .. }, Some(names)) => match names.get(target).map(Vec::as_slice) {
+                Some([only]) => Some(*only),
+                Some([a, b, ..]) => {
+                    return Err(BindError::AmbiguousName {
+                        name: target.to_owned(),
+                        nodes: [*a, *b],
+                    });
+                }
+                _ => None,
+            },
             (Binding::Entities(v), _) => v.get(i).copied(),
             (Binding::Names { .. }, None) => None,
         };

@@ -102,7 +102,9 @@ pub fn sample_quat(channel: &Channel<Quat>, mode: RotationMode, t: f32, cursor: 
         },
         Interpolation::Spline => {
             let tg = &channel.tangents;
-            squad(u, v[k], tg[k], tg[k + 1], v[k + 1])
+            // OGRE's squad drifts from unit length by ~1e-4 near opposite
+            // inputs; normalising keeps the promise of a unit result.
+            squad(u, v[k], tg[k], tg[k + 1], v[k + 1]).normalize()
         }
         Interpolation::Cubic => {
             let tg = &channel.tangents;

@@ -1,7 +1,9 @@
 use crate::clip::{Clip, RotationMode};
 use crate::library::{ClipId, ClipLibrary};
 use crate::playback::MarkerHit;
-use crate::player::{AnimationPlayer, ApplyMode, BlendMode, NO_SLOT, StateId, unbind_clip};
+use crate::player::{
+    AnimatedBy, AnimationPlayer, ApplyMode, BlendMode, NO_SLOT, StateId, unbind_clip,
+};
 use crate::quat::weighted;
 use crate::sample::{TrackSample, sample_track};
 use glam::{Quat, Vec3, Vec4};
@@ -90,7 +92,8 @@ pub fn advance_players(
 #[non_exhaustive]
 pub enum SampleEvent {
     /// A bound node no longer exists (or lost its `LocalTransform`); it was
-    /// unbound from the player, which keeps playing its other nodes.
+    /// unbound from the player (and its claim released), which keeps
+    /// playing its other nodes.
     TargetMissing {
         /// The player entity.
         player: Entity,
@@ -133,9 +136,9 @@ struct Acc {
     dp: Vec3,
     dq: Quat,
     ds: Vec3,
-    /// Weight sums for `BlendMode::Average`: translation, rotation, scale,
-    /// relative.
-    sums: [f32; 4],
+    /// Weight sums for `BlendMode::Average`: absolute translation,
+    /// rotation, scale, then relative translation, rotation, scale.
+    sums: [f32; 6],
 }
 
 impl Default for Acc {
@@ -151,7 +154,7 @@ impl Default for Acc {
             dp: Vec3::ZERO,
             dq: Quat::IDENTITY,
             ds: Vec3::ONE,
-            sums: [0.0; 4],
+            sums: [0.0; 6],
         }
     }
 }
@@ -174,18 +177,18 @@ impl SampleScratch {
     }
 }
 
-/// The relative-mode delta of one key with weight `w` applied to `local`:
-/// `p += w·Δp`, `q = q * wq`, `s = s ∘ lerp(1, Δs, w)`.
+/// The relative-mode delta of one key applied to `local` with per-channel
+/// weights `[wt, wr, ws]`: `p += w·Δp`, `q = q * wq`, `s = s ∘ lerp(1, Δs, w)`.
 #[inline]
-fn add_delta(local: &mut LocalTransform, sample: &TrackSample, w: f32, spherical: bool) {
+fn add_delta(local: &mut LocalTransform, sample: &TrackSample, w: [f32; 3], spherical: bool) {
     if let Some(dp) = sample.translation {
-        local.translation += w * dp;
+        local.translation += w[0] * dp;
     }
     if let Some(dq) = sample.rotation {
-        local.rotation *= weighted(dq, w, spherical);
+        local.rotation *= weighted(dq, w[1], spherical);
     }
     if let Some(ds) = sample.scale {
-        local.scale *= Vec3::ONE + (ds - Vec3::ONE) * w;
+        local.scale *= Vec3::ONE + (ds - Vec3::ONE) * w[2];
     }
 }
 
@@ -243,6 +246,13 @@ pub fn sample_animations(
         report
             .events
             .push(SampleEvent::TargetMissing { player, node });
+        // The node may still exist without its LocalTransform: release it.
+        let ours = world
+            .get::<&AnimatedBy>(node)
+            .is_ok_and(|a| a.get() == player);
+        if ours {
+            let _ = world.remove_one::<AnimatedBy>(node);
+        }
         if let Ok(mut p) = world.get::<&mut AnimationPlayer>(player) {
             for s in &mut p.states {
                 for t in &mut s.targets {
@@ -345,7 +355,7 @@ fn sample_player(
                     add_delta(
                         local,
                         &sample,
-                        w,
+                        [w; 3],
                         track.rotation_mode() == RotationMode::Slerp,
                     );
                 }
@@ -372,22 +382,21 @@ fn sample_player(
                 let Some(a) = acc.get_mut(slot as usize) else {
                     continue;
                 };
-                match s.mode {
-                    ApplyMode::Absolute => {
-                        for (k, present) in [
-                            track.translation().is_some(),
-                            track.rotation().is_some(),
-                            track.scale().is_some(),
-                        ]
-                        .into_iter()
-                        .enumerate()
-                        {
-                            if present {
-                                a.sums[k] += w;
-                            }
-                        }
+                let base = match s.mode {
+                    ApplyMode::Absolute => 0,
+                    ApplyMode::Relative => 3,
+                };
+                for (k, present) in [
+                    track.translation().is_some(),
+                    track.rotation().is_some(),
+                    track.scale().is_some(),
+                ]
+                .into_iter()
+                .enumerate()
+                {
+                    if present {
+                        a.sums[base + k] += w;
                     }
-                    ApplyMode::Relative => a.sums[3] += w,
                 }
             }
         }
@@ -430,7 +439,7 @@ fn sample_player(
                     }
                 }
                 ApplyMode::Relative => {
-                    let w = norm(a.sums[3], w);
+                    let w = [norm(a.sums[3], w), norm(a.sums[4], w), norm(a.sums[5], w)];
                     a.relative = true;
                     let mut delta = LocalTransform {
                         translation: a.dp,
