@@ -433,7 +433,7 @@ impl Clip {
                 .rotation
                 .as_ref()
                 .map(|c| {
-                    check_channel(c, length, |q| q.is_finite(), |q| q.length_squared() > 0.0)
+                    check_channel(c, length, |q| q.is_finite(), |q| unit(*q).is_some())
                         .map(|()| build_quat(c))
                         .map_err(|(key, e)| err(here(), Some(ChannelKind::Rotation), key, e))
                 })
@@ -574,11 +574,47 @@ fn build_vec3(c: &RawChannel<Vec3>) -> Channel<Vec3> {
     }
 }
 
+/// `q` normalised, or `None` for a zero quaternion. Scaling by the largest
+/// component first keeps huge and tiny (but non-zero) keys finite; a key
+/// that is already unit to rounding is kept bit for bit, so normalising is
+/// idempotent.
+pub(crate) fn unit(q: Quat) -> Option<Quat> {
+    if (q.length_squared() - 1.0).abs() <= 4.0 * f32::EPSILON {
+        return Some(q);
+    }
+    let m = q.x.abs().max(q.y.abs()).max(q.z.abs()).max(q.w.abs());
+    if !(m > 0.0 && m.is_finite()) {
+        return None;
+    }
+    let s = q / m;
+    let n = s / s.length();
+    n.is_finite().then_some(n)
+}
+
 fn build_quat(c: &RawChannel<Quat>) -> Channel<Quat> {
-    let values: Vec<Quat> = c.values.iter().map(|q| q.normalize()).collect();
+    let values: Vec<Quat> = c
+        .values
+        .iter()
+        .map(|&q| unit(q).unwrap_or(Quat::IDENTITY))
+        .collect();
     let tangents = match c.interpolation {
         Interpolation::Spline => squad_tangents(&values).into(),
-        Interpolation::Cubic => cubic_tangents(c),
+        // A key is scaled to unit length; its tangents get the same factor,
+        // so the Hermite curve keeps its shape (only its scale changes).
+        Interpolation::Cubic => c
+            .values
+            .iter()
+            .zip(&values)
+            .zip(&c.tangents)
+            .flat_map(|((raw, unit), &(a, b))| {
+                let f = if raw == unit {
+                    1.0
+                } else {
+                    (f64::from(unit.length()) / f64::from(raw.length())) as f32
+                };
+                [a * f, b * f]
+            })
+            .collect(),
         _ => Box::default(),
     };
     Channel {

@@ -1,185 +1,265 @@
 //! The `hecs-scene` command-line tool.
 //!
-//! With no arguments it runs the built-in demo: a small scene (an orrery
-//! and a turret that tracks a moon) is built, moved by OGRE-style node
-//! operations for some frames, and the world transforms and per-frame
-//! timings are printed. It then times propagation on the standard
-//! `humanoids` scene.
+//! `hecs-scene` with no arguments runs [`demo`]: the standard `humanoids`
+//! scene (4,000 rigs of 68 joints) plays the shared `animated` clip for 600
+//! frames, the per-phase timings are printed and a picture of the last frame
+//! is written. The other commands evaluate, inspect, plot and benchmark.
+//!
+//! Exit status: 0 on success, 2 on bad usage, 1 on bad input (with one line
+//! on stderr naming the file and the problem).
 
-use glam::{Quat, Vec3};
-use hecs::{Entity, World};
-use hecs_scene::prelude::*;
-use hecs_scene::scenes::{StandardScene, Workload};
+mod bench;
+mod demo;
+mod inspect;
+mod load;
+mod plot;
+mod raster;
+mod sample;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+/// Scene graph and node animation for hecs: demo, sample, inspect, plot, bench.
+#[derive(Debug, Parser)]
+#[command(name = "hecs-scene", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Animate the standard humanoids scene, print per-phase timings, draw the last frame (the default).
+    Demo {
+        /// Number of 68-joint rigs.
+        #[arg(long, default_value_t = 4000)]
+        rigs: usize,
+        /// Frames to run at 60 Hz.
+        #[arg(long, default_value_t = 600)]
+        frames: usize,
+        /// Worker threads (the systems are single-threaded for now: 1).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Where to write the picture of the last frame (PNG).
+        #[arg(long, default_value = "hecs-scene-demo.png")]
+        out: PathBuf,
+    },
+    /// Evaluate a scene file (.json) or glTF file (.gltf, .glb) at clip times; print JSON.
+    Sample {
+        /// The scene or glTF file.
+        file: PathBuf,
+        /// The clip to play, by name or index (without it: the rest pose).
+        #[arg(long)]
+        animation: Option<String>,
+        /// Comma-separated clip times, each given to the playback's set_time.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            default_value = "0"
+        )]
+        times: Vec<f32>,
+        /// The clip state's blend weight.
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        weight: f32,
+        /// Clamp times to the clip instead of looping.
+        #[arg(long)]
+        no_loop: bool,
+    },
+    /// Print the hierarchy with local transforms, and every clip.
+    Inspect {
+        /// The scene or glTF file.
+        file: PathBuf,
+    },
+    /// Plot a node's channels over a clip, keyframes marked (PNG or SVG).
+    Plot {
+        /// The scene or glTF file.
+        file: PathBuf,
+        /// The clip, by name or index.
+        #[arg(long)]
+        animation: String,
+        /// The node, by name or index.
+        #[arg(long)]
+        node: String,
+        /// The picture to write: FILE.png or FILE.svg.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Time a standard scene and workload.
+    Bench {
+        /// forest, humanoids, wide, chain or random.
+        #[arg(long)]
+        scene: String,
+        /// dynamic, sparse, static, reparent, or animated (humanoids only).
+        #[arg(long)]
+        workload: String,
+        /// Worker threads (the systems are single-threaded for now: 1).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Measured frames (after 5 warm-up frames).
+        #[arg(long, default_value_t = 100)]
+        frames: usize,
+        /// Print one JSON line.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Why a command failed, and with which exit status.
+#[derive(Debug)]
+pub(crate) enum Failure {
+    /// Bad usage: exit 2.
+    Usage(String),
+    /// Bad input (a file, a name): exit 1.
+    Input(String),
+}
+
+impl Failure {
+    pub(crate) fn usage(msg: impl Into<String>) -> Self {
+        Self::Usage(msg.into())
+    }
+    pub(crate) fn input(msg: impl Into<String>) -> Self {
+        Self::Input(msg.into())
+    }
+}
+
+fn check_threads(threads: usize) -> Result<(), Failure> {
+    if threads == 1 {
+        Ok(())
+    } else {
+        Err(Failure::usage(format!(
+            "--threads {threads}: the systems are single-threaded for now; only --threads 1 is supported"
+        )))
+    }
+}
 
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    match args.first().map(String::as_str) {
-        None | Some("demo") => match demo() {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("hecs-scene: {e}");
-                ExitCode::FAILURE
-            }
-        },
-        Some("-h" | "--help" | "help") => {
-            println!("{USAGE}");
-            ExitCode::SUCCESS
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version go to stdout with status 0; usage errors exit 2.
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
         }
-        Some(other) => {
-            eprintln!("hecs-scene: unknown command `{other}`\n{USAGE}");
+    };
+    let result = match cli.command.unwrap_or(Command::Demo {
+        rigs: 4000,
+        frames: 600,
+        threads: 1,
+        out: PathBuf::from("hecs-scene-demo.png"),
+    }) {
+        Command::Demo {
+            rigs,
+            frames,
+            threads,
+            out,
+        } => check_threads(threads).and_then(|()| demo::run(&demo::DemoArgs { rigs, frames, out })),
+        Command::Sample {
+            file,
+            animation,
+            times,
+            weight,
+            no_loop,
+        } => sample::run(&sample::SampleArgs {
+            file,
+            animation,
+            times,
+            weight,
+            no_loop,
+        }),
+        Command::Inspect { file } => inspect::run(&file),
+        Command::Plot {
+            file,
+            animation,
+            node,
+            out,
+        } => plot::run(&plot::PlotArgs {
+            file,
+            animation,
+            node,
+            out,
+        }),
+        Command::Bench {
+            scene,
+            workload,
+            threads,
+            frames,
+            json,
+        } => check_threads(threads).and_then(|()| {
+            bench::run(&bench::BenchArgs {
+                scene,
+                workload,
+                threads,
+                frames,
+                json,
+            })
+        }),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Usage(msg)) => {
+            eprintln!("hecs-scene: {msg}");
             ExitCode::from(2)
         }
-    }
-}
-
-const USAGE: &str = "usage: hecs-scene [demo]\n\n  demo    build a small scene, move it with node operations, print world transforms and timings (default)";
-
-/// The nodes of the demo scene.
-struct Orrery {
-    sun: Entity,
-    earth_orbit: Entity,
-    earth: Entity,
-    moon: Entity,
-    turret: Entity,
-    barrel: Entity,
-}
-
-fn build_orrery(world: &mut World) -> Result<Orrery, Box<dyn std::error::Error>> {
-    let sun = world.spawn_node(LocalTransform::from_scale(Vec3::splat(2.0)));
-    let earth_orbit = world.spawn_child(sun, LocalTransform::IDENTITY)?;
-    let earth = world.spawn_child(
-        earth_orbit,
-        LocalTransform::new(Vec3::new(5.0, 0.0, 0.0), Quat::IDENTITY, Vec3::splat(0.5)),
-    )?;
-    let moon = world.spawn_child(
-        earth,
-        LocalTransform::from_translation(Vec3::new(3.0, 0.0, 0.0)),
-    )?;
-    let turret = world.spawn_node(LocalTransform::from_translation(Vec3::new(0.0, 0.0, 20.0)));
-    let barrel = world.spawn_child(
-        turret,
-        LocalTransform::from_translation(Vec3::new(0.0, 1.0, 0.0)),
-    )?;
-    // The barrel keeps its up axis: OGRE's fixed yaw axis.
-    world.node_mut(barrel)?.set_fixed_yaw_axis(Some(Vec3::Y))?;
-    Ok(Orrery {
-        sun,
-        earth_orbit,
-        earth,
-        moon,
-        turret,
-        barrel,
-    })
-}
-
-fn step_orrery(world: &mut World, o: &Orrery, dt: f32) -> Result<(), Box<dyn std::error::Error>> {
-    world
-        .node_mut(o.earth_orbit)?
-        .yaw(0.8 * dt, TransformSpace::Local)?;
-    world
-        .node_mut(o.earth)?
-        .yaw(3.0 * dt, TransformSpace::Local)?;
-    world
-        .node_mut(o.sun)?
-        .roll(0.05 * dt, TransformSpace::World)?;
-    // The turret drifts sideways in world space and its barrel tracks the moon.
-    world
-        .node_mut(o.turret)?
-        .translate(Vec3::new(0.5 * dt, 0.0, 0.0), TransformSpace::World)?;
-    let target = world.node(o.moon)?.world_position();
-    world
-        .node_mut(o.barrel)?
-        .look_at(target, TransformSpace::World)?;
-    Ok(())
-}
-
-fn median(mut v: Vec<Duration>) -> Duration {
-    v.sort();
-    v.get(v.len() / 2).copied().unwrap_or_default()
-}
-
-fn demo() -> Result<(), Box<dyn std::error::Error>> {
-    let mut world = World::new();
-    let mut cache = TransformCache::new();
-    let orrery = build_orrery(&mut world)?;
-    let names = [
-        ("sun", orrery.sun),
-        ("earth", orrery.earth),
-        ("moon", orrery.moon),
-        ("turret", orrery.turret),
-        ("barrel", orrery.barrel),
-    ];
-    let frames = 240;
-    let dt = 1.0 / 60.0;
-    let mut op_times = Vec::with_capacity(frames);
-    let mut prop_times = Vec::with_capacity(frames);
-    println!("hecs-scene demo: an orrery and a turret, {frames} frames at 60 Hz\n");
-    println!(
-        "{:>5}  {:<7} {:>28}  {:>36}",
-        "frame", "node", "world position", "world rotation (x, y, z, w)"
-    );
-    for frame in 0..frames {
-        let t0 = Instant::now();
-        step_orrery(&mut world, &orrery, dt)?;
-        let t1 = Instant::now();
-        propagate_transforms(&mut world, &mut cache);
-        prop_times.push(t1.elapsed());
-        op_times.push(t1 - t0);
-        if frame % 60 == 59 {
-            for (name, e) in names {
-                let w = world.get::<&WorldTransform>(e)?;
-                let (p, q) = (w.translation, w.rotation);
-                println!(
-                    "{:>5}  {:<7} ({:>8.3}, {:>8.3}, {:>8.3})  ({:>7.4}, {:>7.4}, {:>7.4}, {:>7.4})",
-                    frame + 1,
-                    name,
-                    p.x,
-                    p.y,
-                    p.z,
-                    q.x,
-                    q.y,
-                    q.z,
-                    q.w
-                );
-            }
+        Err(Failure::Input(msg)) => {
+            eprintln!("hecs-scene: {}", msg.replace('\n', " "));
+            ExitCode::FAILURE
         }
     }
-    println!(
-        "\nper frame (median of {frames}): node operations {:.2} µs, propagation {:.2} µs",
-        median(op_times).as_secs_f64() * 1e6,
-        median(prop_times).as_secs_f64() * 1e6
-    );
+}
 
-    // The same pass on a standard scene.
-    let scene = StandardScene::Humanoids;
-    let mut plan = scene.plan();
-    let mut world = World::new();
-    let entities = plan.spawn(&mut world);
-    let mut cache = TransformCache::new();
-    let t = Instant::now();
-    propagate_transforms(&mut world, &mut cache);
-    let first = t.elapsed();
-    println!(
-        "\nstandard scene `{scene}`: {} nodes; first pass (builds the flat order) {:.2} ms",
-        entities.len(),
-        first.as_secs_f64() * 1e3
-    );
-    for workload in [Workload::Dynamic, Workload::Sparse, Workload::Static] {
-        let mut times = Vec::new();
-        for frame in 0..30 {
-            workload.apply(&mut world, &entities, &mut plan, frame);
-            let t = Instant::now();
-            propagate_transforms(&mut world, &mut cache);
-            times.push(t.elapsed());
+/// Per-phase frame times and their summary table.
+pub(crate) struct Timing {
+    names: Vec<&'static str>,
+    samples: Vec<Vec<Duration>>,
+}
+
+impl Timing {
+    pub(crate) fn new(names: &[&'static str]) -> Self {
+        Self {
+            names: names.to_vec(),
+            samples: vec![Vec::new(); names.len()],
         }
-        let m = median(times);
+    }
+
+    pub(crate) fn push(&mut self, times: &[Duration]) {
+        for (s, &t) in self.samples.iter_mut().zip(times) {
+            s.push(t);
+        }
+    }
+
+    /// The `q` quantile (nearest rank) of `v`, sorting it.
+    pub(crate) fn percentile(v: &mut [Duration], q: f64) -> Duration {
+        v.sort();
+        if v.is_empty() {
+            return Duration::ZERO;
+        }
+        let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
+        v[rank - 1]
+    }
+
+    pub(crate) fn print(&mut self, nodes: usize) {
         println!(
-            "  {workload:<8} median pass {:>7.3} ms  ({:.2} ns per node, 1 thread)",
-            m.as_secs_f64() * 1e3,
-            m.as_secs_f64() * 1e9 / entities.len() as f64
+            "{:<10} {:>12} {:>12} {:>14} {:>14}",
+            "phase", "median ms", "p95 ms", "median ns/node", "p95 ns/node"
         );
+        for (name, s) in self.names.iter().zip(&mut self.samples) {
+            let m = Self::percentile(s, 0.5).as_secs_f64();
+            let p = Self::percentile(s, 0.95).as_secs_f64();
+            println!(
+                "{:<10} {:>12.3} {:>12.3} {:>14.2} {:>14.2}",
+                name,
+                m * 1e3,
+                p * 1e3,
+                m * 1e9 / nodes as f64,
+                p * 1e9 / nodes as f64
+            );
+        }
     }
-    Ok(())
 }

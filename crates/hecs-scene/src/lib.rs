@@ -1,5 +1,13 @@
 #![doc = include_str!("../../../README.md")]
+//!
+//! # Scene files
+//!
+//! [`file`](mod@file) reads and writes the JSON scene-file format: named
+//! nodes with parents, TRS and inherit flags, and keyframe animations
+//! (OGRE's `TransformKeyFrame` tracks); loading is atomic and every error
+//! names the file, the place and the problem.
 
+pub mod file;
 mod scene;
 pub mod scenes;
 

@@ -1,0 +1,158 @@
+//! Loading a scene file or a glTF file into a fresh `World`.
+
+use crate::Failure;
+use hecs::{Entity, World};
+use hecs_scene::animation::{ApplyMode, ClipId, ClipLibrary};
+use hecs_scene::{Name, Parent};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// A clip of the loaded file and the nodes its tracks drive.
+pub(crate) struct Animation {
+    pub(crate) name: String,
+    pub(crate) id: ClipId,
+    pub(crate) mode: ApplyMode,
+    pub(crate) targets: Vec<Entity>,
+}
+
+/// What a file loaded into.
+pub(crate) struct Loaded {
+    pub(crate) world: World,
+    pub(crate) library: ClipLibrary,
+    /// The node entity of each file index (`None`: not in the scene).
+    pub(crate) nodes: Vec<Option<Entity>>,
+    pub(crate) animations: Vec<Animation>,
+    /// What the importer did not import (glTF).
+    pub(crate) notes: Vec<String>,
+}
+
+impl Loaded {
+    /// The name of node `index`, if it has one.
+    pub(crate) fn name(&self, index: usize) -> Option<String> {
+        let e = self.nodes.get(index).copied().flatten()?;
+        self.world.get::<&Name>(e).ok().map(|n| n.0.clone())
+    }
+
+    /// The file index of every node's parent.
+    pub(crate) fn parent_indices(&self) -> Vec<Option<usize>> {
+        let index_of: HashMap<Entity, usize> = self
+            .nodes
+            .iter()
+            .enumerate()
+            .filter_map(|(i, e)| e.map(|e| (e, i)))
+            .collect();
+        self.nodes
+            .iter()
+            .map(|e| {
+                let e = (*e)?;
+                let p = self.world.get::<&Parent>(e).ok()?.get();
+                index_of.get(&p).copied()
+            })
+            .collect()
+    }
+
+    /// The animation named `key`, or with index `key`.
+    pub(crate) fn find_animation(&self, key: &str, file: &Path) -> Result<usize, Failure> {
+        if let Some(i) = self.animations.iter().position(|a| a.name == key) {
+            return Ok(i);
+        }
+        match key.parse::<usize>() {
+            Ok(i) if i < self.animations.len() => Ok(i),
+            _ => Err(Failure::input(format!(
+                "{}: no animation `{key}` (the file has {}: {})",
+                file.display(),
+                self.animations.len(),
+                self.animations
+                    .iter()
+                    .enumerate()
+                    .map(|(i, a)| format!("{i} `{}`", a.name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))),
+        }
+    }
+
+    /// The node named `key`, or with index `key`.
+    pub(crate) fn find_node(&self, key: &str, file: &Path) -> Result<usize, Failure> {
+        if let Some(i) = (0..self.nodes.len()).find(|&i| self.name(i).as_deref() == Some(key)) {
+            return Ok(i);
+        }
+        match key.parse::<usize>() {
+            Ok(i) if i < self.nodes.len() && self.nodes[i].is_some() => Ok(i),
+            _ => Err(Failure::input(format!(
+                "{}: no node `{key}`",
+                file.display()
+            ))),
+        }
+    }
+}
+
+/// Loads `path` by its extension: `.json` scene file, `.gltf` or `.glb`.
+pub(crate) fn load(path: &Path) -> Result<Loaded, Failure> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let mut world = World::new();
+    let mut library = ClipLibrary::new();
+    match ext.as_deref() {
+        Some("json") => {
+            let scene = hecs_scene::file::load_scene_file(path, &mut world, &mut library)
+                .map_err(|e| Failure::input(e.to_string()))?;
+            let animations = scene
+                .animations
+                .iter()
+                .map(|a| Animation {
+                    name: a.name.clone(),
+                    id: a.id,
+                    mode: a.mode,
+                    targets: a.targets.clone(),
+                })
+                .collect();
+            Ok(Loaded {
+                nodes: scene.nodes.iter().map(|&e| Some(e)).collect(),
+                world,
+                library,
+                animations,
+                notes: Vec::new(),
+            })
+        }
+        Some("gltf" | "glb") => {
+            let scene = hecs_scene_gltf::import_file(
+                path,
+                &mut world,
+                &mut library,
+                &hecs_scene_gltf::ImportOptions::default(),
+            )
+            .map_err(|e| Failure::input(e.to_string()))?;
+            let animations = scene
+                .clips
+                .iter()
+                .map(|c| Animation {
+                    name: c.name.clone(),
+                    id: c.id,
+                    mode: ApplyMode::Absolute,
+                    targets: c.targets.clone(),
+                })
+                .collect();
+            let mut notes: Vec<String> = scene.not_imported.iter().map(|n| n.to_string()).collect();
+            if !scene.non_uniform_scale_parents.is_empty() {
+                notes.push(format!(
+                    "nodes {:?} have a non-uniform scale and rotated children: their world transforms follow hecs-scene's rule (no shear), not a matrix product",
+                    scene.non_uniform_scale_parents
+                ));
+            }
+            Ok(Loaded {
+                nodes: scene.nodes.clone(),
+                world,
+                library,
+                animations,
+                notes,
+            })
+        }
+        _ => Err(Failure::input(format!(
+            "{}: unknown file type (expected .json, .gltf or .glb)",
+            path.display()
+        ))),
+    }
+}

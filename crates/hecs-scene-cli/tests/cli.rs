@@ -1,0 +1,299 @@
+//! Every command of the `hecs-scene` binary, and its answers to bad input:
+//! exit 2 on bad usage, exit 1 with one line on stderr naming the file and
+//! the problem on bad input, and never a panic.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hecs-scene"))
+}
+
+fn oracle(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/oracle")
+        .join(path)
+}
+
+fn asset(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../assets/gltf")
+        .join(name)
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run hecs-scene")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Exit 1 with one line on stderr that contains `needle`, and no panic.
+fn assert_bad_input(o: &Output, needle: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "stderr: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one line expected: {err}"
+    );
+    assert!(err.contains(needle), "`{needle}` not in: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hecs-scene-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir.join(name)
+}
+
+#[test]
+fn bad_usage_exits_2() {
+    for args in [
+        &["frobnicate"][..],
+        &["sample"],
+        &["bench", "--scene", "forest"],
+        &["bench", "--scene", "nowhere", "--workload", "static"],
+        &["bench", "--scene", "forest", "--workload", "animated"],
+        &[
+            "bench",
+            "--scene",
+            "forest",
+            "--workload",
+            "static",
+            "--threads",
+            "2",
+        ],
+        &["demo", "--rigs", "0"],
+        &["sample", "x.json", "--times", "abc"],
+    ] {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"));
+    }
+    let plot = oracle("cases/ogre_interpolation.json");
+    let o = run(&[
+        "plot",
+        plot.to_str().unwrap(),
+        "--animation",
+        "linear_nlerp",
+        "--node",
+        "hand",
+        "--out",
+        "plot.gif",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
+fn help_and_version_exit_0() {
+    assert_eq!(run(&["--help"]).status.code(), Some(0));
+    assert_eq!(run(&["--version"]).status.code(), Some(0));
+    assert!(stdout(&run(&["--help"])).contains("sample"));
+}
+
+#[test]
+fn bad_files_exit_1_naming_the_file() {
+    let missing = temp("missing.json");
+    assert_bad_input(&run(&["sample", missing.to_str().unwrap()]), "missing.json");
+
+    let truncated = temp("truncated.json");
+    std::fs::write(
+        &truncated,
+        r#"{"nodes": [{"name": "a", "translation": [1, 2"#,
+    )
+    .unwrap();
+    assert_bad_input(
+        &run(&["sample", truncated.to_str().unwrap()]),
+        "truncated.json",
+    );
+
+    let typo = temp("typo.json");
+    std::fs::write(
+        &typo,
+        r#"{"nodes": [{"name": "a", "translatoin": [1, 2, 3]}]}"#,
+    )
+    .unwrap();
+    assert_bad_input(&run(&["inspect", typo.to_str().unwrap()]), "translatoin");
+
+    let garbage = temp("garbage.glb");
+    std::fs::write(&garbage, b"glTF\x02\x00\x00\x00\xff\xff\xff\xffnot really").unwrap();
+    assert_bad_input(&run(&["sample", garbage.to_str().unwrap()]), "garbage.glb");
+
+    let unknown = temp("scene.txt");
+    std::fs::write(&unknown, "hello").unwrap();
+    assert_bad_input(&run(&["inspect", unknown.to_str().unwrap()]), "scene.txt");
+
+    let scene = oracle("cases/ogre_interpolation.json");
+    assert_bad_input(
+        &run(&["sample", scene.to_str().unwrap(), "--animation", "nope"]),
+        "nope",
+    );
+    assert_bad_input(
+        &run(&[
+            "plot",
+            scene.to_str().unwrap(),
+            "--animation",
+            "linear_nlerp",
+            "--node",
+            "nobody",
+            "--out",
+            temp("p.png").to_str().unwrap(),
+        ]),
+        "nobody",
+    );
+}
+
+#[test]
+fn sample_prints_one_json_document_per_the_schema() {
+    let scene = oracle("cases/ogre_interpolation.json");
+    let o = run(&[
+        "sample",
+        scene.to_str().unwrap(),
+        "--animation",
+        "linear_nlerp",
+        "--times=0,0.5,-1",
+        "--weight",
+        "0.5",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let samples = doc["samples"].as_array().expect("samples");
+    assert_eq!(samples.len(), 3);
+    assert_eq!(samples[1]["time"], 0.5);
+    let nodes = samples[0]["nodes"].as_array().expect("nodes");
+    assert_eq!(nodes.len(), 8);
+    assert_eq!(nodes[0]["index"], 0);
+    assert_eq!(nodes[0]["name"], "hand");
+    assert_eq!(
+        nodes[0]["world"]["matrix"].as_array().map(Vec::len),
+        Some(16)
+    );
+    assert_eq!(
+        nodes[0]["local"]["rotation"].as_array().map(Vec::len),
+        Some(4)
+    );
+}
+
+#[test]
+fn sample_of_an_unnamed_gltf_node_has_a_null_name() {
+    let asset = asset("AnimatedTriangle.gltf");
+    let o = run(&["sample", asset.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let nodes = doc["samples"][0]["nodes"]
+        .as_array()
+        .expect("nodes")
+        .clone();
+    assert!(!nodes.is_empty());
+    assert!(nodes.iter().any(|n| n["name"].is_null()), "{nodes:?}");
+}
+
+#[test]
+fn inspect_prints_the_tree_and_the_clips() {
+    let fox = asset("Fox.glb");
+    let o = run(&["inspect", fox.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    for needle in [
+        "Survey",
+        "Walk",
+        "Run",
+        "translation linear",
+        "rotation linear/slerp",
+        "skin",
+    ] {
+        assert!(text.contains(needle), "`{needle}` missing from:\n{text}");
+    }
+    let scene = oracle("cases/ogre_interpolation.json");
+    let text = stdout(&run(&["inspect", scene.to_str().unwrap()]));
+    assert!(text.contains("spline_closed_nlerp"), "{text}");
+    assert!(text.contains("  ["), "children are indented:\n{text}");
+}
+
+#[test]
+fn plot_writes_png_and_svg() {
+    let scene = oracle("cases/ogre_interpolation.json");
+    for name in ["p.png", "p.svg"] {
+        let out = temp(name);
+        let o = run(&[
+            "plot",
+            scene.to_str().unwrap(),
+            "--animation",
+            "spline_closed_nlerp",
+            "--node",
+            "hand",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let bytes = std::fs::read(&out).expect("plot written");
+        if name.ends_with(".png") {
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        } else {
+            let text = String::from_utf8(bytes).expect("svg is text");
+            assert!(text.starts_with("<svg") && text.contains("<polyline"));
+        }
+    }
+}
+
+#[test]
+fn bench_json_prints_one_line_with_every_field() {
+    let o = run(&[
+        "bench",
+        "--scene",
+        "forest",
+        "--workload",
+        "sparse",
+        "--frames",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert_eq!(text.trim_end().lines().count(), 1, "{text}");
+    let v: serde_json::Value = serde_json::from_str(text.trim()).expect("JSON line");
+    assert_eq!(v["scene"], "forest");
+    assert_eq!(v["workload"], "sparse");
+    assert_eq!(v["nodes"], 63_696);
+    assert_eq!(v["threads"], 1);
+    assert_eq!(v["frames"], 3);
+    assert!(v["ns_per_node"].as_f64().is_some_and(|x| x > 0.0));
+}
+
+#[test]
+fn demo_prints_phase_timings_and_writes_a_png() {
+    let out = temp("demo.png");
+    let o = run(&[
+        "demo",
+        "--rigs",
+        "12",
+        "--frames",
+        "20",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    for needle in [
+        "advance",
+        "sample",
+        "propagate",
+        "median ms",
+        "p95",
+        "ns/node",
+    ] {
+        assert!(text.contains(needle), "`{needle}` missing:\n{text}");
+    }
+    assert!(
+        text.contains(out.to_str().unwrap()),
+        "prints where the picture went"
+    );
+    let bytes = std::fs::read(&out).expect("picture written");
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+}

@@ -1,0 +1,200 @@
+use hecs::{Entity, World};
+use hecs_scene_animation::{
+    ApplyMode, BindError, Binding, ClipId, ClipLibrary, StateId, bind_clip,
+};
+use std::fmt;
+
+/// What to import from a glTF document.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ImportOptions {
+    /// The scene to import (an index into the document's `scenes`). `None`:
+    /// the document's default `scene`, else scene 0, else (a document
+    /// without scenes) every root node.
+    pub scene: Option<usize>,
+}
+
+/// What an import made: the spawned nodes by glTF node index, the root
+/// nodes, one clip per glTF animation, and everything the importer met but
+/// did not import.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GltfScene {
+    /// The scene imported (`None`: the document has no scenes and every
+    /// root node was imported).
+    pub scene: Option<usize>,
+    /// The node spawned for each glTF node, indexed by glTF node index;
+    /// `None` for nodes that are not in the imported scene.
+    pub nodes: Vec<Option<Entity>>,
+    /// The scene's root nodes, in the scene's order.
+    pub roots: Vec<Entity>,
+    /// One clip per glTF animation, indexed by glTF animation index.
+    pub clips: Vec<ImportedClip>,
+    /// What the importer met and did not import, in the order found.
+    pub not_imported: Vec<NotImported>,
+    /// glTF indices (ascending) of the imported nodes whose scale may be
+    /// non-uniform — in the rest pose (including what they inherit) or in a
+    /// scale key of theirs or an ancestor's — and that have a child that is
+    /// rotated in the rest pose or by a rotation key. Under such nodes the
+    /// derived transform (SEMANTICS §2: no shear) differs from the matrix
+    /// product that glTF viewers compute.
+    pub non_uniform_scale_parents: Vec<usize>,
+}
+
+impl GltfScene {
+    /// The node spawned for glTF node `index`, if it was imported.
+    #[must_use]
+    pub fn node(&self, index: usize) -> Option<Entity> {
+        self.nodes.get(index).copied().flatten()
+    }
+
+    /// The index (into [`clips`](Self::clips)) of the first clip named
+    /// `name`.
+    #[must_use]
+    pub fn clip_index(&self, name: &str) -> Option<usize> {
+        self.clips.iter().position(|c| c.name == name)
+    }
+
+    /// Binds clip `clip_index` to the imported nodes on the player entity
+    /// `player`, in [`ApplyMode::Absolute`] (glTF's model: sampled values
+    /// replace the local TRS, blended from the rest pose below weight 1).
+    /// The state starts enabled and looping, at time 0.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_gltf::{import_file, ImportOptions};
+    /// use hecs_scene_animation::{advance_players, sample_animations, ClipLibrary, SampleScratch};
+    ///
+    /// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/gltf/Fox.glb");
+    /// let mut world = hecs::World::new();
+    /// let mut library = ClipLibrary::new();
+    /// let fox = import_file(&path, &mut world, &mut library, &ImportOptions::default())?;
+    ///
+    /// let player = world.spawn(());
+    /// let walk = fox.clip_index("Walk").unwrap();
+    /// fox.play(&mut world, &library, player, walk)?;
+    /// advance_players(&mut world, &library, 0.25, &mut Vec::new());
+    /// sample_animations(&mut world, &library, &mut SampleScratch::new());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// The [`BindError`]s of [`bind_clip`]: in particular
+    /// [`BindError::AlreadyAnimated`] when another player drives one of the
+    /// nodes, [`BindError::NotANode`] when a node was despawned,
+    /// [`BindError::UnknownClip`] when the clip was removed from the
+    /// library. A `clip_index` past [`clips`](Self::clips) is reported as
+    /// `BindError::UnknownClip(ClipId::default())` (the null id, which no
+    /// library holds).
+    pub fn play(
+        &self,
+        world: &mut World,
+        library: &ClipLibrary,
+        player: Entity,
+        clip_index: usize,
+    ) -> Result<StateId, BindError> {
+        let Some(clip) = self.clips.get(clip_index) else {
+            return Err(BindError::UnknownClip(ClipId::default()));
+        };
+        bind_clip(
+            world,
+            player,
+            library,
+            clip.id,
+            &clip.binding(),
+            ApplyMode::Absolute,
+        )
+    }
+}
+
+/// One glTF animation, imported as a clip.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ImportedClip {
+    /// The clip in the [`ClipLibrary`].
+    pub id: ClipId,
+    /// The clip's name: the animation's name, or `"animation {i}"` when it
+    /// has none.
+    pub name: String,
+    /// The node each of the clip's tracks drives, in track order (for
+    /// [`Binding::Entities`]).
+    pub targets: Vec<Entity>,
+    /// The glTF node index of each track, in track order.
+    pub target_nodes: Vec<usize>,
+}
+
+impl ImportedClip {
+    /// The binding that puts each track on its imported node.
+    ///
+    /// Track target names are the glTF node names where those are unique
+    /// in the document, `"#<node index>"` otherwise, so binding by name
+    /// only works for some files; this binding always does.
+    #[must_use]
+    pub fn binding(&self) -> Binding {
+        Binding::Entities(self.targets.clone())
+    }
+}
+
+/// Something in the document the importer did not import. Nothing is
+/// dropped without one of these.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum NotImported {
+    /// A morph-target `weights` channel (nodes have no morph weights here).
+    MorphWeights {
+        /// The animation.
+        animation: usize,
+        /// The channel.
+        channel: usize,
+        /// The target node.
+        node: usize,
+    },
+    /// A channel whose target node is not in the imported scene.
+    ChannelOutsideScene {
+        /// The animation.
+        animation: usize,
+        /// The channel.
+        channel: usize,
+        /// The target node.
+        node: usize,
+    },
+    /// A skin (joints and inverse bind matrices; the joints themselves are
+    /// imported as nodes).
+    Skin {
+        /// The skin.
+        skin: usize,
+    },
+    /// A node `matrix` that is not translation · rotation · scale (shear
+    /// or projection); the node has its nearest TRS decomposition.
+    NonTrsMatrix {
+        /// The node.
+        node: usize,
+    },
+}
+
+impl fmt::Display for NotImported {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::MorphWeights {
+                animation,
+                channel,
+                node,
+            } => write!(
+                f,
+                "animation {animation}, channel {channel}: morph-target weights of node {node}"
+            ),
+            Self::ChannelOutsideScene {
+                animation,
+                channel,
+                node,
+            } => write!(
+                f,
+                "animation {animation}, channel {channel}: node {node} is not in the imported scene"
+            ),
+            Self::Skin { skin } => write!(f, "skin {skin} (skinning is not imported)"),
+            Self::NonTrsMatrix { node } => write!(
+                f,
+                "node {node}: its matrix has shear or projection; imported as its nearest translation, rotation and scale"
+            ),
+        }
+    }
+}

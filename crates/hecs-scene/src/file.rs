@@ -1,0 +1,109 @@
+//! The scene-file format: a node hierarchy and OGRE-style node animations
+//! in JSON.
+//!
+//! # Format
+//!
+//! ```json
+//! {
+//!   "nodes": [
+//!     { "name": "hips", "parent": null,
+//!       "translation": [0, 1, 0], "rotation": [0, 0, 0, 1], "scale": [1, 1, 1],
+//!       "inherit_orientation": true, "inherit_scale": true }
+//!   ],
+//!   "animations": [
+//!     { "name": "walk", "length": 2.0,
+//!       "interpolation": "linear", "rotation_interpolation": "linear", "mode": "relative",
+//!       "tracks": [
+//!         { "node": "hips", "keyframes": [
+//!           { "time": 0.0, "translation": [0, 0, 0], "rotation": [0, 0, 0, 1], "scale": [1, 1, 1] } ] } ] }
+//!   ]
+//! }
+//! ```
+//!
+//! - **Nodes** ([`NodeDesc`]): every field but `name` may be left out
+//!   (no parent, translation 0, rotation identity, scale 1, both inherit
+//!   flags true). Rotations are `[x, y, z, w]` and are normalised on load.
+//!   `parent` names another node, which may come later in the file. Names
+//!   are unique. A node's initial state ([`InitialTransform`]) is its TRS
+//!   in the file.
+//! - **Animations** ([`AnimationDesc`]): `interpolation` is `"step"`,
+//!   `"linear"` (default) or `"spline"` (Catmull-Rom, squad for rotations);
+//!   `rotation_interpolation` is `"linear"` (nlerp, default) or
+//!   `"spherical"` (slerp); `mode` is `"relative"` (default, OGRE) or
+//!   `"absolute"` (SEMANTICS §5). Each track ([`TrackDesc`]) drives one
+//!   node, at most one track per node. Like OGRE's `TransformKeyFrame`,
+//!   every keyframe ([`KeyframeDesc`]) sets all three channels: a field it
+//!   leaves out is the identity (relative mode) or the node's value in the
+//!   file (absolute mode). So each track becomes translation, rotation and
+//!   scale channels sharing the keyframe times.
+//! - Unknown fields are errors (typos are caught), and so are wrong types,
+//!   truncated text, duplicate names, unknown or cyclic parents, non-finite
+//!   numbers, zero quaternions, negative lengths and key times that are
+//!   unsorted, duplicated or outside `[0, length]`.
+//!
+//! # Loading and saving
+//!
+//! [`load_scene`] (or [`load_scene_file`]) checks the whole file first and
+//! only then spawns the nodes and adds the clips: on any error nothing is
+//! spawned and nothing is added. A [`SceneFileError`] displays as
+//! `FILE: PLACE: PROBLEM`, the place naming node, animation, track,
+//! keyframe and field (and serde's line and column for parse errors).
+//! [`LoadedScene::play`] binds an animation to a player.
+//!
+//! [`save_scene`] writes nodes and clips back; it writes each node's
+//! *current* [`LocalTransform`], which becomes the initial state when the
+//! file is loaded again. Load → save → load gives the same nodes and clips.
+//!
+//! # Examples
+//!
+//! ```
+//! use hecs_scene::file::load_scene;
+//! use hecs_scene::prelude::*;
+//!
+//! let json = r#"{
+//!   "nodes": [
+//!     { "name": "arm", "parent": "body", "translation": [1, 0, 0] },
+//!     { "name": "body", "translation": [0, 1, 0] }
+//!   ],
+//!   "animations": [
+//!     { "name": "raise", "length": 2.0, "tracks": [
+//!       { "node": "arm", "keyframes": [
+//!         { "time": 0.0 },
+//!         { "time": 2.0, "translation": [0, 2, 0] } ] } ] }
+//!   ]
+//! }"#;
+//! let mut world = hecs::World::new();
+//! let mut scene = Scene::new();
+//! let loaded = load_scene(json, "arm.json", &mut world, &mut scene.clips)?;
+//! let arm = loaded.node("arm").unwrap();
+//!
+//! let player = world.spawn(());
+//! let raise = loaded.find_animation("raise").unwrap();
+//! loaded.play(&mut world, &scene.clips, player, raise)?;
+//! scene.update(&mut world, 0.5);
+//!
+//! // Relative mode: the initial state (1, 0, 0) plus a quarter of (0, 2, 0),
+//! // under the body at (0, 1, 0).
+//! let local = *world.get::<&LocalTransform>(arm)?;
+//! assert_eq!(local.translation, glam::Vec3::new(1.0, 0.5, 0.0));
+//! let world_position = world.get::<&WorldTransform>(arm)?.translation;
+//! assert_eq!(world_position, glam::Vec3::new(1.0, 1.5, 0.0));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! [`InitialTransform`]: crate::InitialTransform
+//! [`LocalTransform`]: crate::LocalTransform
+
+mod error;
+mod load;
+mod locate;
+mod model;
+mod save;
+
+pub use error::{Place, Problem, SAVE_SOURCE, SceneFileError};
+pub use load::{LoadedAnimation, LoadedScene, load_scene, load_scene_file};
+pub use model::{
+    AnimationDesc, ApplyModeDesc, InterpolationDesc, KeyframeDesc, NodeDesc,
+    RotationInterpolationDesc, SceneFile, TrackDesc,
+};
+pub use save::save_scene;
