@@ -348,6 +348,10 @@ pub struct Clip {
     pub(crate) length: f32,
     pub(crate) tracks: Vec<Track>,
     pub(crate) markers: Vec<Marker>,
+    /// The key times, when every channel of every track has exactly these
+    /// (scene files, and clips like the `animated` workload's): the sampler
+    /// then finds the segment once per clip instead of once per channel.
+    pub(crate) shared_times: Option<Box<[f32]>>,
 }
 
 impl Clip {
@@ -446,12 +450,20 @@ impl Clip {
                 scale,
             });
         }
+        let shared_times = shared_times(&tracks);
         Ok(Self {
             name: raw.name,
             length,
             tracks,
             markers,
+            shared_times,
         })
+    }
+
+    /// The key times every channel shares, if they all have the same ones.
+    #[must_use]
+    pub fn shared_times(&self) -> Option<&[f32]> {
+        self.shared_times.as_deref()
     }
 
     /// A builder for a clip of `length` seconds.
@@ -489,6 +501,25 @@ impl Clip {
     pub fn markers(&self) -> &[Marker] {
         &self.markers
     }
+}
+
+/// The key times of the first channel, if every channel of every track has
+/// the same times, bit for bit.
+fn shared_times(tracks: &[Track]) -> Option<Box<[f32]>> {
+    let mut times = tracks.iter().flat_map(|t| {
+        [
+            t.translation.as_ref().map(|c| &c.times),
+            t.rotation.as_ref().map(|c| &c.times),
+            t.scale.as_ref().map(|c| &c.times),
+        ]
+        .into_iter()
+        .flatten()
+    });
+    let first = times.next()?;
+    let same = |a: &[f32], b: &[f32]| {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    };
+    times.all(|t| same(first, t)).then(|| first.clone())
 }
 
 /// Checks one raw channel; the error carries the key index.

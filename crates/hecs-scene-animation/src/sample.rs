@@ -63,6 +63,14 @@ fn hermite(u: f32) -> (f32, f32, f32, f32) {
 #[inline(always)]
 pub fn sample_vec3(channel: &Channel<Vec3>, t: f32, cursor: &mut u32) -> Vec3 {
     let (k, u) = locate(&channel.times, t, cursor);
+    sample_vec3_at(channel, k, u)
+}
+
+/// Samples a translation or scale channel in segment `k` at fraction `u`
+/// (as [`locate`] returns them for this channel's times).
+#[must_use]
+#[inline(always)]
+pub(crate) fn sample_vec3_at(channel: &Channel<Vec3>, k: usize, u: f32) -> Vec3 {
     let v = &channel.values;
     if u == 0.0 {
         return v[k];
@@ -90,6 +98,18 @@ pub fn sample_vec3(channel: &Channel<Vec3>, t: f32, cursor: &mut u32) -> Vec3 {
 #[inline(always)]
 pub fn sample_quat(channel: &Channel<Quat>, mode: RotationMode, t: f32, cursor: &mut u32) -> Quat {
     let (k, u) = locate(&channel.times, t, cursor);
+    sample_quat_at(channel, mode, k, u)
+}
+
+/// Samples a rotation channel in segment `k` at fraction `u`.
+#[must_use]
+#[inline(always)]
+pub(crate) fn sample_quat_at(
+    channel: &Channel<Quat>,
+    mode: RotationMode,
+    k: usize,
+    u: f32,
+) -> Quat {
     let v = &channel.values;
     if u == 0.0 {
         return v[k];
@@ -143,6 +163,21 @@ pub fn sample_track(track: &Track, t: f32, cursors: &mut [u32; 3]) -> TrackSampl
             .as_ref()
             .map(|c| sample_quat(c, track.rotation_mode, t, cr)),
         scale: track.scale.as_ref().map(|c| sample_vec3(c, t, cs)),
+    }
+}
+
+/// Samples every channel of `track` in segment `k` at fraction `u` of key
+/// times shared by all its channels ([`Clip::shared_times`](crate::Clip::shared_times)).
+#[must_use]
+#[inline(always)]
+pub(crate) fn sample_track_at(track: &Track, k: usize, u: f32) -> TrackSample {
+    TrackSample {
+        translation: track.translation.as_ref().map(|c| sample_vec3_at(c, k, u)),
+        rotation: track
+            .rotation
+            .as_ref()
+            .map(|c| sample_quat_at(c, track.rotation_mode, k, u)),
+        scale: track.scale.as_ref().map(|c| sample_vec3_at(c, k, u)),
     }
 }
 

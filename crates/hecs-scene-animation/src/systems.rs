@@ -5,7 +5,7 @@ use crate::player::{
     AnimatedBy, AnimationPlayer, ApplyMode, BlendMode, NO_SLOT, StateId, unbind_clip,
 };
 use crate::quat::weighted;
-use crate::sample::{TrackSample, sample_track};
+use crate::sample::{TrackSample, locate, sample_track, sample_track_at};
 use glam::{Quat, Vec3, Vec4};
 use hecs::{Entity, World};
 use hecs_scene_graph::{InitialTransform, LocalTransform};
@@ -192,6 +192,16 @@ fn add_delta(local: &mut LocalTransform, sample: &TrackSample, w: [f32; 3], sphe
     }
 }
 
+/// When every channel of `clip` shares its key times, the segment of time
+/// `t`, found once with the state's first cursor (the other cursors are
+/// then unused).
+#[inline]
+fn shared_segment(clip: &Clip, t: f32, cursors: &mut [[u32; 3]]) -> Option<(usize, f32)> {
+    let times = clip.shared_times()?;
+    let cursor = cursors.first_mut()?;
+    Some(locate(times, t, &mut cursor[0]))
+}
+
 fn align(q: Vec4, reference: Vec4) -> Vec4 {
     if q.dot(reference) < 0.0 { -q } else { q }
 }
@@ -316,15 +326,21 @@ fn sample_player(
         if average && w > 1.0 {
             w = 1.0;
         }
+        let shared = shared_segment(clip, t, &mut s.cursors);
         for ((track, target), cursors) in clip.tracks().iter().zip(&s.targets).zip(&mut s.cursors) {
             let Some(node) = *target else { continue };
-            let sample = sample_track(track, t, cursors);
+            let sample = match shared {
+                Some((k, u)) => sample_track_at(track, k, u),
+                None => sample_track(track, t, cursors),
+            };
             report.tracks_sampled += 1;
             let Some((local, initial)) = nodes.get_mut(node) else {
                 scratch.missing.push((entity, node));
                 continue;
             };
-            let rest = initial.map_or(LocalTransform::IDENTITY, |i| i.0);
+            // Read the rest pose only where it is used (not for full-weight
+            // absolute states, the common case).
+            let rest = || initial.map_or(LocalTransform::IDENTITY, |i| i.0);
             match s.mode {
                 ApplyMode::Absolute if w == 1.0 => {
                     if let Some(v) = sample.translation {
@@ -338,6 +354,7 @@ fn sample_player(
                     }
                 }
                 ApplyMode::Absolute => {
+                    let rest = rest();
                     if let Some(v) = sample.translation {
                         local.translation = w * v + (1.0 - w) * rest.translation;
                     }
@@ -351,7 +368,7 @@ fn sample_player(
                     }
                 }
                 ApplyMode::Relative => {
-                    *local = rest;
+                    *local = rest();
                     add_delta(
                         local,
                         &sample,
@@ -409,6 +426,7 @@ fn sample_player(
         };
         let t = s.playback.time();
         let w = s.playback.weight;
+        let shared = shared_segment(clip, t, &mut s.cursors);
         for ((track, &slot), cursors) in clip.tracks().iter().zip(&s.slots).zip(&mut s.cursors) {
             if slot == NO_SLOT {
                 continue;
@@ -416,7 +434,10 @@ fn sample_player(
             let Some(a) = acc.get_mut(slot as usize) else {
                 continue;
             };
-            let sample = sample_track(track, t, cursors);
+            let sample = match shared {
+                Some((k, u)) => sample_track_at(track, k, u),
+                None => sample_track(track, t, cursors),
+            };
             report.tracks_sampled += 1;
             match s.mode {
                 ApplyMode::Absolute => {

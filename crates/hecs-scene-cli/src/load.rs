@@ -118,11 +118,11 @@ pub(crate) fn load(path: &Path) -> Result<Loaded, Failure> {
             })
         }
         Some("gltf" | "glb") => {
-            let scene = hecs_scene_gltf::import_file(
+            let scene = hecs_scene::gltf::import_file(
                 path,
                 &mut world,
                 &mut library,
-                &hecs_scene_gltf::ImportOptions::default(),
+                &hecs_scene::gltf::ImportOptions::default(),
             )
             .map_err(|e| Failure::input(e.to_string()))?;
             let animations = scene
