@@ -2230,14 +2230,28 @@ fn wave_clip(times: &[f32], offset: bool, interpolation: Interpolation) -> Clip 
         };
         let s = |k: usize| (k as f32 * 1.3 + j as f32).sin();
         b = b
-            .translation(name, interpolation, keys(&s).into_iter().map(|(t, v)| (t, Vec3::new(v, 1.0, -v))))
+            .translation(
+                name,
+                interpolation,
+                keys(&s)
+                    .into_iter()
+                    .map(|(t, v)| (t, Vec3::new(v, 1.0, -v))),
+            )
             .rotation(
                 name,
                 interpolation,
                 RotationMode::Slerp,
-                keys(&s).into_iter().map(|(t, v)| (t, Quat::from_rotation_z(v))),
+                keys(&s)
+                    .into_iter()
+                    .map(|(t, v)| (t, Quat::from_rotation_z(v))),
             )
-            .scale(name, interpolation, keys(&s).into_iter().map(|(t, v)| (t, Vec3::splat(1.0 + 0.1 * v))));
+            .scale(
+                name,
+                interpolation,
+                keys(&s)
+                    .into_iter()
+                    .map(|(t, v)| (t, Vec3::splat(1.0 + 0.1 * v))),
+            );
     }
     b.build().unwrap()
 }
@@ -2245,20 +2259,37 @@ fn wave_clip(times: &[f32], offset: bool, interpolation: Interpolation) -> Clip 
 #[test]
 fn clips_with_shared_key_times_sample_like_per_channel_lookup() {
     let times = [0.0, 0.3, 0.9, 1.4, 2.0];
-    for interpolation in [Interpolation::Step, Interpolation::Linear, Interpolation::Spline] {
+    for interpolation in [
+        Interpolation::Step,
+        Interpolation::Linear,
+        Interpolation::Spline,
+    ] {
         let shared = wave_clip(&times, false, interpolation);
         assert!(shared.shared_times().is_some());
-        assert!(wave_clip(&times, true, interpolation).shared_times().is_none());
+        assert!(
+            wave_clip(&times, true, interpolation)
+                .shared_times()
+                .is_none()
+        );
         let mut world = World::new();
         let r = rig(&mut world);
         let mut library = ClipLibrary::new();
         let id = library.add(shared.clone());
         let player = world.spawn(());
-        let state = bind(&mut world, player, &library, id, r.root, ApplyMode::Absolute);
+        let state = bind(
+            &mut world,
+            player,
+            &library,
+            id,
+            r.root,
+            ApplyMode::Absolute,
+        );
         let targets = [r.hips, r.knee, r.arm];
         // Forward, backward, wrapped and exact-key times.
         for t in [0.0, 0.1, 0.3, 0.7, 1.9, 2.0, 0.05, 1.4, 0.2, 1.0] {
-            edit_player(&world, player, |p| p.state_mut(state).unwrap().playback.set_time(t));
+            edit_player(&world, player, |p| {
+                p.state_mut(state).unwrap().playback.set_time(t)
+            });
             sample(&mut world, &library);
             let t = world
                 .get::<&AnimationPlayer>(player)
@@ -2270,8 +2301,16 @@ fn clips_with_shared_key_times_sample_like_per_channel_lookup() {
             for (track, &node) in shared.tracks().iter().zip(&targets) {
                 let fresh = hecs_scene::animation::sample_track(track, t, &mut [0; 3]);
                 let local = stored_local(&world, node);
-                assert_eq!(Some(local.translation), fresh.translation, "{interpolation:?} t={t}");
-                assert_eq!(Some(local.rotation), fresh.rotation, "{interpolation:?} t={t}");
+                assert_eq!(
+                    Some(local.translation),
+                    fresh.translation,
+                    "{interpolation:?} t={t}"
+                );
+                assert_eq!(
+                    Some(local.rotation),
+                    fresh.rotation,
+                    "{interpolation:?} t={t}"
+                );
                 assert_eq!(Some(local.scale), fresh.scale, "{interpolation:?} t={t}");
             }
         }

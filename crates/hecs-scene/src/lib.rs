@@ -18,10 +18,10 @@ pub mod guide {}
 
 pub use hecs;
 pub use hecs_scene_animation as animation;
-pub use hecs_scene_graph as graph;
-pub use hecs_scene_graph::*;
 #[cfg(feature = "gltf")]
 pub use hecs_scene_gltf as gltf;
+pub use hecs_scene_graph as graph;
+pub use hecs_scene_graph::*;
 pub use scene::{FrameReport, Scene};
 
 /// The names a game needs, in one `use`.
