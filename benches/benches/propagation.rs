@@ -74,34 +74,26 @@ fn propagate(c: &mut Criterion) {
         group.throughput(Throughput::Elements(plan.len() as u64));
 
         let mut baseline: Option<Baseline> = None;
-        group.bench_function(format!("{scene}/baseline/{THREADS}"), |b| {
-            let baseline = baseline.get_or_insert_with(|| Baseline::from_plan(&plan));
-            b.iter_custom(|iters| {
-                let mut total = Duration::ZERO;
-                for _ in 0..iters {
-                    baseline.apply_dynamic();
-                    let start = Instant::now();
-                    baseline.propagate();
-                    total += start.elapsed();
-                    black_box(&baseline.worlds);
-                }
-                total
+        let passes: [(&str, fn(&mut Baseline)); 2] = [
+            ("baseline", Baseline::propagate),
+            ("baseline_vec3", Baseline::propagate_vec3),
+        ];
+        for (id, pass) in passes {
+            group.bench_function(format!("{scene}/{id}/{THREADS}"), |b| {
+                let baseline = baseline.get_or_insert_with(|| Baseline::from_plan(&plan));
+                b.iter_custom(|iters| {
+                    let mut total = Duration::ZERO;
+                    for _ in 0..iters {
+                        baseline.apply_dynamic();
+                        let start = Instant::now();
+                        pass(baseline);
+                        total += start.elapsed();
+                        black_box(&*baseline);
+                    }
+                    total
+                });
             });
-        });
-        group.bench_function(format!("{scene}/baseline_vec3/{THREADS}"), |b| {
-            let baseline = baseline.get_or_insert_with(|| Baseline::from_plan(&plan));
-            b.iter_custom(|iters| {
-                let mut total = Duration::ZERO;
-                for _ in 0..iters {
-                    baseline.apply_dynamic();
-                    let start = Instant::now();
-                    baseline.propagate_vec3();
-                    total += start.elapsed();
-                    black_box(&baseline.worlds_vec3);
-                }
-                total
-            });
-        });
+        }
         drop(baseline);
 
         // Built on first use, so a filter that skips the scene skips the

@@ -3,7 +3,7 @@
 use crate::Failure;
 use crate::load::load;
 use crate::raster::{Canvas, Rgb, Svg};
-use hecs_scene::animation::{Track, sample_track};
+use hecs_scene::animation::{Track, TrackSample, sample_track};
 use std::path::PathBuf;
 
 pub(crate) struct PlotArgs {
@@ -166,52 +166,41 @@ pub(crate) fn run(args: &PlotArgs) -> Result<(), Failure> {
     let mut y = 80.0;
     let panel_h = 210.0;
     let mut drawn = 0;
-    let key_values = |times: &[f32], f: &dyn Fn(f32) -> Vec<f32>| -> Vec<(f32, Vec<f32>)> {
-        times.iter().map(|&t| (t, f(t))).collect()
-    };
-    let at = |t: f32| sample_track(track, t, &mut [0; 3]);
-    if let Some(c) = track.translation() {
-        let values = (0..3)
-            .map(|i| {
-                samples
-                    .iter()
-                    .map(|s| s.translation.map_or(0.0, |v| v[i]))
-                    .collect()
-            })
-            .collect::<Vec<Vec<f32>>>();
-        let keys = key_values(c.times(), &|t| {
-            let v = at(t).translation.unwrap_or_default();
-            vec![v.x, v.y, v.z]
-        });
-        panel(
-            &mut prims,
+    type Extract = fn(&TrackSample) -> Option<Vec<f32>>;
+    let channels: [(&str, &[&str], Option<&[f32]>, Extract); 3] = [
+        (
             "translation",
             &["x", "y", "z"],
-            &times,
-            &values,
-            &keys,
-            length,
-            (100.0, y, width - 140.0, panel_h),
-        );
-        y += panel_h + 80.0;
-        drawn += 1;
-    }
-    if let Some(c) = track.rotation() {
-        let values = (0..4)
-            .map(|i| {
-                samples
-                    .iter()
-                    .map(|s| s.rotation.map_or(0.0, |q| q.to_array()[i]))
-                    .collect()
-            })
-            .collect::<Vec<Vec<f32>>>();
-        let keys = key_values(c.times(), &|t| {
-            at(t).rotation.unwrap_or_default().to_array().to_vec()
-        });
-        panel(
-            &mut prims,
+            track.translation().map(|c| c.times()),
+            |s| s.translation.map(|v| v.to_array().to_vec()),
+        ),
+        (
             "rotation (quaternion)",
             &["x", "y", "z", "w"],
+            track.rotation().map(|c| c.times()),
+            |s| s.rotation.map(|q| q.to_array().to_vec()),
+        ),
+        (
+            "scale",
+            &["x", "y", "z"],
+            track.scale().map(|c| c.times()),
+            |s| s.scale.map(|v| v.to_array().to_vec()),
+        ),
+    ];
+    for (title, names, key_times, extract) in channels {
+        let Some(key_times) = key_times else { continue };
+        let per_time: Vec<Vec<f32>> = samples.iter().filter_map(extract).collect();
+        let values: Vec<Vec<f32>> = (0..names.len())
+            .map(|c| per_time.iter().map(|v| v[c]).collect())
+            .collect();
+        let keys: Vec<(f32, Vec<f32>)> = key_times
+            .iter()
+            .filter_map(|&t| extract(&sample_track(track, t, &mut [0; 3])).map(|v| (t, v)))
+            .collect();
+        panel(
+            &mut prims,
+            title,
+            names,
             &times,
             &values,
             &keys,
@@ -219,31 +208,6 @@ pub(crate) fn run(args: &PlotArgs) -> Result<(), Failure> {
             (100.0, y, width - 140.0, panel_h),
         );
         y += panel_h + 80.0;
-        drawn += 1;
-    }
-    if let Some(c) = track.scale() {
-        let values = (0..3)
-            .map(|i| {
-                samples
-                    .iter()
-                    .map(|s| s.scale.map_or(1.0, |v| v[i]))
-                    .collect()
-            })
-            .collect::<Vec<Vec<f32>>>();
-        let keys = key_values(c.times(), &|t| {
-            let v = at(t).scale.unwrap_or(glam::Vec3::ONE);
-            vec![v.x, v.y, v.z]
-        });
-        panel(
-            &mut prims,
-            "scale",
-            &["x", "y", "z"],
-            &times,
-            &values,
-            &keys,
-            length,
-            (100.0, y, width - 140.0, panel_h),
-        );
         drawn += 1;
     }
     if drawn == 0 {
