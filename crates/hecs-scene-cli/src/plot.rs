@@ -13,6 +13,15 @@ pub(crate) struct PlotArgs {
     pub(crate) out: PathBuf,
 }
 
+/// One panel's channel: title, component names, key times (if the track
+/// has the channel) and how to read its components from a sample.
+type ChannelPlot<'a> = (
+    &'static str,
+    &'static [&'static str],
+    Option<&'a [f32]>,
+    fn(&TrackSample) -> Option<Vec<f32>>,
+);
+
 /// Drawing primitives, rendered to either backend.
 enum Prim {
     Line(f32, f32, f32, f32, Rgb),
@@ -166,8 +175,7 @@ pub(crate) fn run(args: &PlotArgs) -> Result<(), Failure> {
     let mut y = 80.0;
     let panel_h = 210.0;
     let mut drawn = 0;
-    type Extract = fn(&TrackSample) -> Option<Vec<f32>>;
-    let channels: [(&str, &[&str], Option<&[f32]>, Extract); 3] = [
+    let channels: [ChannelPlot<'_>; 3] = [
         (
             "translation",
             &["x", "y", "z"],
