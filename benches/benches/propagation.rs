@@ -15,6 +15,9 @@ use hecs_scene_benches::{Baseline, EcsScene};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+/// One full baseline pass.
+type Pass = fn(&mut Baseline);
+
 /// Threads used by the pass; the system is single-threaded for now.
 const THREADS: usize = 1;
 
@@ -74,7 +77,7 @@ fn propagate(c: &mut Criterion) {
         group.throughput(Throughput::Elements(plan.len() as u64));
 
         let mut baseline: Option<Baseline> = None;
-        let passes: [(&str, fn(&mut Baseline)); 2] = [
+        let passes: [(&str, Pass); 2] = [
             ("baseline", Baseline::propagate),
             ("baseline_vec3", Baseline::propagate_vec3),
         ];

@@ -574,3 +574,14 @@ fn advance_players_reports_markers_drops_and_ends_as_events() {
         .time();
     assert_eq!(after, before);
 }
+
+#[test]
+fn a_zero_step_still_applies_a_changed_loop_mode() {
+    let mut p = Playback::new(1.0);
+    p.loop_mode = LoopMode::Once;
+    p.set_time(5.0);
+    assert_eq!(p.time(), 1.0);
+    p.loop_mode = LoopMode::Loop;
+    p.advance(0.0, &[]);
+    assert_eq!(p.time(), 0.0, "set_time(L) wraps to 0 when looping");
+}

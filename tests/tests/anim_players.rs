@@ -2316,3 +2316,128 @@ fn clips_with_shared_key_times_sample_like_per_channel_lookup() {
         }
     }
 }
+
+fn enabled(world: &World, player: Entity, state: StateId) -> bool {
+    world
+        .get::<&AnimationPlayer>(player)
+        .unwrap()
+        .state(state)
+        .unwrap()
+        .is_enabled()
+}
+
+#[test]
+fn a_cross_fade_interrupted_by_another_is_finished_first() {
+    let mut world = World::new();
+    let r = rig(&mut world);
+    let mut library = ClipLibrary::new();
+    let clip = library.add(moves("m", &["hips"]));
+    let player = world.spawn(());
+    let [a, b, c] = [0; 3].map(|_| {
+        bind(
+            &mut world,
+            player,
+            &library,
+            clip,
+            r.root,
+            ApplyMode::Absolute,
+        )
+    });
+    edit_player(&world, player, |p| {
+        p.set_enabled(b, false);
+        p.set_enabled(c, false);
+        assert!(p.cross_fade(a, b, 1.0));
+    });
+    let mut events = Vec::new();
+    advance_players(&mut world, &library, 0.5, &mut events);
+    assert!((weight(&world, player, a) - 0.5).abs() < 1e-6);
+    edit_player(&world, player, |p| assert!(p.cross_fade(b, c, 1.0)));
+    // The first fade jumped to its end: a off at its own weight, b at 1.
+    assert!(!enabled(&world, player, a));
+    assert_eq!(weight(&world, player, a), 1.0);
+    advance_players(&mut world, &library, 5.0, &mut events);
+    assert!(!enabled(&world, player, b));
+    assert_eq!(weight(&world, player, b), 1.0);
+    assert!(enabled(&world, player, c));
+    assert_eq!(weight(&world, player, c), 1.0);
+}
+
+#[test]
+fn unbinding_the_target_of_a_cross_fade_gives_the_source_its_weight_back() {
+    let mut world = World::new();
+    let r = rig(&mut world);
+    let mut library = ClipLibrary::new();
+    let clip = library.add(moves("m", &["hips"]));
+    let player = world.spawn(());
+    let a = bind(
+        &mut world,
+        player,
+        &library,
+        clip,
+        r.root,
+        ApplyMode::Absolute,
+    );
+    let b = bind(
+        &mut world,
+        player,
+        &library,
+        clip,
+        r.root,
+        ApplyMode::Absolute,
+    );
+    edit_player(&world, player, |p| assert!(p.cross_fade(a, b, 1.0)));
+    let mut events = Vec::new();
+    advance_players(&mut world, &library, 0.25, &mut events);
+    assert!(unbind_clip(&mut world, player, b).is_some());
+    assert!(enabled(&world, player, a));
+    assert_eq!(weight(&world, player, a), 1.0);
+    assert!(!world.get::<&AnimationPlayer>(player).unwrap().is_fading(a));
+}
+
+#[test]
+fn a_player_replaced_in_place_does_not_keep_its_old_claims() {
+    let mut world = World::new();
+    let r = rig(&mut world);
+    let mut library = ClipLibrary::new();
+    let clip = library.add(moves("m", &["hips"]));
+    let first = world.spawn(());
+    bind(
+        &mut world,
+        first,
+        &library,
+        clip,
+        r.root,
+        ApplyMode::Absolute,
+    );
+    // Replaced with plain hecs: the entity is still a player, but drives nothing.
+    world.insert_one(first, AnimationPlayer::new()).unwrap();
+    let second = world.spawn(());
+    bind(
+        &mut world,
+        second,
+        &library,
+        clip,
+        r.root,
+        ApplyMode::Absolute,
+    );
+    assert_eq!(world.get::<&AnimatedBy>(r.hips).unwrap().get(), second);
+
+    let third = world.spawn(());
+    assert_eq!(
+        bind_clip(
+            &mut world,
+            third,
+            &library,
+            clip,
+            &Binding::Names { root: r.root },
+            ApplyMode::Absolute
+        ),
+        Err(BindError::AlreadyAnimated {
+            node: r.hips,
+            by: second
+        })
+    );
+    world.insert_one(second, AnimationPlayer::new()).unwrap();
+    assert_eq!(release_stale_claims(&mut world), 1);
+    assert!(world.get::<&AnimatedBy>(r.hips).is_err());
+}

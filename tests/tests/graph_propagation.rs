@@ -7,7 +7,7 @@ use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene::{
     Inherit, LengthMismatch, LocalTransform, NO_PARENT, Parent, SceneGraphExt, Topology,
-    TransformCache, TransformSpace, WorldTransform, WorldTransformA, propagate_slices,
+    TransformCache, TransformSpace, WorldTransform, WorldTransformA, node_bundle, propagate_slices,
     propagate_transforms,
 };
 use hecs_scene_tests::{
@@ -1079,4 +1079,79 @@ fn cache_topology_describes_the_live_hierarchy() {
         .filter(|e| hecs_scene_tests::reference_parent(&world, e.entity()).is_none())
         .count();
     assert_eq!(roots, world_roots);
+}
+
+/// A root at +X with a child one unit up, through the API.
+fn two_level(world: &mut World) -> (Entity, Entity) {
+    let root = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    let child = world
+        .spawn_child(root, LocalTransform::from_translation(Vec3::Y))
+        .unwrap();
+    (root, child)
+}
+
+fn world_translation(world: &World, e: Entity) -> Vec3 {
+    world.get::<&WorldTransform>(e).unwrap().translation
+}
+
+#[test]
+fn clearing_and_rebuilding_the_world_is_propagated_although_handles_repeat() {
+    let mut world = World::new();
+    let mut cache = TransformCache::new();
+    let (_, child) = two_level(&mut world);
+    propagate_transforms(&mut world, &mut cache);
+    // `World::clear` resets generations: the reload gets the same handles,
+    // the same storage positions and the same local transforms.
+    world.clear();
+    let (_, again) = two_level(&mut world);
+    assert_eq!(again, child);
+    propagate_transforms(&mut world, &mut cache);
+    assert_eq!(world_translation(&world, again), Vec3::new(1.0, 1.0, 0.0));
+}
+
+#[test]
+fn a_node_respawned_at_its_old_handle_is_propagated() {
+    let mut world = World::new();
+    let mut cache = TransformCache::new();
+    let (root, child) = two_level(&mut world);
+    propagate_transforms(&mut world, &mut cache);
+    world.despawn(child).unwrap();
+    world.spawn_at(
+        child,
+        node_bundle(LocalTransform::from_translation(Vec3::Y)),
+    );
+    world.set_parent(child, root).unwrap();
+    propagate_transforms(&mut world, &mut cache);
+    assert_eq!(world_translation(&world, child), Vec3::new(1.0, 1.0, 0.0));
+}
+
+#[test]
+fn a_hand_written_world_transform_is_replaced_by_the_next_pass() {
+    let mut world = World::new();
+    let mut cache = TransformCache::new();
+    let (_, child) = two_level(&mut world);
+    propagate_transforms(&mut world, &mut cache);
+    world.get::<&mut WorldTransform>(child).unwrap().translation = Vec3::splat(9.0);
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stats.updated, 1);
+    assert_eq!(world_translation(&world, child), Vec3::new(1.0, 1.0, 0.0));
+}
+
+#[test]
+fn two_worlds_sharing_one_cache_both_get_their_own_transforms() {
+    // Identical scenes: same handles, same storage, same locals. Only the
+    // first has been propagated when the second is.
+    let (mut a, mut b) = (World::new(), World::new());
+    let mut cache = TransformCache::new();
+    let (_, child_a) = two_level(&mut a);
+    propagate_transforms(&mut a, &mut cache);
+    let (_, child_b) = two_level(&mut b);
+    assert_eq!(child_a, child_b);
+    propagate_transforms(&mut b, &mut cache);
+    assert_eq!(world_translation(&b, child_b), Vec3::new(1.0, 1.0, 0.0));
+    b.node_mut(child_b).unwrap().set_position(Vec3::Z).unwrap();
+    propagate_transforms(&mut b, &mut cache);
+    propagate_transforms(&mut a, &mut cache);
+    assert_eq!(world_translation(&a, child_a), Vec3::new(1.0, 1.0, 0.0));
+    assert_eq!(world_translation(&b, child_b), Vec3::new(1.0, 0.0, 1.0));
 }

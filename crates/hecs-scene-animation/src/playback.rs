@@ -145,7 +145,18 @@ impl Playback {
     pub fn advance(&mut self, dt: f32, markers: &[Marker]) -> Advance {
         let mut out = Advance::default();
         let d = self.speed * dt;
-        if !d.is_finite() || d == 0.0 {
+        if !d.is_finite() {
+            return out;
+        }
+        if d == 0.0 {
+            // Still `set_time(t)`: a loop mode switched since the last call
+            // takes effect (a clamped time L wraps to 0 when looping).
+            let from = if self.loop_mode == LoopMode::PingPong {
+                self.phase
+            } else {
+                self.time
+            };
+            self.set_time(from);
             return out;
         }
         let was_ended = self.has_ended();

@@ -177,14 +177,24 @@ impl AnimationPlayer {
     /// seconds of [`advance_players`](crate::advance_players) time: `to` is
     /// enabled at weight 0 and rises linearly to `from`'s current weight,
     /// which falls to 0; then `from` is disabled and its weight restored.
+    /// A fade already running on either state is first finished (jumped to
+    /// its end). Unbinding a state mid-fade gives the other state its end
+    /// weight (the source's own, if the target went away).
     /// A zero (or negative) duration switches at once. Returns `false` if
     /// either id is unknown or they are the same.
     pub fn cross_fade(&mut self, from: StateId, to: StateId, duration: f32) -> bool {
         if from == to || self.state(from).is_none() || self.state(to).is_none() {
             return false;
         }
-        self.fades
-            .retain(|f| f.from != from && f.to != to && f.from != to && f.to != from);
+        // A running fade that involves either state is finished first (its
+        // source disabled, both weights at their end values).
+        let (done, keep): (Vec<Fade>, Vec<Fade>) = std::mem::take(&mut self.fades)
+            .into_iter()
+            .partition(|f| [f.from, f.to].iter().any(|s| *s == from || *s == to));
+        self.fades = keep;
+        for f in done {
+            self.finish_fade(&f);
+        }
         let from_weight = self.state(from).map_or(1.0, |s| s.playback.weight);
         self.set_enabled(to, true);
         let duration = if duration.is_finite() {
@@ -212,6 +222,38 @@ impl AnimationPlayer {
     #[must_use]
     pub fn is_fading(&self, id: StateId) -> bool {
         self.fades.iter().any(|f| f.from == id || f.to == id)
+    }
+
+    /// Jumps a fade to its end: `to` at its target weight, `from` disabled
+    /// with its weight restored.
+    fn finish_fade(&mut self, f: &Fade) {
+        if let Some(s) = self.state_mut(f.to) {
+            s.playback.weight = f.to_weight;
+        }
+        if let Some(s) = self.state_mut(f.from) {
+            s.playback.weight = f.from_weight;
+        }
+        self.set_enabled(f.from, false);
+    }
+
+    /// Drops the fades that involve `state`, which is going away: if it was
+    /// the target, the source gets its weight back and keeps playing; if it
+    /// was the source, the target gets its full weight.
+    fn drop_fades_of(&mut self, state: StateId) {
+        let (gone, keep): (Vec<Fade>, Vec<Fade>) = std::mem::take(&mut self.fades)
+            .into_iter()
+            .partition(|f| f.from == state || f.to == state);
+        self.fades = keep;
+        for f in gone {
+            let (other, weight) = if f.to == state {
+                (f.from, f.from_weight)
+            } else {
+                (f.to, f.to_weight)
+            };
+            if let Some(s) = self.state_mut(other) {
+                s.playback.weight = weight;
+            }
+        }
     }
 
     pub(crate) fn step_fades(&mut self, dt: f32) {
@@ -370,9 +412,13 @@ fn is_node(world: &World, e: Entity) -> bool {
         .is_ok_and(|r| r.has::<LocalTransform>() && r.has::<WorldTransform>())
 }
 
-/// Whether `by` is a live player (a claim by anything else is stale).
-fn is_live_player(world: &World, by: Entity) -> bool {
-    world.get::<&AnimationPlayer>(by).is_ok()
+/// Whether the claim of `by` on `node` is live: `by` is a player whose
+/// states still drive `node` (a claim by anything else is stale, e.g. left
+/// by a player despawned or replaced with plain `hecs`).
+fn is_live_claim(world: &World, by: Entity, node: Entity) -> bool {
+    world
+        .get::<&AnimationPlayer>(by)
+        .is_ok_and(|p| p.targets.contains(&node))
 }
 
 /// Every named node under `root` (inclusive), by name; a name carried by
@@ -477,7 +523,7 @@ pub fn bind_clip(
         track_of.insert(node, i);
         if let Ok(by) = world.get::<&AnimatedBy>(node)
             && by.0 != player
-            && is_live_player(world, by.0)
+            && is_live_claim(world, by.0, node)
         {
             return Err(BindError::AlreadyAnimated { node, by: by.0 });
         }
@@ -538,8 +584,8 @@ pub fn unbind_clip(world: &mut World, player: Entity, state: StateId) -> Option<
         let mut p = world.get::<&mut AnimationPlayer>(player).ok()?;
         let i = p.states.iter().position(|s| s.id == state)?;
         let before = p.targets.clone();
+        p.drop_fades_of(state);
         let removed = p.states.remove(i);
-        p.fades.retain(|f| f.from != state && f.to != state);
         p.reindex();
         (removed, before)
     };
@@ -555,9 +601,10 @@ pub fn remove_player(world: &mut World, player: Entity) -> Option<AnimationPlaye
     Some(removed)
 }
 
-/// Removes every [`AnimatedBy`] whose player entity is dead or no longer
-/// has an [`AnimationPlayer`] (a player despawned with plain `hecs`).
-/// Returns how many claims were released.
+/// Removes every [`AnimatedBy`] that no live player backs: its player
+/// entity is dead, has no [`AnimationPlayer`] any more, or its player's
+/// states no longer drive the node (a player despawned or replaced with
+/// plain `hecs`). Returns how many claims were released.
 ///
 /// [`bind_clip`] already ignores such stale claims; this sweep makes
 /// `AnimatedBy` tell the truth again. The facade's per-frame update runs it
@@ -567,10 +614,19 @@ pub fn remove_player(world: &mut World, player: Entity) -> Option<AnimationPlaye
 ///
 /// Reads `AnimatedBy`, `AnimationPlayer`; removes `AnimatedBy`.
 pub fn release_stale_claims(world: &mut World) -> usize {
+    let mut driven: HashMap<Entity, HashSet<Entity>> = HashMap::new();
     let stale: Vec<Entity> = world
         .query::<(Entity, &AnimatedBy)>()
         .iter()
-        .filter(|(_, by)| !is_live_player(world, by.0))
+        .filter(|(node, by)| {
+            let targets = driven.entry(by.0).or_insert_with(|| {
+                world
+                    .get::<&AnimationPlayer>(by.0)
+                    .map(|p| p.targets.iter().copied().collect())
+                    .unwrap_or_default()
+            });
+            !targets.contains(node)
+        })
         .map(|(e, _)| e)
         .collect();
     for &e in &stale {

@@ -34,8 +34,11 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
                 .map_err(|e| Failure::usage(format!("--workload: {e} or animated")))?,
         )
     };
-    if args.frames == 0 {
-        return Err(Failure::usage("--frames must be at least 1"));
+    if !(1..=crate::MAX_FRAMES).contains(&args.frames) {
+        return Err(Failure::usage(format!(
+            "--frames must be 1 to {}",
+            crate::MAX_FRAMES
+        )));
     }
     let mut plan = scene.plan();
     let mut world = World::new();

@@ -12,6 +12,9 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The most rigs the demo builds (6.8 million nodes).
+const MAX_RIGS: usize = 100_000;
+
 pub(crate) struct DemoArgs {
     pub(crate) rigs: usize,
     pub(crate) frames: usize,
@@ -19,8 +22,11 @@ pub(crate) struct DemoArgs {
 }
 
 pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
-    if args.rigs == 0 || args.frames == 0 {
-        return Err(Failure::usage("--rigs and --frames must be at least 1"));
+    if !(1..=MAX_RIGS).contains(&args.rigs) || !(1..=crate::MAX_FRAMES).contains(&args.frames) {
+        return Err(Failure::usage(format!(
+            "--rigs must be 1 to {MAX_RIGS} and --frames 1 to {}",
+            crate::MAX_FRAMES
+        )));
     }
     let plan = ScenePlan::from_parents(humanoid_parents(args.rigs));
     let mut world = World::new();

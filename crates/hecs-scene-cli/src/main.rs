@@ -107,6 +107,9 @@ enum Command {
     },
 }
 
+/// The most frames `demo` and `bench` run.
+pub(crate) const MAX_FRAMES: usize = 1_000_000;
+
 /// Why a command failed, and with which exit status.
 #[derive(Debug)]
 pub(crate) enum Failure {

@@ -71,6 +71,16 @@ fn bad_usage_exits_2() {
         ],
         &["demo", "--rigs", "0"],
         &["sample", "x.json", "--times", "abc"],
+        &[
+            "bench",
+            "--scene",
+            "wide",
+            "--workload",
+            "static",
+            "--frames",
+            "18446744073709551615",
+        ],
+        &["demo", "--rigs", "70000000"],
     ] {
         let o = run(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
@@ -128,6 +138,26 @@ fn bad_files_exit_1_naming_the_file() {
     let unknown = temp("scene.txt");
     std::fs::write(&unknown, "hello").unwrap();
     assert_bad_input(&run(&["inspect", unknown.to_str().unwrap()]), "scene.txt");
+
+    // A buffer URI that is an absolute path (here a device that never ends)
+    // is refused, not read.
+    let device = temp("device.gltf");
+    std::fs::write(
+        &device,
+        r#"{"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{}],
+            "buffers": [{"uri": "/dev/zero", "byteLength": 16}],
+            "bufferViews": [{"buffer": 0, "byteLength": 16}],
+            "accessors": [
+              {"bufferView": 0, "componentType": 5126, "count": 1, "type": "SCALAR", "min": [0], "max": [0]},
+              {"bufferView": 0, "byteOffset": 4, "componentType": 5126, "count": 1, "type": "VEC3"}],
+            "animations": [{"samplers": [{"input": 0, "output": 1}],
+                            "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}]}"#,
+    )
+    .unwrap();
+    assert_bad_input(
+        &run(&["inspect", device.to_str().unwrap()]),
+        "absolute path",
+    );
 
     let scene = oracle("cases/ogre_interpolation.json");
     assert_bad_input(

@@ -256,10 +256,23 @@ impl<'a> Buffers<'a> {
                 "it refers to the external file `{relative}`, and no base directory was given"
             )));
         };
+        if Path::new(&relative).is_absolute() {
+            return Err(bad_uri(format!(
+                "`{relative}` is an absolute path; external buffers must be relative to the glTF file"
+            )));
+        }
         let path = base.join(&relative);
-        std::fs::read(&path)
-            .map(Cow::Owned)
-            .map_err(|e| missing(format!("cannot read `{}`: {e}", path.display())))
+        // Read no more than the buffer declares: a URI naming a huge file,
+        // a device or a pipe must not exhaust memory or hang on EOF.
+        let limit = buffer.byte_length.0;
+        let mut bytes = Vec::new();
+        std::fs::File::open(&path)
+            .and_then(|f| {
+                use std::io::Read;
+                f.take(limit).read_to_end(&mut bytes)
+            })
+            .map_err(|e| missing(format!("cannot read `{}`: {e}", path.display())))?;
+        Ok(Cow::Owned(bytes))
     }
 }
 

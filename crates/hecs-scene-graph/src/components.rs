@@ -101,8 +101,8 @@ impl Default for LocalTransform {
 /// The derived (world) transform of a node (SEMANTICS §2).
 ///
 /// Written by [`propagate_transforms`](crate::propagate_transforms); read it,
-/// do not write it: a hand-written value is only replaced when the node or one
-/// of its ancestors changes. For a value that is current even between passes,
+/// do not write it: a hand-written value is replaced by the next pass. For a
+/// value that is current even between passes,
 /// use [`NodeRef::world_transform`](crate::NodeRef::world_transform).
 ///
 /// Translation, rotation and scale are stored; the matrix is built on demand

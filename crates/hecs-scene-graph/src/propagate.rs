@@ -325,7 +325,8 @@ pub struct PropagationStats {
 
 /// State [`propagate_transforms`] keeps across frames: the flat,
 /// topologically sorted view of the hierarchy and the last propagated local
-/// transforms and flags. Use one cache per `World`.
+/// transforms and flags. Use one cache per `World`: sharing one gives right
+/// results, but every switch recomputes everything.
 ///
 /// Its arrays are indexed by the position of the node in the `hecs` query
 /// over nodes, so the gather walks the `World`'s storage in order; the
@@ -429,19 +430,25 @@ impl TransformCache {
             .iter()
             .zip(&self.parent_entities)
             .zip(self.locals.iter_mut().zip(&mut self.inherit))
-            .zip(&mut self.dirty);
-        for (entity, local, parent, inherit) in world.query_mut::<With<
-            (Entity, &LocalTransform, Option<&Parent>, Option<&Inherit>),
+            .zip(self.dirty.iter_mut().zip(&self.worlds));
+        for (entity, local, parent, inherit, world_now) in world.query_mut::<(
+            Entity,
+            &LocalTransform,
+            Option<&Parent>,
+            Option<&Inherit>,
             &WorldTransform,
-        >>() {
-            let Some((((&e, &p), (old_local, old_inherit)), dirty)) = cached.next() else {
+        )>() {
+            let Some((((&e, &p), (old_local, old_inherit)), (dirty, old_world))) = cached.next()
+            else {
                 return false;
             };
             if e != entity || p != parent.map(|p| p.0) {
                 return false;
             }
             let inherit = inherit.copied().unwrap_or_default();
-            let changed = *old_local != *local || *old_inherit != inherit;
+            let changed = *old_local != *local
+                || *old_inherit != inherit
+                || WorldTransform::from(*old_world) != *world_now;
             if changed {
                 *old_local = *local;
                 *old_inherit = inherit;
@@ -538,7 +545,12 @@ impl TransformCache {
                 return None;
             }
             let inherit = inherit.copied().unwrap_or_default();
-            let dirty = self.locals[k] != *local || self.inherit[k] != inherit;
+            // A world transform that is not what this cache last wrote (a
+            // hand write, or another world whose entity handles happen to
+            // match, e.g. after `World::clear`) is recomputed too.
+            let dirty = self.locals[k] != *local
+                || self.inherit[k] != inherit
+                || WorldTransform::from(self.worlds[k]) != *out;
             if dirty {
                 self.locals[k] = *local;
                 self.inherit[k] = inherit;
@@ -600,11 +612,14 @@ impl TransformCache {
 ///
 /// # Change detection
 ///
-/// The cache holds a copy of each node's local transform and flags as of
-/// the last pass; the gather compares the `World`'s values against it. This
-/// is sound whatever path a write took (a [`NodeMut`](crate::NodeMut)
-/// operation, a plain `hecs` query, a component replacement), because it
-/// looks at values, not at who wrote them. The hierarchy is checked in the
+/// The cache holds a copy of each node's local transform, flags and world
+/// transform as of the last pass; the gather compares the `World`'s values
+/// against it. This is sound whatever path a write took (a
+/// [`NodeMut`](crate::NodeMut) operation, a plain `hecs` query, a component
+/// replacement), because it looks at values, not at who wrote them. A world
+/// transform that is not the one the cache wrote (written by hand, or an
+/// entity respawned at a reused handle after `World::clear` or `spawn_at`)
+/// makes the node dirty too. The hierarchy is checked in the
 /// same walk: if any node entity appeared, disappeared, moved in storage
 /// (a component added or removed) or has another `Parent`, the flat order is
 /// rebuilt and every node is recomputed.

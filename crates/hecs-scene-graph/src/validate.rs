@@ -40,8 +40,7 @@ pub enum Inconsistency {
         child: Entity,
     },
     /// Following `Parent` links from these nodes comes back to the start.
-    /// Listed once per loop, starting from the loop's first node in storage
-    /// order.
+    /// Listed once per loop, starting from one of its nodes.
     Cycle {
         /// The nodes of the loop, each the parent of the one before.
         nodes: Vec<Entity>,

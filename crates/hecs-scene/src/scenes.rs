@@ -212,8 +212,18 @@ fn forest_parents() -> Vec<u32> {
 }
 
 /// `rigs` copies of [`HUMANOID68`]; joint `k` of rig `r` is node `68 r + k`.
+///
+/// # Panics
+///
+/// If `68 · rigs` does not fit node indices (`u32`); the CLI bounds its
+/// `--rigs` far below that.
 #[must_use]
 pub fn humanoid_parents(rigs: usize) -> Vec<u32> {
+    assert!(
+        rigs.checked_mul(HUMANOID68.len())
+            .is_some_and(|n| n < NO_PARENT as usize),
+        "{rigs} rigs do not fit u32 node indices"
+    );
     let mut parents = Vec::with_capacity(rigs * HUMANOID68.len());
     for r in 0..rigs {
         let base = (r * HUMANOID68.len()) as u32;
