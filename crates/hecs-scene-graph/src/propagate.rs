@@ -304,6 +304,17 @@ fn run_kernel<S: WorldSink + ?Sized>(
     updated
 }
 
+/// How the fused walk ended.
+enum Fused {
+    /// Every node was checked and the pass is complete.
+    Done(usize),
+    /// The structure differs from the cache (the nodes before the
+    /// difference were handled correctly; a rebuild recomputes all).
+    Mismatch,
+    /// The storage order is not parents-first, or the cache is empty.
+    NotApplicable,
+}
+
 /// What one [`propagate_transforms`] pass did and found.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
@@ -520,13 +531,13 @@ impl TransformCache {
 
     /// The fused pass, for the common case where storage order is already
     /// parents-first (the topology is the identity): one walk over the node
-    /// query that checks, compares, recomputes and writes. Returns `None`
-    /// (having written only correct values, for the nodes before the
-    /// mismatch) when the structure differs from the cache.
-    fn fused(&mut self, world: &mut World) -> Option<usize> {
+    /// query that checks, compares, recomputes and writes. Stops at the
+    /// first structural difference from the cache ([`Fused::Mismatch`]),
+    /// having written only correct values, for the nodes before it.
+    fn fused(&mut self, world: &mut World) -> Fused {
         let n = self.entities.len();
         if !self.topology.identity || n == 0 || !self.same_archetypes(world) {
-            return None;
+            return Fused::NotApplicable;
         }
         let parents = self.topology.parents();
         let mut updated = 0;
@@ -542,7 +553,7 @@ impl TransformCache {
                 || self.entities[k] != entity
                 || self.parent_entities[k] != parent.map(|p| p.0)
             {
-                return None;
+                return Fused::Mismatch;
             }
             let inherit = inherit.copied().unwrap_or_default();
             // A world transform that is not what this cache last wrote (a
@@ -570,7 +581,11 @@ impl TransformCache {
             }
             k += 1;
         }
-        (k == n).then_some(updated)
+        if k == n {
+            Fused::Done(updated)
+        } else {
+            Fused::Mismatch
+        }
     }
 
     fn run(&mut self, world: &World) -> usize {
@@ -668,8 +683,13 @@ impl TransformCache {
 /// ```
 pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> PropagationStats {
     let (rebuilt, updated) = match cache.fused(world) {
-        Some(updated) => (false, updated),
-        None => {
+        Fused::Done(updated) => (false, updated),
+        // The gather would find the same difference: rebuild at once.
+        Fused::Mismatch => {
+            cache.rebuild(world);
+            (true, cache.run(world))
+        }
+        Fused::NotApplicable => {
             let rebuilt = !cache.gather(world);
             if rebuilt {
                 cache.rebuild(world);
