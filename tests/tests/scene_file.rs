@@ -12,9 +12,8 @@
 use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene::animation::{
-    ApplyMode, BindError, ChannelKind, Clip, ClipId, ClipLibrary, Interpolation, RawChannel,
-    RawClip, RawTrack, RotationMode, SampleScratch, advance_players, sample_animations,
-    sample_track,
+    ApplyMode, BindError, ChannelKind, Clip, ClipLibrary, Interpolation, RawChannel, RawClip,
+    RawTrack, RotationMode, SampleScratch, advance_players, sample_animations, sample_track,
 };
 use hecs_scene::file::{
     ApplyModeDesc, InterpolationDesc, LoadedScene, NodeDesc, Problem, RotationInterpolationDesc,
@@ -786,7 +785,10 @@ fn a_bound_animation_samples_the_file_pose() {
     );
     assert_eq!(
         scene.play(&mut world, &library, other, 9),
-        Err(BindError::UnknownClip(ClipId::default()))
+        Err(BindError::NoSuchClipIndex {
+            index: 9,
+            clips: scene.animations.len()
+        })
     );
 
     // The frame order of `Scene::update`: advance → sample → propagate.

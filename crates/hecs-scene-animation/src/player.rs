@@ -358,6 +358,14 @@ pub enum BindError {
         /// The player that drives it.
         by: Entity,
     },
+    /// A clip was asked for by its index in a loaded file, and the file
+    /// has fewer clips.
+    NoSuchClipIndex {
+        /// The index asked for.
+        index: usize,
+        /// How many clips there are.
+        clips: usize,
+    },
     /// [`Binding::Entities`] has another length than the clip has tracks.
     TrackCount {
         /// Tracks in the clip.
@@ -393,6 +401,9 @@ impl fmt::Display for BindError {
             ),
             Self::AlreadyAnimated { node, by } => {
                 write!(f, "node {node:?} is already animated by player {by:?}")
+            }
+            Self::NoSuchClipIndex { index, clips } => {
+                write!(f, "there is no clip {index}: the file has {clips}")
             }
             Self::TrackCount { tracks, given } => {
                 write!(

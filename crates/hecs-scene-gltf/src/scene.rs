@@ -83,9 +83,8 @@ impl GltfScene {
     /// [`BindError::AlreadyAnimated`] when another player drives one of the
     /// nodes, [`BindError::NotANode`] when a node was despawned,
     /// [`BindError::UnknownClip`] when the clip was removed from the
-    /// library. A `clip_index` past [`clips`](Self::clips) is reported as
-    /// `BindError::UnknownClip(ClipId::default())` (the null id, which no
-    /// library holds).
+    /// library; [`BindError::NoSuchClipIndex`] for a `clip_index` past
+    /// [`clips`](Self::clips).
     pub fn play(
         &self,
         world: &mut World,
@@ -94,7 +93,10 @@ impl GltfScene {
         clip_index: usize,
     ) -> Result<StateId, BindError> {
         let Some(clip) = self.clips.get(clip_index) else {
-            return Err(BindError::UnknownClip(ClipId::default()));
+            return Err(BindError::NoSuchClipIndex {
+                index: clip_index,
+                clips: self.clips.len(),
+            });
         };
         bind_clip(
             world,

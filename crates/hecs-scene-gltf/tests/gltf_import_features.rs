@@ -6,8 +6,8 @@ mod support;
 
 use glam::{Quat, Vec3, Vec4};
 use hecs_scene_animation::{
-    BindError, ClipId, ClipLibrary, Interpolation, SampleScratch, advance_players,
-    sample_animations, sample_track,
+    BindError, ClipLibrary, Interpolation, SampleScratch, advance_players, sample_animations,
+    sample_track,
 };
 use hecs_scene_gltf::{GltfErrorKind, ImportOptions, NotImported, import_file, import_slice};
 use hecs_scene_graph::{
@@ -647,7 +647,7 @@ fn play_binds_in_absolute_mode_and_reports_bind_errors() {
     );
     assert_eq!(
         imp.scene.play(&mut imp.world, &imp.library, other, 1),
-        Err(BindError::UnknownClip(ClipId::default()))
+        Err(BindError::NoSuchClipIndex { index: 1, clips: 1 })
     );
 }
 

@@ -72,8 +72,7 @@ impl LoadedScene {
     /// # Errors
     ///
     /// As [`bind_clip`] (for example [`BindError::AlreadyAnimated`]); an
-    /// index past the end gives [`BindError::UnknownClip`] with the null
-    /// [`ClipId`].
+    /// index past the end gives [`BindError::NoSuchClipIndex`].
     pub fn play(
         &self,
         world: &mut World,
@@ -84,7 +83,10 @@ impl LoadedScene {
         let a = self
             .animations
             .get(animation)
-            .ok_or(BindError::UnknownClip(ClipId::default()))?;
+            .ok_or(BindError::NoSuchClipIndex {
+                index: animation,
+                clips: self.animations.len(),
+            })?;
         bind_clip(
             world,
             player,
