@@ -112,6 +112,22 @@ fn propagate(c: &mut Criterion) {
                 b.iter_custom(|iters| time_frames(ecs, workload, iters));
             });
         }
+        drop(ecs);
+        // The same frames with `trust_world_transforms(true)`: what the
+        // world-transform compare costs.
+        if matches!(scene, StandardScene::Forest | StandardScene::Humanoids) {
+            let mut trusted: Option<EcsScene> = None;
+            for workload in [Workload::Dynamic, Workload::Static] {
+                group.bench_function(format!("{scene}/{workload}_trusted/{THREADS}"), |b| {
+                    let ecs = trusted.get_or_insert_with(|| {
+                        let mut ecs = build(scene, &plan);
+                        ecs.cache.trust_world_transforms(true);
+                        ecs
+                    });
+                    b.iter_custom(|iters| time_frames(ecs, workload, iters));
+                });
+            }
+        }
     }
     group.finish();
 }

@@ -1155,3 +1155,30 @@ fn two_worlds_sharing_one_cache_both_get_their_own_transforms() {
     assert_eq!(world_translation(&a, child_a), Vec3::new(1.0, 1.0, 0.0));
     assert_eq!(world_translation(&b, child_b), Vec3::new(1.0, 0.0, 1.0));
 }
+
+#[test]
+fn trusting_world_transforms_skips_the_compare_until_the_cache_is_cleared() {
+    let mut world = World::new();
+    let mut cache = TransformCache::new();
+    cache.trust_world_transforms(true);
+    let (_, child) = two_level(&mut world);
+    propagate_transforms(&mut world, &mut cache);
+    world.get::<&mut WorldTransform>(child).unwrap().translation = Vec3::splat(9.0);
+    // Trusted: the hand write is not looked at...
+    assert_eq!(propagate_transforms(&mut world, &mut cache).updated, 0);
+    assert_eq!(world_translation(&world, child), Vec3::splat(9.0));
+    // ...but local edits still are,
+    world
+        .node_mut(child)
+        .unwrap()
+        .set_position(Vec3::Z)
+        .unwrap();
+    assert_eq!(propagate_transforms(&mut world, &mut cache).updated, 1);
+    assert_eq!(world_translation(&world, child), Vec3::new(1.0, 0.0, 1.0));
+    // and `clear` recomputes everything, as documented for World::clear.
+    world.clear();
+    let (_, again) = two_level(&mut world);
+    cache.clear();
+    propagate_transforms(&mut world, &mut cache);
+    assert_eq!(world_translation(&world, again), Vec3::new(1.0, 1.0, 0.0));
+}

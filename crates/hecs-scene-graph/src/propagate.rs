@@ -363,6 +363,8 @@ pub struct TransformCache {
     parent_index: Vec<u32>,
     /// Some node is dirty (else the kernel has nothing to do).
     any_dirty: bool,
+    /// Skip the world-transform compare (see `trust_world_transforms`).
+    trust_worlds: bool,
     /// Length of each node archetype at the last rebuild: with the entity
     /// sequence, this pins down `location`.
     archetype_lens: Vec<u32>,
@@ -406,6 +408,22 @@ impl TransformCache {
     /// Forgets everything: the next pass rebuilds and recomputes every node.
     pub fn clear(&mut self) {
         self.entities.clear();
+    }
+
+    /// Skips (`true`) or keeps (`false`, the default) comparing every
+    /// node's `WorldTransform` with the one this cache last wrote.
+    ///
+    /// The compare is what catches world transforms the cache did not
+    /// write: entities respawned at reused handles (`World::clear` resets
+    /// generations, `World::spawn_at` reuses a handle), hand-written world
+    /// transforms, a cache shared by two worlds. It costs one more read per
+    /// node per pass, which is most of what a frame where nothing moved
+    /// costs (see `docs/PERFORMANCE.md`). With it skipped, changes to
+    /// `LocalTransform`, `Inherit` and the hierarchy are still all seen;
+    /// call [`clear`](Self::clear) after `World::clear`, after `spawn_at` on
+    /// a node's old handle, and when switching worlds.
+    pub fn trust_world_transforms(&mut self, trust: bool) {
+        self.trust_worlds = trust;
     }
 
     /// The flat topology of the last pass.
@@ -459,7 +477,7 @@ impl TransformCache {
             let inherit = inherit.copied().unwrap_or_default();
             let changed = *old_local != *local
                 || *old_inherit != inherit
-                || WorldTransform::from(*old_world) != *world_now;
+                || (!self.trust_worlds && WorldTransform::from(*old_world) != *world_now);
             if changed {
                 *old_local = *local;
                 *old_inherit = inherit;
@@ -561,7 +579,7 @@ impl TransformCache {
             // match, e.g. after `World::clear`) is recomputed too.
             let dirty = self.locals[k] != *local
                 || self.inherit[k] != inherit
-                || WorldTransform::from(self.worlds[k]) != *out;
+                || (!self.trust_worlds && WorldTransform::from(self.worlds[k]) != *out);
             if dirty {
                 self.locals[k] = *local;
                 self.inherit[k] = inherit;

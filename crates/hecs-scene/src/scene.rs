@@ -125,6 +125,20 @@ impl Scene {
         &self.events
     }
 
+    /// See [`TransformCache::trust_world_transforms`]: skip the
+    /// per-node compare of world transforms (faster static frames; then
+    /// [`clear_cache`](Self::clear_cache) after `World::clear` or
+    /// `spawn_at` on a node's handle).
+    pub fn trust_world_transforms(&mut self, trust: bool) {
+        self.cache.trust_world_transforms(trust);
+    }
+
+    /// Forgets the propagation cache: the next update recomputes every
+    /// node.
+    pub fn clear_cache(&mut self) {
+        self.cache.clear();
+    }
+
     /// The propagation cache (its flat topology, for inspection).
     #[must_use]
     pub fn propagate_cache(&self) -> &TransformCache {
