@@ -1,7 +1,7 @@
 use crate::library::{ClipId, ClipLibrary};
 use crate::playback::Playback;
 use hecs::{Entity, World};
-use hecs_scene_graph::{Children, LocalTransform, Name, WorldTransform};
+use hecs_scene_graph::{Children, Name, SceneGraphExt};
 use std::collections::{HashMap, HashSet};
 use std::fmt;
 
@@ -417,10 +417,9 @@ impl fmt::Display for BindError {
 
 impl std::error::Error for BindError {}
 
+/// Whether `e` is a live scene node (the graph crate's own test).
 fn is_node(world: &World, e: Entity) -> bool {
-    world
-        .entity(e)
-        .is_ok_and(|r| r.has::<LocalTransform>() && r.has::<WorldTransform>())
+    world.node(e).is_ok()
 }
 
 /// Whether the claim of `by` on `node` is live: `by` is a player whose

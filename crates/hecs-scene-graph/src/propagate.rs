@@ -33,7 +33,7 @@ impl Topology {
     #[must_use]
     pub fn from_parents(parents: &[u32]) -> Self {
         let mut t = Self::default();
-        t.rebuild(parents);
+        t.rebuild(parents, &mut TopologyScratch::default());
         t
     }
 
@@ -43,7 +43,7 @@ impl Topology {
     /// a node whose parent comes later waits and is emitted, with its
     /// waiting subtree, right after its parent. Scenes spawned parents-first
     /// therefore get the identity order and a purely sequential pass.
-    pub(crate) fn rebuild(&mut self, parents: &[u32]) {
+    pub(crate) fn rebuild(&mut self, parents: &[u32], scratch: &mut TopologyScratch) {
         let n = parents.len();
         assert!(n < NO_PARENT as usize, "too many nodes for u32 indices");
         self.parents.clear();
@@ -55,11 +55,18 @@ impl Topology {
         self.order.clear();
         self.order.reserve(n);
         self.cycles_broken = 0;
-        let mut emitted = vec![false; n];
+        let TopologyScratch {
+            emitted,
+            first_waiting,
+            next_waiting,
+            stack,
+            stamp,
+        } = scratch;
+        refill(emitted, n, false);
         // Children waiting for their parent, as linked lists.
-        let mut first_waiting = vec![NO_PARENT; n];
-        let mut next_waiting = vec![NO_PARENT; n];
-        let mut stack: Vec<u32> = Vec::new();
+        refill(first_waiting, n, NO_PARENT);
+        refill(next_waiting, n, NO_PARENT);
+        stack.clear();
         // Emits `node` and, depth first, everything waiting below it.
         let emit = |node: u32,
                     order: &mut Vec<u32>,
@@ -87,10 +94,10 @@ impl Topology {
                 emit(
                     k as u32,
                     &mut self.order,
-                    &mut emitted,
-                    &mut stack,
-                    &first_waiting,
-                    &next_waiting,
+                    emitted,
+                    stack,
+                    first_waiting,
+                    next_waiting,
                 );
             } else {
                 next_waiting[k] = first_waiting[p as usize];
@@ -99,7 +106,7 @@ impl Topology {
         }
         // Whatever is left hangs off a loop of parent links: walk up from it
         // to the first node met twice, which lies on the loop, and cut there.
-        let mut stamp = vec![NO_PARENT; n];
+        refill(stamp, n, NO_PARENT);
         for i in 0..n {
             if !emitted[i] {
                 let mut j = i;
@@ -120,10 +127,10 @@ impl Topology {
                 emit(
                     j as u32,
                     &mut self.order,
-                    &mut emitted,
-                    &mut stack,
-                    &first_waiting,
-                    &next_waiting,
+                    emitted,
+                    stack,
+                    first_waiting,
+                    next_waiting,
                 );
             }
         }
@@ -160,6 +167,23 @@ impl Topology {
     pub fn cycles_broken(&self) -> usize {
         self.cycles_broken
     }
+}
+
+/// Buffers [`Topology::rebuild`] reuses, so that a rebuild every frame (a
+/// hierarchy edited every frame) allocates nothing once warm.
+#[derive(Debug, Default)]
+pub(crate) struct TopologyScratch {
+    emitted: Vec<bool>,
+    first_waiting: Vec<u32>,
+    next_waiting: Vec<u32>,
+    stack: Vec<u32>,
+    stamp: Vec<u32>,
+}
+
+/// Sets `v` to `n` copies of `value`, keeping its allocation.
+fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
+    v.clear();
+    v.resize(n, value);
 }
 
 /// Slice lengths given to [`propagate_slices`] that do not match the
@@ -365,9 +389,34 @@ pub struct TransformCache {
     any_dirty: bool,
     /// Skip the world-transform compare (see `trust_world_transforms`).
     trust_worlds: bool,
+    /// Buffers of the topology rebuild.
+    topology_scratch: TopologyScratch,
     /// Length of each node archetype at the last rebuild: with the entity
     /// sequence, this pins down `location`.
     archetype_lens: Vec<u32>,
+}
+
+/// The change test of the gather and the fused walk, in one place: whether
+/// a node must be recomputed, given the cache's copy (local, inherit, last
+/// world written) and the `World`'s values; updates the cached local and
+/// inherit when they changed. Values are compared, not writers, which is
+/// what makes the detection sound whatever path a write took.
+#[inline(always)]
+fn refresh(
+    cached: (&mut LocalTransform, &mut Inherit, &WorldTransformA),
+    now: (&LocalTransform, Inherit, &WorldTransform),
+    trust_worlds: bool,
+) -> bool {
+    let (old_local, old_inherit, old_world) = cached;
+    let (local, inherit, world) = now;
+    let changed = *old_local != *local
+        || *old_inherit != inherit
+        || (!trust_worlds && WorldTransform::from(*old_world) != *world);
+    if changed {
+        *old_local = *local;
+        *old_inherit = inherit;
+    }
+    changed
 }
 
 /// Whether an archetype holds nodes (the set `hecs` queries over nodes
@@ -475,13 +524,11 @@ impl TransformCache {
                 return false;
             }
             let inherit = inherit.copied().unwrap_or_default();
-            let changed = *old_local != *local
-                || *old_inherit != inherit
-                || (!self.trust_worlds && WorldTransform::from(*old_world) != *world_now);
-            if changed {
-                *old_local = *local;
-                *old_inherit = inherit;
-            }
+            let changed = refresh(
+                (old_local, old_inherit, old_world),
+                (local, inherit, world_now),
+                self.trust_worlds,
+            );
             *dirty = changed;
             self.any_dirty |= changed;
             k += 1;
@@ -537,7 +584,8 @@ impl TransformCache {
             };
             self.parent_index.push(index);
         }
-        self.topology.rebuild(&self.parent_index);
+        self.topology
+            .rebuild(&self.parent_index, &mut self.topology_scratch);
         self.dirty.clear();
         self.dirty.resize(n, true);
         self.any_dirty = true;
@@ -577,13 +625,11 @@ impl TransformCache {
             // A world transform that is not what this cache last wrote (a
             // hand write, or another world whose entity handles happen to
             // match, e.g. after `World::clear`) is recomputed too.
-            let dirty = self.locals[k] != *local
-                || self.inherit[k] != inherit
-                || (!self.trust_worlds && WorldTransform::from(self.worlds[k]) != *out);
-            if dirty {
-                self.locals[k] = *local;
-                self.inherit[k] = inherit;
-            }
+            let dirty = refresh(
+                (&mut self.locals[k], &mut self.inherit[k], &self.worlds[k]),
+                (local, inherit, out),
+                self.trust_worlds,
+            );
             let p = parents[k];
             let recompute = dirty || (p != NO_PARENT && self.changed[p as usize]);
             self.changed[k] = recompute;
