@@ -54,6 +54,8 @@
 
 mod clip;
 mod library;
+#[cfg(feature = "parallel")]
+mod parallel;
 mod playback;
 mod player;
 pub mod quat;
@@ -72,5 +74,6 @@ pub use player::{
 };
 pub use sample::{TrackSample, locate, sample_quat, sample_track, sample_vec3};
 pub use systems::{
-    AnimationEvent, SampleEvent, SampleReport, SampleScratch, advance_players, sample_animations,
+    AnimationEvent, DEFAULT_MIN_PARALLEL_NODES, SampleEvent, SampleReport, SampleScratch,
+    advance_players, sample_animations,
 };

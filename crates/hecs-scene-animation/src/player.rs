@@ -123,7 +123,14 @@ pub struct AnimationPlayer {
     pub(crate) next_id: u32,
     pub(crate) next_stamp: u64,
     pub(crate) fades: Vec<Fade>,
+    /// Changes whenever `targets` or a state's slots change, to a value no
+    /// other player has had: lets a cached plan of the targets' storage
+    /// places tell it is still current (0: never bound).
+    pub(crate) revision: u64,
 }
+
+/// Source of [`AnimationPlayer::revision`] values.
+static NEXT_REVISION: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 impl AnimationPlayer {
     /// A player with no states.
@@ -286,6 +293,7 @@ impl AnimationPlayer {
 
     /// Recomputes the union of targets and each track's slot.
     pub(crate) fn reindex(&mut self) {
+        self.revision = NEXT_REVISION.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let mut slot_of: HashMap<Entity, u32> = HashMap::new();
         self.targets.clear();
         for s in &mut self.states {

@@ -159,21 +159,120 @@ impl Default for Acc {
     }
 }
 
-/// Buffers [`sample_animations`] reuses across frames (no allocation per
-/// frame once warm).
-#[derive(Debug, Default)]
+/// Buffers [`sample_animations`] reuses across frames, and the plan of
+/// its parallel path (no allocation per frame once warm on one thread; see
+/// [`set_min_parallel_nodes`](Self::set_min_parallel_nodes) for threads).
+#[derive(Debug)]
 pub struct SampleScratch {
-    order: Vec<usize>,
-    acc: Vec<Acc>,
-    missing: Vec<(Entity, Entity)>,
-    removed: Vec<(Entity, StateId, ClipId)>,
+    pub(crate) buffers: Buffers,
+    pub(crate) skipped: Skipped,
+    #[cfg(feature = "parallel")]
+    pub(crate) plan: crate::parallel::Plan,
+    pub(crate) min_parallel_nodes: usize,
+    /// Tasks the last pass was split into (1: the calling thread alone).
+    pub(crate) tasks: usize,
 }
+
+impl Default for SampleScratch {
+    fn default() -> Self {
+        Self {
+            buffers: Buffers::default(),
+            skipped: Skipped::default(),
+            #[cfg(feature = "parallel")]
+            plan: crate::parallel::Plan::default(),
+            min_parallel_nodes: DEFAULT_MIN_PARALLEL_NODES,
+            tasks: 0,
+        }
+    }
+}
+
+/// Below this many bound nodes [`sample_animations`] stays on the calling
+/// thread: splitting costs more than it saves.
+pub const DEFAULT_MIN_PARALLEL_NODES: usize = 8192;
 
 impl SampleScratch {
     /// Empty buffers.
     #[must_use]
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Sets how many bound nodes (summed over the players) a pass needs
+    /// before it splits its work over rayon's current thread pool
+    /// (default [`DEFAULT_MIN_PARALLEL_NODES`]; `0` splits whenever the
+    /// pool has more than one thread). Has no effect without the
+    /// `parallel` feature. The results are the same either way, to the
+    /// bit.
+    pub fn set_min_parallel_nodes(&mut self, nodes: usize) {
+        self.min_parallel_nodes = nodes;
+    }
+
+    /// The value [`set_min_parallel_nodes`](Self::set_min_parallel_nodes)
+    /// set.
+    #[must_use]
+    pub fn min_parallel_nodes(&self) -> usize {
+        self.min_parallel_nodes
+    }
+
+    /// How many parallel tasks the last pass was split into: 1 when it ran
+    /// on the calling thread alone (0 before the first pass). For
+    /// diagnostics and tests.
+    #[must_use]
+    pub fn last_pass_tasks(&self) -> usize {
+        self.tasks
+    }
+}
+
+/// The per-thread buffers of the sampling of one player.
+#[derive(Debug, Default)]
+pub(crate) struct Buffers {
+    order: Vec<usize>,
+    acc: Vec<Acc>,
+}
+
+/// What [`sample_player`] could not do: (player, node) pairs whose node is
+/// gone, and (player, state, clip) of states whose clip is gone.
+#[derive(Debug, Default)]
+pub(crate) struct Skipped {
+    pub(crate) missing: Vec<(Entity, Entity)>,
+    pub(crate) removed: Vec<(Entity, StateId, ClipId)>,
+}
+
+/// Counts [`sample_player`] adds to.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Counts {
+    pub(crate) tracks: usize,
+    pub(crate) nodes: usize,
+}
+
+/// Where [`sample_player`] finds the node bound at a player slot: the
+/// `World`'s view on one thread, a piece of an archetype column on many.
+pub(crate) trait NodeAccess {
+    /// The node's local transform and rest pose, or `None` when it cannot
+    /// be reached here.
+    fn node(
+        &mut self,
+        slot: u32,
+        node: Entity,
+    ) -> Option<(&mut LocalTransform, Option<&InitialTransform>)>;
+}
+
+pub(crate) type NodeView<'w> = hecs::ViewBorrow<
+    'w,
+    (
+        &'static mut LocalTransform,
+        Option<&'static InitialTransform>,
+    ),
+>;
+
+impl NodeAccess for NodeView<'_> {
+    #[inline]
+    fn node(
+        &mut self,
+        _slot: u32,
+        node: Entity,
+    ) -> Option<(&mut LocalTransform, Option<&InitialTransform>)> {
+        self.get_mut(node)
     }
 }
 
@@ -241,18 +340,36 @@ pub fn sample_animations(
     library: &ClipLibrary,
     scratch: &mut SampleScratch,
 ) -> SampleReport {
-    let mut report = SampleReport::default();
-    scratch.missing.clear();
-    scratch.removed.clear();
-    {
+    scratch.skipped.missing.clear();
+    scratch.skipped.removed.clear();
+    let mut counts = Counts::default();
+    scratch.tasks = 1;
+    #[cfg(feature = "parallel")]
+    let done = crate::parallel::sample(world, library, scratch, &mut counts);
+    #[cfg(not(feature = "parallel"))]
+    let done = false;
+    if !done {
         let world: &World = world;
         let mut nodes = world.view::<(&mut LocalTransform, Option<&InitialTransform>)>();
         let mut players = world.query::<(Entity, &mut AnimationPlayer)>();
         for (entity, player) in players.iter() {
-            sample_player(entity, player, library, &mut nodes, scratch, &mut report);
+            sample_player(
+                entity,
+                player,
+                library,
+                &mut nodes,
+                &mut scratch.buffers,
+                &mut scratch.skipped,
+                &mut counts,
+            );
         }
     }
-    for &(player, node) in &scratch.missing {
+    let mut report = SampleReport {
+        tracks_sampled: counts.tracks,
+        nodes_written: counts.nodes,
+        events: Vec::new(),
+    };
+    for &(player, node) in &scratch.skipped.missing {
         report
             .events
             .push(SampleEvent::TargetMissing { player, node });
@@ -274,7 +391,7 @@ pub fn sample_animations(
             p.reindex();
         }
     }
-    for &(player, state, clip) in &scratch.removed {
+    for &(player, state, clip) in &scratch.skipped.removed {
         report.events.push(SampleEvent::ClipRemoved {
             player,
             state,
@@ -285,29 +402,27 @@ pub fn sample_animations(
     report
 }
 
-type NodeView<'w> = hecs::ViewBorrow<
-    'w,
-    (
-        &'static mut LocalTransform,
-        Option<&'static InitialTransform>,
-    ),
->;
-
-fn sample_player(
+/// Samples one player's enabled states into its nodes (see
+/// [`sample_animations`]); identical arithmetic whatever `nodes` is, which
+/// is what makes the parallel path give the same bits.
+pub(crate) fn sample_player<A: NodeAccess>(
     entity: Entity,
     player: &mut AnimationPlayer,
     library: &ClipLibrary,
-    nodes: &mut NodeView<'_>,
-    scratch: &mut SampleScratch,
-    report: &mut SampleReport,
+    nodes: &mut A,
+    buffers: &mut Buffers,
+    skipped: &mut Skipped,
+    counts: &mut Counts,
 ) {
+    let scratch = buffers;
+
     scratch.order.clear();
     for (i, s) in player.states.iter().enumerate() {
         if !s.enabled {
             continue;
         }
         if library.get(s.clip).is_none() {
-            scratch.removed.push((entity, s.id, s.clip));
+            skipped.removed.push((entity, s.id, s.clip));
             continue;
         }
         scratch.order.push(i);
@@ -327,15 +442,21 @@ fn sample_player(
             w = 1.0;
         }
         let shared = shared_segment(clip, t, &mut s.cursors);
-        for ((track, target), cursors) in clip.tracks().iter().zip(&s.targets).zip(&mut s.cursors) {
+        for (((track, target), &slot), cursors) in clip
+            .tracks()
+            .iter()
+            .zip(&s.targets)
+            .zip(&s.slots)
+            .zip(&mut s.cursors)
+        {
             let Some(node) = *target else { continue };
             let sample = match shared {
                 Some((k, u)) => sample_track_at(track, k, u),
                 None => sample_track(track, t, cursors),
             };
-            report.tracks_sampled += 1;
-            let Some((local, initial)) = nodes.get_mut(node) else {
-                scratch.missing.push((entity, node));
+            counts.tracks += 1;
+            let Some((local, initial)) = nodes.node(slot, node) else {
+                skipped.missing.push((entity, node));
                 continue;
             };
             // Read the rest pose only where it is used (not for full-weight
@@ -377,7 +498,7 @@ fn sample_player(
                     );
                 }
             }
-            report.nodes_written += 1;
+            counts.nodes += 1;
         }
         return;
     }
@@ -438,7 +559,7 @@ fn sample_player(
                 Some((k, u)) => sample_track_at(track, k, u),
                 None => sample_track(track, t, cursors),
             };
-            report.tracks_sampled += 1;
+            counts.tracks += 1;
             match s.mode {
                 ApplyMode::Absolute => {
                     if let Some(v) = sample.translation {
@@ -480,13 +601,13 @@ fn sample_player(
             }
         }
     }
-    for (a, &node) in acc.iter().zip(&player.targets) {
+    for (slot, (a, &node)) in acc.iter().zip(&player.targets).enumerate() {
         let touched = a.relative || a.tw > 0.0 || a.rw > 0.0 || a.sw > 0.0;
         if !touched {
             continue;
         }
-        let Some((local, initial)) = nodes.get_mut(node) else {
-            scratch.missing.push((entity, node));
+        let Some((local, initial)) = nodes.node(slot as u32, node) else {
+            skipped.missing.push((entity, node));
             continue;
         };
         let rest = initial.map_or(LocalTransform::IDENTITY, |i| i.0);
@@ -507,6 +628,6 @@ fn sample_player(
             base.scale *= a.ds;
         }
         *local = base;
-        report.nodes_written += 1;
+        counts.nodes += 1;
     }
 }

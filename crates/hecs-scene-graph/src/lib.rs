@@ -55,7 +55,7 @@ pub use error::{HierarchyError, NodeError};
 pub use hierarchy::{SceneGraphExt, node_bundle, parent_of};
 pub use node::{NodeMut, NodeRef, rotation_arc};
 pub use propagate::{
-    LengthMismatch, NO_PARENT, PropagationStats, Topology, TransformCache, propagate_slices,
-    propagate_transforms,
+    DEFAULT_MIN_PARALLEL_NODES, LengthMismatch, NO_PARENT, PropagationStats, Topology,
+    TransformCache, propagate_slices, propagate_transforms,
 };
 pub use validate::{Inconsistency, validate};

@@ -2,6 +2,10 @@ use crate::{Inherit, LocalTransform, Parent, WorldTransform, WorldTransformA};
 use hecs::{ArchetypeColumnMut, Entity, With, World};
 use smallvec::SmallVec;
 
+#[cfg(feature = "parallel")]
+#[path = "propagate_parallel.rs"]
+mod parallel;
+
 /// Marks a root in [`Topology::parents`].
 pub const NO_PARENT: u32 = u32::MAX;
 
@@ -394,6 +398,32 @@ pub struct TransformCache {
     /// Length of each node archetype at the last rebuild: with the entity
     /// sequence, this pins down `location`.
     archetype_lens: Vec<u32>,
+    /// Rebuilds so far (the parallel plan is made for one of them).
+    rebuilds: u64,
+    /// The last pass did not rebuild.
+    stable: bool,
+    /// Tasks the last pass was split into (1: it ran on the calling thread).
+    tasks: usize,
+    /// See [`set_min_parallel_nodes`](Self::set_min_parallel_nodes).
+    min_parallel_nodes: MinParallelNodes,
+    /// How the parallel pass deals out the trees.
+    #[cfg(feature = "parallel")]
+    par: parallel::ParPlan,
+}
+
+/// Below this many nodes [`propagate_transforms`] stays on the calling
+/// thread: splitting costs more than it saves.
+pub const DEFAULT_MIN_PARALLEL_NODES: usize = 8192;
+
+/// [`TransformCache::set_min_parallel_nodes`]'s value, defaulting to
+/// [`DEFAULT_MIN_PARALLEL_NODES`].
+#[derive(Clone, Copy, Debug)]
+struct MinParallelNodes(usize);
+
+impl Default for MinParallelNodes {
+    fn default() -> Self {
+        Self(DEFAULT_MIN_PARALLEL_NODES)
+    }
 }
 
 /// The change test of the gather and the fused walk, in one place: whether
@@ -475,6 +505,35 @@ impl TransformCache {
         self.trust_worlds = trust;
     }
 
+    /// Sets how many nodes a pass needs before it splits its work over
+    /// rayon's current thread pool (default [`DEFAULT_MIN_PARALLEL_NODES`];
+    /// `0` splits whenever the pool has more than one thread). Has no
+    /// effect without the `parallel` feature. The results are the same
+    /// either way, to the bit.
+    ///
+    /// The split is by trees: it applies when the storage order is
+    /// parents-first and tree after tree in each archetype (what spawning
+    /// one tree after another gives), and not in the pass right after the
+    /// flat order was rebuilt. Other layouts, and a single tree, are walked
+    /// on the calling thread.
+    pub fn set_min_parallel_nodes(&mut self, nodes: usize) {
+        self.min_parallel_nodes = MinParallelNodes(nodes);
+    }
+
+    /// The value [`set_min_parallel_nodes`](Self::set_min_parallel_nodes)
+    /// set.
+    #[must_use]
+    pub fn min_parallel_nodes(&self) -> usize {
+        self.min_parallel_nodes.0
+    }
+
+    /// How many tasks the last pass was split into: 1 when it ran on the
+    /// calling thread (0 before the first pass). For diagnostics and tests.
+    #[must_use]
+    pub fn last_pass_tasks(&self) -> usize {
+        self.tasks
+    }
+
     /// The flat topology of the last pass.
     #[must_use]
     pub fn topology(&self) -> &Topology {
@@ -539,6 +598,7 @@ impl TransformCache {
     /// Reads every node afresh and rebuilds the topology; every node is
     /// dirty afterwards.
     fn rebuild(&mut self, world: &mut World) {
+        self.rebuilds += 1;
         self.entities.clear();
         self.parent_entities.clear();
         self.locals.clear();
@@ -746,7 +806,15 @@ impl TransformCache {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> PropagationStats {
-    let (rebuilt, updated) = match cache.fused(world) {
+    cache.tasks = 1;
+    #[cfg(feature = "parallel")]
+    let fused = match cache.fused_parallel(world) {
+        Some(fused) => fused,
+        None => cache.fused(world),
+    };
+    #[cfg(not(feature = "parallel"))]
+    let fused = cache.fused(world);
+    let (rebuilt, updated) = match fused {
         Fused::Done(updated) => (false, updated),
         // The gather would find the same difference: rebuild at once.
         Fused::Mismatch => {
@@ -761,6 +829,7 @@ pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> Pr
             (rebuilt, cache.run(world))
         }
     };
+    cache.stable = !rebuilt;
     PropagationStats {
         nodes: cache.entities.len(),
         updated,

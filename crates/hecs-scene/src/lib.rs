@@ -22,6 +22,10 @@ pub use hecs_scene_animation as animation;
 pub use hecs_scene_gltf as gltf;
 pub use hecs_scene_graph as graph;
 pub use hecs_scene_graph::*;
+/// The rayon whose thread pools the systems split their work over (see
+/// [`Scene::update`]).
+#[cfg(feature = "parallel")]
+pub use rayon;
 pub use scene::{FrameReport, Scene};
 
 /// The names a game needs, in one `use`.

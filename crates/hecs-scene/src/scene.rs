@@ -85,6 +85,18 @@ impl Scene {
     ///
     /// Run your systems that write `LocalTransform` or edit players before
     /// it, and those that read `WorldTransform` after it.
+    ///
+    /// # Threads
+    ///
+    /// With the `parallel` feature (on by default), sampling and
+    /// propagation split their work over rayon's *current* pool when it has
+    /// more than one thread and the scene is large enough (see
+    /// [`set_min_parallel_nodes`](Self::set_min_parallel_nodes)): the
+    /// global pool, or the pool whose
+    /// [`install`](https://docs.rs/rayon/latest/rayon/struct.ThreadPool.html#method.install)
+    /// the call runs in. The results are the same bits whatever the number
+    /// of threads. Run it inside a one-thread pool (or build without the
+    /// feature) to keep everything on the calling thread.
     pub fn update(&mut self, world: &mut World, dt: f32) -> FrameReport {
         let stale_claims_released = self.advance(world, dt);
         let sampling = self.sample(world);
@@ -94,6 +106,23 @@ impl Scene {
             propagation,
             stale_claims_released,
         }
+    }
+
+    /// Sets how many nodes sampling (bound nodes) and propagation (all
+    /// nodes) need before they split their work over the current thread
+    /// pool; `0` splits whenever the pool has several threads. The default
+    /// is [`DEFAULT_MIN_PARALLEL_NODES`](crate::DEFAULT_MIN_PARALLEL_NODES)
+    /// (8,192) for both.
+    pub fn set_min_parallel_nodes(&mut self, nodes: usize) {
+        self.scratch.set_min_parallel_nodes(nodes);
+        self.cache.set_min_parallel_nodes(nodes);
+    }
+
+    /// How many parallel tasks the last sampling and propagation passes
+    /// were split into (1: on the calling thread). For diagnostics.
+    #[must_use]
+    pub fn last_pass_tasks(&self) -> (usize, usize) {
+        (self.scratch.last_pass_tasks(), self.cache.last_pass_tasks())
     }
 
     /// Steps 1 and 2 of [`update`](Self::update): sweeps stale claims if

@@ -1,0 +1,501 @@
+//! The parallel path of [`sample_animations`](crate::sample_animations).
+//!
+//! Players are independent (a node is driven by one player), so they can
+//! be sampled at the same time, provided each thread can write its
+//! players' nodes and no other. Safe Rust gets that from disjoint pieces of
+//! the archetypes' `LocalTransform` columns: a [`Plan`] records, per
+//! player, the (archetype, row) of every node it drives, which gives it a
+//! row interval in each archetype it touches. Players are taken in storage
+//! order and dealt into chunks, one task each; a chunk owns, in every
+//! archetype, the interval covering its players' intervals, and the chunks'
+//! intervals follow each other up the column, so one `split_at_mut` per
+//! interval hands them out. Players spawned with their rigs (the usual
+//! case) get compact intervals that follow each other; a player whose
+//! nodes sit below a chunk already closed (storage interleaved against
+//! player order) is left to the calling thread.
+//!
+//! The plan is rebuilt when the players or their bindings change (see
+//! `AnimationPlayer::revision`). Every frame, each node is checked against
+//! it (the row still holds that live entity) before it is written; a player
+//! that fails the check, or that the plan left to the calling thread, is
+//! sampled afterwards on the calling thread through the `World`'s view, exactly as
+//! on one thread. `sample_player` does the same arithmetic either way, so
+//! the results do not depend on the thread count.
+
+use crate::library::{ClipId, ClipLibrary};
+use crate::player::{AnimationPlayer, StateId};
+use crate::systems::{Buffers, Counts, NodeAccess, SampleScratch, Skipped, sample_player};
+use hecs::{Entity, World};
+use hecs_scene_graph::{InitialTransform, LocalTransform};
+use rayon::prelude::*;
+
+/// Marks "no place" in [`Plan`] tables.
+const NONE: u32 = u32::MAX;
+
+/// Rows `lo..hi` of archetype number `archetype` (its position in
+/// `World::archetypes`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+struct Span {
+    archetype: u32,
+    lo: u32,
+    hi: u32,
+}
+
+/// Where the nodes of every player are stored, and how the players are
+/// dealt out to threads. Lives in [`SampleScratch`].
+#[derive(Debug, Default)]
+pub(crate) struct Plan {
+    /// (player entity, player revision) in query order: the plan is
+    /// current while these match.
+    key: Vec<(Entity, u64)>,
+    /// Thread count the chunks were cut for.
+    threads: usize,
+    /// Per player (query order): its range in `places`.
+    place_ranges: Vec<(u32, u32)>,
+    /// (archetype, row) of each player slot's node.
+    places: Vec<(u32, u32)>,
+    /// Column-ordered chunks of players, one per task.
+    chunks: Vec<Chunk>,
+    /// The spans of each chunk, by archetype.
+    chunk_spans: Vec<Span>,
+    /// Players (query indices) of each chunk, in query order within it.
+    chunk_players: Vec<u32>,
+    /// Players (query indices) left to the calling thread.
+    sequential: Vec<u32>,
+    /// Entity id → (archetype, row), reused by rebuilds.
+    place_of_id: Vec<(u32, u32)>,
+    /// Per-task buffers and results, reused.
+    tasks: Vec<TaskOut>,
+}
+
+/// One task's share: its ranges in `chunk_spans` and `chunk_players`.
+#[derive(Clone, Copy, Debug)]
+struct Chunk {
+    spans: (u32, u32),
+    players: (u32, u32),
+}
+
+/// A task's buffers and results.
+#[derive(Debug, Default)]
+struct TaskOut {
+    buffers: Buffers,
+    skipped: Skipped,
+    /// Query index of the player of each `skipped.removed` entry.
+    removed_by: Vec<u32>,
+    counts: Counts,
+    /// Players (query indices) that failed the check: redone afterwards.
+    redo: Vec<u32>,
+}
+
+/// One task's piece of one archetype's `LocalTransform` column: rows
+/// `base..base + locals.len()`.
+#[derive(Debug)]
+struct Part<'a> {
+    archetype: u32,
+    base: u32,
+    locals: &'a mut [LocalTransform],
+    initial: Option<&'a [InitialTransform]>,
+    ids: &'a [u32],
+}
+
+/// A task's parts, with the places of the player being sampled: the
+/// [`NodeAccess`] of the parallel path.
+struct Piece<'p, 'a> {
+    parts: &'p mut [Part<'a>],
+    world: &'a World,
+    places: &'p [(u32, u32)],
+    /// A node was not where the plan says.
+    failed: bool,
+}
+
+impl NodeAccess for Piece<'_, '_> {
+    #[inline]
+    fn node(
+        &mut self,
+        slot: u32,
+        node: Entity,
+    ) -> Option<(&mut LocalTransform, Option<&InitialTransform>)> {
+        let (archetype, row) = self
+            .places
+            .get(slot as usize)
+            .copied()
+            .unwrap_or((NONE, NONE));
+        let world = self.world;
+        let found = self
+            .parts
+            .iter_mut()
+            .find(|p| p.archetype == archetype)
+            .and_then(|p| {
+                let i = row.checked_sub(p.base)? as usize;
+                let here = i < p.locals.len()
+                    && p.ids.get(row as usize) == Some(&node.id())
+                    && world.contains(node);
+                here.then(|| {
+                    let initial = p.initial.and_then(|c| c.get(row as usize));
+                    (&mut p.locals[i], initial)
+                })
+            });
+        if found.is_none() {
+            self.failed = true;
+        }
+        found
+    }
+}
+
+/// What is left of one archetype's columns while the parts are cut.
+struct Remaining<'a> {
+    locals: Option<&'a mut [LocalTransform]>,
+    /// Row of the first element of `locals`.
+    base: u32,
+    initial: Option<&'a [InitialTransform]>,
+    ids: &'a [u32],
+}
+
+/// Samples on rayon's current pool when it has several threads and there is
+/// enough to do; returns `false` (having done nothing) otherwise, and the
+/// caller samples on its own thread.
+pub(crate) fn sample(
+    world: &mut World,
+    library: &ClipLibrary,
+    scratch: &mut SampleScratch,
+    counts: &mut Counts,
+) -> bool {
+    let threads = rayon::current_num_threads();
+    if threads < 2 {
+        return false;
+    }
+    let world: &World = world;
+    let mut query = world.query::<(Entity, &mut AnimationPlayer)>();
+    let mut players: Vec<Option<(Entity, &mut AnimationPlayer)>> = query.iter().map(Some).collect();
+    let nodes: usize = players.iter().flatten().map(|(_, p)| p.targets.len()).sum();
+    if nodes < scratch.min_parallel_nodes.max(1) {
+        return false;
+    }
+    let plan = &mut scratch.plan;
+    let current = plan.threads == threads
+        && plan.key.len() == players.len()
+        && plan
+            .key
+            .iter()
+            .zip(players.iter().flatten())
+            .all(|(&(e, r), (pe, p))| e == *pe && r == p.revision);
+    if !current {
+        plan.rebuild(world, &players, threads);
+    }
+
+    // Column guards, by archetype number; the parts borrow from them.
+    let mut local_guards: Vec<Option<hecs::ArchetypeColumnMut<'_, LocalTransform>>> =
+        Vec::with_capacity(world.archetypes().len());
+    let mut initial_guards: Vec<Option<hecs::ArchetypeColumn<'_, InitialTransform>>> =
+        Vec::with_capacity(world.archetypes().len());
+    for archetype in world.archetypes() {
+        local_guards.push(archetype.get::<&mut LocalTransform>());
+        initial_guards.push(archetype.get::<&InitialTransform>());
+    }
+    let mut remaining: Vec<Remaining<'_>> = local_guards
+        .iter_mut()
+        .zip(&initial_guards)
+        .zip(world.archetypes())
+        .map(|((l, i), archetype)| Remaining {
+            locals: l.as_mut().map(|g| &mut **g),
+            base: 0,
+            initial: i.as_ref().map(|g| &**g),
+            ids: archetype.ids(),
+        })
+        .collect();
+
+    // Cut the parts (each archetype's spans follow each other up the
+    // column, chunk after chunk). A span that does not fit its archetype as
+    // it is now (it shrank since the plan was built) sends the whole frame
+    // to the caller, before anything was written.
+    let mut tasks = Vec::with_capacity(plan.chunks.len());
+    for chunk in &plan.chunks {
+        let mut parts = Vec::with_capacity((chunk.spans.1 - chunk.spans.0) as usize);
+        for span in &plan.chunk_spans[chunk.spans.0 as usize..chunk.spans.1 as usize] {
+            let part = remaining.get_mut(span.archetype as usize).and_then(|r| {
+                let rest = r.locals.take()?;
+                let skip = span.lo.checked_sub(r.base)? as usize;
+                let (_, rest) = rest.split_at_mut_checked(skip)?;
+                let (locals, rest) = rest.split_at_mut_checked((span.hi - span.lo) as usize)?;
+                r.locals = Some(rest);
+                r.base = span.hi;
+                Some(Part {
+                    archetype: span.archetype,
+                    base: span.lo,
+                    locals,
+                    initial: r.initial,
+                    ids: r.ids,
+                })
+            });
+            let Some(part) = part else {
+                plan.key.clear();
+                return false;
+            };
+            parts.push(part);
+        }
+        tasks.push((parts, Vec::new()));
+    }
+    // Deal the players.
+    for ((_, dealt), chunk) in tasks.iter_mut().zip(&plan.chunks) {
+        for &i in &plan.chunk_players[chunk.players.0 as usize..chunk.players.1 as usize] {
+            if let Some((e, p)) = players[i as usize].take() {
+                dealt.push((i, e, p));
+            }
+        }
+    }
+    plan.tasks.resize_with(plan.chunks.len(), TaskOut::default);
+    scratch.tasks = tasks.len();
+    let (place_ranges, places) = (&plan.place_ranges, &plan.places);
+    tasks
+        .par_iter_mut()
+        .zip(plan.tasks.par_iter_mut())
+        .for_each(|((parts, dealt), out)| {
+            out.skipped.missing.clear();
+            out.skipped.removed.clear();
+            out.removed_by.clear();
+            out.redo.clear();
+            out.counts = Counts::default();
+            for (i, entity, player) in dealt.iter_mut() {
+                let (from, to) = place_ranges[*i as usize];
+                let mut piece = Piece {
+                    parts,
+                    world,
+                    places: &places[from as usize..to as usize],
+                    failed: false,
+                };
+                let removed_before = out.skipped.removed.len();
+                let mut player_counts = Counts::default();
+                sample_player(
+                    *entity,
+                    player,
+                    library,
+                    &mut piece,
+                    &mut out.buffers,
+                    &mut out.skipped,
+                    &mut player_counts,
+                );
+                if piece.failed {
+                    // Redone on the calling thread, which reports it.
+                    out.skipped.missing.clear();
+                    out.skipped.removed.truncate(removed_before);
+                    out.redo.push(*i);
+                } else {
+                    out.counts.tracks += player_counts.tracks;
+                    out.counts.nodes += player_counts.nodes;
+                    let added = out.skipped.removed.len() - removed_before;
+                    out.removed_by.extend(std::iter::repeat_n(*i, added));
+                }
+            }
+        });
+
+    // Gather; the players to redo come back from their chunks.
+    let mut removed: Vec<(u32, (Entity, StateId, ClipId))> = Vec::new();
+    let mut rest: Vec<(u32, Entity, &mut AnimationPlayer)> = Vec::new();
+    for ((_, dealt), out) in tasks.into_iter().zip(&plan.tasks) {
+        counts.tracks += out.counts.tracks;
+        counts.nodes += out.counts.nodes;
+        removed.extend(
+            out.removed_by
+                .iter()
+                .copied()
+                .zip(out.skipped.removed.iter().copied()),
+        );
+        if !out.redo.is_empty() {
+            rest.extend(dealt.into_iter().filter(|(i, ..)| out.redo.contains(i)));
+        }
+    }
+    let stale = !rest.is_empty();
+    for &i in &plan.sequential {
+        if let Some((e, p)) = players[i as usize].take() {
+            rest.push((i, e, p));
+        }
+    }
+    drop(remaining);
+    drop(local_guards);
+    drop(initial_guards);
+
+    // The rest on this thread, in query order, through the view.
+    rest.sort_by_key(|&(i, ..)| i);
+    let mut view = world.view::<(&mut LocalTransform, Option<&InitialTransform>)>();
+    let skipped = &mut scratch.skipped;
+    for (i, entity, player) in rest {
+        let removed_before = skipped.removed.len();
+        sample_player(
+            entity,
+            player,
+            library,
+            &mut view,
+            &mut scratch.buffers,
+            skipped,
+            counts,
+        );
+        removed.extend(skipped.removed.drain(removed_before..).map(|r| (i, r)));
+    }
+    // Report in query order, as one thread would.
+    removed.sort_by_key(|&(i, _)| i);
+    skipped.removed.extend(removed.into_iter().map(|(_, r)| r));
+    if stale {
+        // Something moved: find the places afresh next frame.
+        plan.key.clear();
+    }
+    true
+}
+
+impl Plan {
+    /// Records where every player's nodes are and deals the players out.
+    fn rebuild(
+        &mut self,
+        world: &World,
+        players: &[Option<(Entity, &mut AnimationPlayer)>],
+        threads: usize,
+    ) {
+        self.threads = threads;
+        self.key.clear();
+        self.place_ranges.clear();
+        self.places.clear();
+        self.chunks.clear();
+        self.chunk_spans.clear();
+        self.chunk_players.clear();
+        self.sequential.clear();
+        self.place_of_id.clear();
+        for (a, archetype) in world.archetypes().enumerate() {
+            if !archetype.has::<LocalTransform>() {
+                continue;
+            }
+            for (row, &id) in archetype.ids().iter().enumerate() {
+                let id = id as usize;
+                if id >= self.place_of_id.len() {
+                    self.place_of_id.resize(id + 1, (NONE, NONE));
+                }
+                self.place_of_id[id] = (a as u32, row as u32);
+            }
+        }
+        // Each player's spans, one per archetype it touches.
+        let mut spans: Vec<Span> = Vec::new();
+        let mut span_ranges: Vec<(u32, u32)> = Vec::with_capacity(players.len());
+        // (first place, player) of the players that can go to a task.
+        let mut order: Vec<((u32, u32), u32)> = Vec::with_capacity(players.len());
+        for (i, (entity, player)) in players.iter().flatten().enumerate() {
+            self.key.push((*entity, player.revision));
+            let from = self.places.len() as u32;
+            let first_span = spans.len();
+            let mut placed = !player.targets.is_empty();
+            for &node in &player.targets {
+                let place = self
+                    .place_of_id
+                    .get(node.id() as usize)
+                    .copied()
+                    .filter(|_| world.contains(node))
+                    .unwrap_or((NONE, NONE));
+                self.places.push(place);
+                if place.0 == NONE {
+                    placed = false;
+                    continue;
+                }
+                let (a, row) = place;
+                match spans[first_span..].iter_mut().find(|s| s.archetype == a) {
+                    Some(s) => {
+                        s.lo = s.lo.min(row);
+                        s.hi = s.hi.max(row + 1);
+                    }
+                    None => spans.push(Span {
+                        archetype: a,
+                        lo: row,
+                        hi: row + 1,
+                    }),
+                }
+            }
+            self.place_ranges.push((from, self.places.len() as u32));
+            span_ranges.push((first_span as u32, spans.len() as u32));
+            if placed {
+                let first = spans[first_span..]
+                    .iter()
+                    .map(|s| (s.archetype, s.lo))
+                    .min()
+                    .unwrap_or((NONE, NONE));
+                order.push((first, i as u32));
+            } else {
+                self.sequential.push(i as u32);
+            }
+        }
+        order.sort_unstable();
+
+        // Deal the players, in storage order, into chunks of about a
+        // quarter of a thread's share each. A chunk closes only between
+        // players that do not overlap it; a player below a closed chunk's
+        // span in some archetype goes to the calling thread.
+        let total: u64 = order
+            .iter()
+            .map(|&(_, i)| {
+                let (a, b) = span_ranges[i as usize];
+                spans[a as usize..b as usize]
+                    .iter()
+                    .map(|s| u64::from(s.hi - s.lo))
+                    .sum::<u64>()
+            })
+            .sum();
+        let per_chunk = total.div_ceil(threads as u64 * 4).max(1);
+        let mut frontier = vec![0u32; world.archetypes().len()];
+        let mut current: Vec<Span> = Vec::new();
+        let mut members: Vec<u32> = Vec::new();
+        let mut size = 0u64;
+        for &(_, i) in &order {
+            let (a, b) = span_ranges[i as usize];
+            let mine = &spans[a as usize..b as usize];
+            let overlaps = mine.iter().any(|m| {
+                current
+                    .iter()
+                    .any(|c| c.archetype == m.archetype && m.lo < c.hi && c.lo < m.hi)
+            });
+            if size >= per_chunk && !overlaps {
+                self.close_chunk(&mut current, &mut members, &mut frontier);
+                size = 0;
+            }
+            if mine.iter().any(|m| m.lo < frontier[m.archetype as usize]) {
+                self.sequential.push(i);
+                continue;
+            }
+            for m in mine {
+                match current.iter_mut().find(|c| c.archetype == m.archetype) {
+                    Some(c) => {
+                        c.lo = c.lo.min(m.lo);
+                        c.hi = c.hi.max(m.hi);
+                    }
+                    None => current.push(*m),
+                }
+                size += u64::from(m.hi - m.lo);
+            }
+            members.push(i);
+        }
+        self.close_chunk(&mut current, &mut members, &mut frontier);
+        self.sequential.sort_unstable();
+    }
+
+    /// Ends the chunk being filled (if any) and moves the frontier past it.
+    fn close_chunk(
+        &mut self,
+        current: &mut Vec<Span>,
+        members: &mut Vec<u32>,
+        frontier: &mut [u32],
+    ) {
+        if members.is_empty() {
+            return;
+        }
+        current.sort_unstable();
+        let spans = (
+            self.chunk_spans.len() as u32,
+            (self.chunk_spans.len() + current.len()) as u32,
+        );
+        for c in current.iter() {
+            frontier[c.archetype as usize] = c.hi;
+        }
+        self.chunk_spans.append(current);
+        members.sort_unstable();
+        let players = (
+            self.chunk_players.len() as u32,
+            (self.chunk_players.len() + members.len()) as u32,
+        );
+        self.chunk_players.append(members);
+        self.chunks.push(Chunk { spans, players });
+    }
+}
