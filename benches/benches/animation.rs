@@ -130,23 +130,52 @@ fn animated(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3));
     let plan = StandardScene::Humanoids.plan();
     group.throughput(Throughput::Elements(plan.len() as u64));
-    group.bench_function("humanoids/animated/1", |b| {
-        let mut world = World::new();
-        let entities = plan.spawn(&mut world);
-        let mut scene = Scene::new();
-        if let Err(e) = setup_animated(&mut world, &mut scene.clips, &entities) {
-            panic!("animated setup: {e}");
-        }
-        scene.update(&mut world, 0.0);
-        b.iter(|| black_box(scene.update(&mut world, 1.0 / 60.0)));
-    });
-    group.bench_function("humanoids/baseline/1", |b| {
-        let mut baseline = AnimatedBaseline::new(&animated_clip(), 4000);
-        b.iter(|| {
-            baseline.frame(1.0 / 60.0);
-            black_box(&baseline.baseline.worlds);
+    // Both baseline frames do the same work, to the bit.
+    let (mut one, mut two) = (
+        AnimatedBaseline::new(&animated_clip(), 40),
+        AnimatedBaseline::new(&animated_clip(), 40),
+    );
+    for _ in 0..3 {
+        one.frame(0.1);
+        two.frame_parallel(0.1);
+    }
+    assert!(
+        one.baseline.worlds == two.baseline.worlds,
+        "parallel and sequential baselines differ"
+    );
+    for threads in [1, 2] {
+        let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+            Ok(pool) => pool,
+            Err(e) => panic!("cannot start {threads} threads: {e}"),
+        };
+        group.bench_function(format!("humanoids/animated/{threads}"), |b| {
+            let mut world = World::new();
+            let entities = plan.spawn(&mut world);
+            let mut scene = Scene::new();
+            if let Err(e) = setup_animated(&mut world, &mut scene.clips, &entities) {
+                panic!("animated setup: {e}");
+            }
+            pool.install(|| {
+                // The first frames build the flat order and the plans.
+                scene.update(&mut world, 0.0);
+                scene.update(&mut world, 0.0);
+                b.iter(|| black_box(scene.update(&mut world, 1.0 / 60.0)));
+            });
         });
-    });
+        group.bench_function(format!("humanoids/baseline/{threads}"), |b| {
+            let mut baseline = AnimatedBaseline::new(&animated_clip(), 4000);
+            pool.install(|| {
+                b.iter(|| {
+                    if threads == 1 {
+                        baseline.frame(1.0 / 60.0);
+                    } else {
+                        baseline.frame_parallel(1.0 / 60.0);
+                    }
+                    black_box(&baseline.baseline.worlds);
+                });
+            });
+        });
+    }
     group.finish();
 }
 

@@ -1,11 +1,13 @@
 //! `propagate_transforms` on the standard scenes (`shared/bench/SCENES.md`).
 //!
-//! Ids are `scene/workload/threads` in the group `propagate`. For
+//! Ids are `scene/workload/threads` in the group `propagate`, each run on a
+//! rayon pool of that many threads (1 and 2). For
 //! `dynamic`, `sparse` and `static` only the propagation pass is timed (the
 //! workload's edit runs outside the clock); for `reparent` the hierarchy
 //! edits and the pass are timed together. `scene/baseline/1` is one full
 //! pass of the plain-array [`Baseline`] after the `dynamic` edit, the floor
-//! the ECS figures are compared with; `scene/baseline_vec3/1` is the same
+//! the ECS figures are compared with (`scene/baseline/2`: the same loop cut
+//! at tree boundaries over two threads); `scene/baseline_vec3/1` is the same
 //! loop writing `WorldTransform`s (`Vec3` fields), to show the layout cost.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -18,8 +20,15 @@ use std::time::{Duration, Instant};
 /// One full baseline pass.
 type Pass = fn(&mut Baseline);
 
-/// Threads used by the pass; the system is single-threaded for now.
-const THREADS: usize = 1;
+/// The pool sizes every figure is taken with.
+const THREADS: [usize; 2] = [1, 2];
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool,
+        Err(e) => panic!("cannot start {threads} threads: {e}"),
+    }
+}
 
 /// Spawns the scene and checks that the ECS pass and the baseline agree
 /// bit for bit, so the two sides of every ratio do the same work.
@@ -30,6 +39,13 @@ fn build(scene: StandardScene, plan: &ScenePlan) -> EcsScene {
     assert!(
         ecs.world_transforms() == aligned && aligned == baseline.worlds_vec3,
         "{scene}: ECS and baseline world transforms differ"
+    );
+    let mut parallel = baseline.clone();
+    parallel.worlds.fill(hecs_scene::WorldTransformA::IDENTITY);
+    pool(2).install(|| parallel.propagate_parallel());
+    assert!(
+        parallel.worlds == baseline.worlds,
+        "{scene}: parallel and sequential baselines differ"
     );
     ecs
 }
@@ -77,23 +93,27 @@ fn propagate(c: &mut Criterion) {
         group.throughput(Throughput::Elements(plan.len() as u64));
 
         let mut baseline: Option<Baseline> = None;
-        let passes: [(&str, Pass); 2] = [
-            ("baseline", Baseline::propagate),
-            ("baseline_vec3", Baseline::propagate_vec3),
+        let passes: [(&str, usize, Pass); 3] = [
+            ("baseline", 1, Baseline::propagate),
+            ("baseline", 2, Baseline::propagate_parallel),
+            ("baseline_vec3", 1, Baseline::propagate_vec3),
         ];
-        for (id, pass) in passes {
-            group.bench_function(format!("{scene}/{id}/{THREADS}"), |b| {
+        for (id, threads, pass) in passes {
+            let pool = pool(threads);
+            group.bench_function(format!("{scene}/{id}/{threads}"), |b| {
                 let baseline = baseline.get_or_insert_with(|| Baseline::from_plan(&plan));
                 b.iter_custom(|iters| {
-                    let mut total = Duration::ZERO;
-                    for _ in 0..iters {
-                        baseline.apply_dynamic();
-                        let start = Instant::now();
-                        pass(baseline);
-                        total += start.elapsed();
-                        black_box(&*baseline);
-                    }
-                    total
+                    pool.install(|| {
+                        let mut total = Duration::ZERO;
+                        for _ in 0..iters {
+                            baseline.apply_dynamic();
+                            let start = Instant::now();
+                            pass(baseline);
+                            total += start.elapsed();
+                            black_box(&*baseline);
+                        }
+                        total
+                    })
                 });
             });
         }
@@ -107,10 +127,13 @@ fn propagate(c: &mut Criterion) {
             _ => &[Workload::Dynamic, Workload::Sparse, Workload::Static],
         };
         for &workload in workloads {
-            group.bench_function(format!("{scene}/{workload}/{THREADS}"), |b| {
-                let ecs = ecs.get_or_insert_with(|| build(scene, &plan));
-                b.iter_custom(|iters| time_frames(ecs, workload, iters));
-            });
+            for threads in THREADS {
+                let pool = pool(threads);
+                group.bench_function(format!("{scene}/{workload}/{threads}"), |b| {
+                    let ecs = ecs.get_or_insert_with(|| build(scene, &plan));
+                    b.iter_custom(|iters| pool.install(|| time_frames(ecs, workload, iters)));
+                });
+            }
         }
         drop(ecs);
         // The same frames with `trust_world_transforms(true)`: what the
@@ -118,14 +141,17 @@ fn propagate(c: &mut Criterion) {
         if matches!(scene, StandardScene::Forest | StandardScene::Humanoids) {
             let mut trusted: Option<EcsScene> = None;
             for workload in [Workload::Dynamic, Workload::Static] {
-                group.bench_function(format!("{scene}/{workload}_trusted/{THREADS}"), |b| {
-                    let ecs = trusted.get_or_insert_with(|| {
-                        let mut ecs = build(scene, &plan);
-                        ecs.cache.trust_world_transforms(true);
-                        ecs
+                for threads in THREADS {
+                    let pool = pool(threads);
+                    group.bench_function(format!("{scene}/{workload}_trusted/{threads}"), |b| {
+                        let ecs = trusted.get_or_insert_with(|| {
+                            let mut ecs = build(scene, &plan);
+                            ecs.cache.trust_world_transforms(true);
+                            ecs
+                        });
+                        b.iter_custom(|iters| pool.install(|| time_frames(ecs, workload, iters)));
                     });
-                    b.iter_custom(|iters| time_frames(ecs, workload, iters));
-                });
+                }
             }
         }
     }

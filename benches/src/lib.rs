@@ -37,6 +37,10 @@ pub struct Baseline {
     pub worlds: Vec<WorldTransformA>,
     /// The same, written by [`propagate_vec3`](Self::propagate_vec3).
     pub worlds_vec3: Vec<WorldTransform>,
+    /// Every index `s` where the nodes from `s` on have no parent before
+    /// `s`: the places [`propagate_parallel`](Self::propagate_parallel) may
+    /// cut (tree boundaries, in the standard scenes).
+    pub splits: Vec<u32>,
 }
 
 impl Baseline {
@@ -55,11 +59,21 @@ impl Baseline {
                 .all(|(i, &p)| p == NO_PARENT || (p as usize) < i),
             "baseline needs parents before children"
         );
+        let mut splits = Vec::new();
+        let mut lowest_parent = u32::MAX;
+        for (i, &p) in plan.parents.iter().enumerate().rev() {
+            lowest_parent = lowest_parent.min(p);
+            if i > 0 && lowest_parent >= i as u32 {
+                splits.push(i as u32);
+            }
+        }
+        splits.reverse();
         let mut baseline = Self {
             parents: plan.parents.clone(),
             locals: plan.locals.clone(),
             worlds: vec![WorldTransformA::IDENTITY; plan.len()],
             worlds_vec3: vec![WorldTransform::IDENTITY; plan.len()],
+            splits,
         };
         baseline.propagate();
         baseline.propagate_vec3();
@@ -96,6 +110,37 @@ impl Baseline {
                 worlds[p as usize].compose(&locals[i], Inherit::ALL)
             };
         }
+    }
+
+    /// The same pass split over rayon's current pool: the nodes are cut at
+    /// [`splits`](Self::splits) into about four pieces a thread, walked at
+    /// the same time. The plain-array floor of the parallel pass.
+    pub fn propagate_parallel(&mut self) {
+        use rayon::prelude::*;
+        let n = self.len();
+        let target = n.div_ceil(rayon::current_num_threads() * 4).max(1);
+        let mut pieces = Vec::new();
+        let (mut worlds, mut start) = (&mut self.worlds[..], 0usize);
+        let mut cuts = self.splits.iter().map(|&s| s as usize).chain([n]);
+        while start < n {
+            let end = cuts.by_ref().find(|&s| s >= start + target).unwrap_or(n);
+            let (piece, rest) = std::mem::take(&mut worlds).split_at_mut(end - start);
+            worlds = rest;
+            pieces.push((start, piece));
+            start = end;
+        }
+        let (parents, locals) = (&self.parents, &self.locals);
+        pieces.par_iter_mut().for_each(|(start, worlds)| {
+            let start = *start;
+            for i in 0..worlds.len() {
+                let (p, local) = (parents[start + i], &locals[start + i]);
+                worlds[i] = if p == NO_PARENT {
+                    WorldTransformA::from(*local)
+                } else {
+                    worlds[p as usize - start].compose(local, Inherit::ALL)
+                };
+            }
+        });
     }
 
     /// The same pass into `WorldTransform`s: reading a parent just stored
@@ -285,5 +330,35 @@ impl AnimatedBaseline {
             }
         }
         self.baseline.propagate();
+    }
+
+    /// The same frame split over rayon's current pool: rigs sampled in
+    /// parallel, then [`Baseline::propagate_parallel`].
+    pub fn frame_parallel(&mut self, dt: f32) {
+        use rayon::prelude::*;
+        let joints = self.translations.len();
+        let times = &self.times;
+        let last = times.len().saturating_sub(1);
+        let (translations, rotations, scales) = (&self.translations, &self.rotations, &self.scales);
+        self.baseline
+            .locals
+            .par_chunks_mut(joints.max(1))
+            .zip(self.rig_times.par_iter_mut())
+            .for_each(|(locals, t)| {
+                *t = (*t + dt) % 1.0;
+                let k = times.partition_point(|&x| x <= *t).clamp(1, last.max(1)) - 1;
+                let u = ((*t - times[k]) / (times[k + 1] - times[k])).clamp(0.0, 1.0);
+                for (j, local) in locals.iter_mut().enumerate() {
+                    local.translation = translations[j][k].lerp(translations[j][k + 1], u);
+                    local.rotation = hecs_scene::animation::quat::nlerp(
+                        u,
+                        rotations[j][k],
+                        rotations[j][k + 1],
+                        true,
+                    );
+                    local.scale = scales[j][k].lerp(scales[j][k + 1], u);
+                }
+            });
+        self.baseline.propagate_parallel();
     }
 }

@@ -18,6 +18,7 @@ const MAX_RIGS: usize = 100_000;
 pub(crate) struct DemoArgs {
     pub(crate) rigs: usize,
     pub(crate) frames: usize,
+    pub(crate) threads: usize,
     pub(crate) out: PathBuf,
 }
 
@@ -39,10 +40,12 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
     scene.update(&mut world, 0.0);
     let n = entities.len();
     println!(
-        "hecs-scene demo: {} rigs × {} joints = {n} nodes, animated workload, {} frames at 60 Hz (built in {:.0} ms)",
+        "hecs-scene demo: {} rigs × {} joints = {n} nodes, animated workload, {} frames at 60 Hz, {} thread{} (built in {:.0} ms)",
         args.rigs,
         HUMANOID68.len(),
         args.frames,
+        args.threads,
+        if args.threads == 1 { "" } else { "s" },
         build.elapsed().as_secs_f64() * 1e3
     );
 

@@ -39,8 +39,8 @@ enum Command {
         /// Frames to run at 60 Hz.
         #[arg(long, default_value_t = 600)]
         frames: usize,
-        /// Worker threads (the systems are single-threaded for now: 1).
-        #[arg(long, default_value_t = 1)]
+        /// Worker threads sampling and propagation split their work over (default: one per core).
+        #[arg(long, default_value_t = default_threads())]
         threads: usize,
         /// Where to write the picture of the last frame (PNG).
         #[arg(long, default_value = "hecs-scene-demo.png")]
@@ -95,7 +95,8 @@ enum Command {
         /// dynamic, sparse, static, reparent, or animated (humanoids only).
         #[arg(long)]
         workload: String,
-        /// Worker threads (the systems are single-threaded for now: 1).
+        /// Worker threads sampling and propagation split their work over (1 by default, so
+        /// figures compare across machines).
         #[arg(long, default_value_t = 1)]
         threads: usize,
         /// Measured frames (after 5 warm-up frames).
@@ -128,14 +129,32 @@ impl Failure {
     }
 }
 
-fn check_threads(threads: usize) -> Result<(), Failure> {
-    if threads == 1 {
-        Ok(())
-    } else {
-        Err(Failure::usage(format!(
-            "--threads {threads}: the systems are single-threaded for now; only --threads 1 is supported"
-        )))
+/// One thread per core (1 if that cannot be told), at most
+/// [`MAX_THREADS`].
+fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| usize::from(n).min(MAX_THREADS))
+}
+
+/// The most worker threads `demo` and `bench` take.
+pub(crate) const MAX_THREADS: usize = 256;
+
+/// Runs `job` on a rayon pool of `threads` threads: the systems split
+/// their work over it (one thread: everything runs sequentially).
+fn with_threads(
+    threads: usize,
+    job: impl FnOnce() -> Result<(), Failure> + Send,
+) -> Result<(), Failure> {
+    if !(1..=MAX_THREADS).contains(&threads) {
+        return Err(Failure::usage(format!(
+            "--threads {threads}: must be between 1 and {MAX_THREADS}"
+        )));
     }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("hecs-scene-worker-{i}"))
+        .build()
+        .map_err(|e| Failure::input(format!("cannot start {threads} worker threads: {e}")))?;
+    pool.install(job)
 }
 
 fn main() -> ExitCode {
@@ -154,7 +173,7 @@ fn main() -> ExitCode {
     let result = match cli.command.unwrap_or(Command::Demo {
         rigs: 4000,
         frames: 600,
-        threads: 1,
+        threads: default_threads(),
         out: PathBuf::from("hecs-scene-demo.png"),
     }) {
         Command::Demo {
@@ -162,7 +181,14 @@ fn main() -> ExitCode {
             frames,
             threads,
             out,
-        } => check_threads(threads).and_then(|()| demo::run(&demo::DemoArgs { rigs, frames, out })),
+        } => with_threads(threads, || {
+            demo::run(&demo::DemoArgs {
+                rigs,
+                frames,
+                threads,
+                out,
+            })
+        }),
         Command::Sample {
             file,
             animation,
@@ -194,7 +220,7 @@ fn main() -> ExitCode {
             threads,
             frames,
             json,
-        } => check_threads(threads).and_then(|()| {
+        } => with_threads(threads, || {
             bench::run(&bench::BenchArgs {
                 scene,
                 workload,

@@ -67,8 +67,9 @@ fn bad_usage_exits_2() {
             "--workload",
             "static",
             "--threads",
-            "2",
+            "0",
         ],
+        &["demo", "--threads", "257"],
         &["demo", "--rigs", "0"],
         &["sample", "x.json", "--times", "abc"],
         &[
@@ -326,4 +327,57 @@ fn demo_prints_phase_timings_and_writes_a_png() {
     );
     let bytes = std::fs::read(&out).expect("picture written");
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn demo_on_two_threads_draws_the_same_last_frame_as_on_one() {
+    // 200 rigs = 13,600 nodes: enough for the systems to split the work.
+    let mut pictures = Vec::new();
+    for threads in ["1", "2"] {
+        let out = temp(&format!("demo-threads-{threads}.png"));
+        let o = run(&[
+            "demo",
+            "--rigs",
+            "200",
+            "--frames",
+            "30",
+            "--threads",
+            threads,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let text = stdout(&o);
+        let expected = if threads == "1" {
+            "1 thread "
+        } else {
+            "2 threads"
+        };
+        assert!(text.contains(expected), "`{expected}` missing:\n{text}");
+        pictures.push(std::fs::read(&out).expect("picture written"));
+    }
+    assert_eq!(
+        pictures[0], pictures[1],
+        "the thread count changed the pose"
+    );
+}
+
+#[test]
+fn bench_json_reports_the_thread_count_it_ran_with() {
+    let o = run(&[
+        "bench",
+        "--scene",
+        "humanoids",
+        "--workload",
+        "animated",
+        "--threads",
+        "2",
+        "--frames",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("JSON line");
+    assert_eq!(v["threads"], 2);
+    assert_eq!(v["nodes"], 272_000);
 }
