@@ -114,6 +114,12 @@ pub(crate) struct Fade {
 ///
 /// States are added by [`bind_clip`]; everything else (time, weight,
 /// speed, enabling, cross-fades) is edited here.
+///
+/// Cloning a player copies its bindings, so the copy drives the same nodes
+/// without holding their claims. A node driven by two players gets the
+/// pose of one of them. Which one is unspecified, and may depend on the
+/// number of threads sampling runs on. To play the same clips on other
+/// nodes, bind a fresh player: [`bind_clip`] checks the claims.
 #[derive(Clone, Debug, Default)]
 pub struct AnimationPlayer {
     pub(crate) states: Vec<ClipState>,
