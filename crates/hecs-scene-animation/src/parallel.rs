@@ -15,10 +15,10 @@
 //! player order) is left to the calling thread.
 //!
 //! The plan is rebuilt when the players or their bindings change (see
-//! `AnimationPlayer::revision`). Every frame, each node is checked against
-//! it (the row still holds that live entity) before it is written; a player
-//! that fails the check, or that the plan left to the calling thread, is
-//! sampled afterwards on the calling thread through the `World`'s view, exactly as
+//! `AnimationPlayer::revision`). Every frame, each player's nodes are
+//! checked against it (each row still holds that live entity) before the
+//! player is sampled; a player that fails the check, or that the plan left
+//! to the calling thread, is sampled afterwards on the calling thread through the `World`'s view, exactly as
 //! on one thread. `sample_player` does the same arithmetic either way, so
 //! the results do not depend on the thread count.
 
@@ -52,8 +52,10 @@ pub(crate) struct Plan {
     threads: usize,
     /// Per player (query order): its range in `places`.
     place_ranges: Vec<(u32, u32)>,
-    /// (archetype, row) of each player slot's node.
-    places: Vec<(u32, u32)>,
+    /// Each player slot's node, with its (archetype, row): the node is
+    /// kept here (it is the player's `targets` entry while the revision
+    /// holds) so that the per-frame check reads one array.
+    places: Vec<(Entity, u32, u32)>,
     /// Column-ordered chunks of players, one per task.
     chunks: Vec<Chunk>,
     /// The spans of each chunk, by archetype.
@@ -83,8 +85,10 @@ struct TaskOut {
     /// Query index of the player of each `skipped.removed` entry.
     removed_by: Vec<u32>,
     counts: Counts,
-    /// Players (query indices) that failed the check: redone afterwards.
+    /// Players (query indices) that failed the check: sampled afterwards.
     redo: Vec<u32>,
+    /// Where the slots of the player being sampled are.
+    resolved: Vec<(u32, u32)>,
 }
 
 /// One task's piece of one archetype's `LocalTransform` column: rows
@@ -98,13 +102,14 @@ struct Part<'a> {
     ids: &'a [u32],
 }
 
-/// A task's parts, with the places of the player being sampled: the
-/// [`NodeAccess`] of the parallel path.
+/// A task's parts, with where each slot of the player being sampled is in
+/// them: the [`NodeAccess`] of the parallel path.
 struct Piece<'p, 'a> {
     parts: &'p mut [Part<'a>],
-    world: &'a World,
-    places: &'p [(u32, u32)],
-    /// A node was not where the plan says.
+    /// (part, index in the part) of each slot, checked by [`resolve`].
+    resolved: &'p [(u32, u32)],
+    /// A slot had no place (cannot happen after `resolve`; kept so that
+    /// nothing is ever reported wrongly).
     failed: bool,
 }
 
@@ -113,33 +118,51 @@ impl NodeAccess for Piece<'_, '_> {
     fn node(
         &mut self,
         slot: u32,
-        node: Entity,
+        _node: Entity,
     ) -> Option<(&mut LocalTransform, Option<&InitialTransform>)> {
-        let (archetype, row) = self
-            .places
-            .get(slot as usize)
-            .copied()
-            .unwrap_or((NONE, NONE));
-        let world = self.world;
-        let found = self
-            .parts
-            .iter_mut()
-            .find(|p| p.archetype == archetype)
-            .and_then(|p| {
-                let i = row.checked_sub(p.base)? as usize;
-                let here = i < p.locals.len()
-                    && p.ids.get(row as usize) == Some(&node.id())
-                    && world.contains(node);
-                here.then(|| {
-                    let initial = p.initial.and_then(|c| c.get(row as usize));
-                    (&mut p.locals[i], initial)
-                })
-            });
+        let found = self.resolved.get(slot as usize).and_then(|&(part, i)| {
+            let p = self.parts.get_mut(part as usize)?;
+            let initial = p.initial.and_then(|c| c.get(p.base as usize + i as usize));
+            Some((p.locals.get_mut(i as usize)?, initial))
+        });
         if found.is_none() {
             self.failed = true;
         }
         found
     }
+}
+
+/// Finds each of a player's nodes (at `places`, as the plan says) in the
+/// task's `parts`, into `resolved`; `false` if one is not there (the row no
+/// longer holds that live entity, or lies outside the task). Run before
+/// sampling, in a loop of its own: the liveness check is a call, which in
+/// the sampling loop would spill its vector registers.
+fn resolve(
+    parts: &[Part<'_>],
+    places: &[(Entity, u32, u32)],
+    world: &World,
+    resolved: &mut Vec<(u32, u32)>,
+) -> bool {
+    resolved.clear();
+    let mut part = 0;
+    for &(node, archetype, row) in places {
+        if parts.get(part).is_none_or(|p| p.archetype != archetype) {
+            match parts.iter().position(|p| p.archetype == archetype) {
+                Some(k) => part = k,
+                None => return false,
+            }
+        }
+        let p = &parts[part];
+        let i = row.wrapping_sub(p.base);
+        let here = (i as usize) < p.locals.len()
+            && p.ids.get(row as usize) == Some(&node.id())
+            && world.contains(node);
+        if !here {
+            return false;
+        }
+        resolved.push((part as u32, i));
+    }
+    true
 }
 
 /// What is left of one archetype's columns while the parts are cut.
@@ -257,10 +280,17 @@ pub(crate) fn sample(
             out.counts = Counts::default();
             for (i, entity, player) in dealt.iter_mut() {
                 let (from, to) = place_ranges[*i as usize];
+                let places = &places[from as usize..to as usize];
+                if places.len() != player.targets.len()
+                    || !resolve(parts, places, world, &mut out.resolved)
+                {
+                    // Sampled on the calling thread, which reports it.
+                    out.redo.push(*i);
+                    continue;
+                }
                 let mut piece = Piece {
                     parts,
-                    world,
-                    places: &places[from as usize..to as usize],
+                    resolved: &out.resolved,
                     failed: false,
                 };
                 let removed_before = out.skipped.removed.len();
@@ -275,7 +305,6 @@ pub(crate) fn sample(
                     &mut player_counts,
                 );
                 if piece.failed {
-                    // Redone on the calling thread, which reports it.
                     out.skipped.missing.clear();
                     out.skipped.removed.truncate(removed_before);
                     out.redo.push(*i);
@@ -387,7 +416,7 @@ impl Plan {
                     .copied()
                     .filter(|_| world.contains(node))
                     .unwrap_or((NONE, NONE));
-                self.places.push(place);
+                self.places.push((node, place.0, place.1));
                 if place.0 == NONE {
                     placed = false;
                     continue;
