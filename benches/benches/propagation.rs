@@ -9,10 +9,13 @@
 //! the ECS figures are compared with (`scene/baseline/2`: the same loop cut
 //! at tree boundaries over two threads); `scene/baseline_vec3/1` is the same
 //! loop writing `WorldTransform`s (`Vec3` fields), to show the layout cost.
+//! `humanoids/dynamic_after_despawn/*` is `dynamic` after one joint was
+//! despawned: hecs moves the archetype's last row into the hole, so storage
+//! is no longer quite parents-first.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use hecs_scene::WorldTransform;
 use hecs_scene::scenes::{ScenePlan, StandardScene, Workload};
+use hecs_scene::{LocalTransform, SceneGraphExt, WorldTransform};
 use hecs_scene_benches::{Baseline, EcsScene};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -136,6 +139,42 @@ fn propagate(c: &mut Criterion) {
             }
         }
         drop(ecs);
+        if scene == StandardScene::Humanoids {
+            let mut despawned: Option<EcsScene> = None;
+            for threads in THREADS {
+                let pool = pool(threads);
+                group.bench_function(format!("{scene}/dynamic_after_despawn/{threads}"), |b| {
+                    let ecs = despawned.get_or_insert_with(|| {
+                        let mut ecs = build(scene, &plan);
+                        // The last joint of rig 10, a leaf.
+                        let leaf = ecs.entities[10 * 68 + 67];
+                        if let Err(e) = ecs.world.despawn_node(leaf) {
+                            panic!("despawn: {e}");
+                        }
+                        ecs.propagate();
+                        ecs
+                    });
+                    b.iter_custom(|iters| {
+                        pool.install(|| {
+                            // The first pass after the rebuild is not timed.
+                            ecs.propagate();
+                            let n = ecs.len() - 1;
+                            let mut total = Duration::ZERO;
+                            for _ in 0..iters {
+                                for local in ecs.world.query_mut::<&mut LocalTransform>() {
+                                    local.translation.x += 0.0001;
+                                }
+                                let start = Instant::now();
+                                let stats = ecs.propagate();
+                                total += start.elapsed();
+                                assert!(!stats.rebuilt && stats.updated == n);
+                            }
+                            total
+                        })
+                    });
+                });
+            }
+        }
         // The same frames with `trust_world_transforms(true)`: what the
         // world-transform compare costs.
         if matches!(scene, StandardScene::Forest | StandardScene::Humanoids) {

@@ -280,17 +280,22 @@ fn structural_edits_fall_back_and_match_one_thread() {
         vec![Edit::Reparent(300, 285)],
         vec![],
         vec![],
-        // These break the parents-first storage order (hecs moves the last
-        // row into a despawned one; a tagged node moves to a later
-        // archetype): from then on the pass is the sequential one.
+        // These leave the storage order not quite parents-first (hecs
+        // moves the last row into a despawned one; a tagged node moves to
+        // a later archetype, after its children): the few nodes whose
+        // parent now comes later are deferred to a second pass, and the
+        // rest still splits.
         vec![Edit::Tag(500)],
         vec![Edit::Move(500, [0.0, 1.0, 0.0])],
         vec![Edit::Despawn(77)],
         vec![],
+        vec![Edit::Move(3, [0.0, 0.0, 1.0])],
+        vec![Edit::SetLocal(900, 1)],
     ];
     let split = compare(TREES, 5, 2, &frames);
-    // Frames 2 to 5 and 8 at least.
-    assert!(split >= 5, "only {split} passes split");
+    // Not split: the first pass and each pass that rebuilds the flat order
+    // (frames 6, 9, 11), and the pass after each of those (1, 7, 10, 12).
+    assert_eq!(split, frames.len() + 1 - 8);
 }
 
 #[test]

@@ -1182,3 +1182,68 @@ fn trusting_world_transforms_skips_the_compare_until_the_cache_is_cleared() {
     propagate_transforms(&mut world, &mut cache);
     assert_eq!(world_translation(&world, again), Vec3::new(1.0, 1.0, 0.0));
 }
+
+/// Trees of `size` nodes spawned one after another (parents first in
+/// storage), as a game spawns rigs.
+fn tree_after_tree(world: &mut World, rng: &mut Rng, trees: usize, size: usize) -> Vec<Entity> {
+    let mut nodes = Vec::with_capacity(trees * size);
+    for _ in 0..trees {
+        let root = world.spawn_node(rng.local());
+        let mut tree = vec![root];
+        for _ in 1..size {
+            let parent = tree[rng.below(tree.len())];
+            tree.push(world.spawn_child(parent, rng.local()).unwrap());
+        }
+        nodes.extend(tree);
+    }
+    nodes
+}
+
+#[test]
+fn despawns_that_leave_storage_nearly_parents_first_give_the_reference_frame_after_frame() {
+    // hecs fills a despawned row with the archetype's last entity, so after
+    // these despawns some nodes sit before their parents: the pass defers
+    // them to a second walk. Every frame must still equal the reference,
+    // and frames without structural edits must not rebuild.
+    let mut rng = Rng::new(41);
+    let mut world = World::new();
+    let mut nodes = tree_after_tree(&mut world, &mut rng, 20, 30);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    for round in 0..6 {
+        // Despawn a leaf or a whole subtree somewhere.
+        let victim = nodes[rng.below(nodes.len())];
+        world.despawn_recursive(victim).unwrap();
+        nodes.retain(|&e| world.contains(e));
+        let stats = propagate_transforms(&mut world, &mut cache);
+        assert!(stats.rebuilt, "round {round}: the node set changed");
+        assert_propagated_matches_reference(&world, TOLERANCE);
+        for frame in 0..3 {
+            // Edit a few nodes, including ones that were moved into a hole.
+            for _ in 0..5 {
+                let e = nodes[rng.below(nodes.len())];
+                world
+                    .node_mut(e)
+                    .unwrap()
+                    .translate(Vec3::new(0.5, -0.25, 1.0), TransformSpace::Parent)
+                    .unwrap();
+            }
+            let stats = propagate_transforms(&mut world, &mut cache);
+            assert!(
+                !stats.rebuilt,
+                "round {round} frame {frame}: no structural edit"
+            );
+            assert!(stats.updated > 0);
+            assert_propagated_matches_reference(&world, TOLERANCE);
+        }
+        assert!(
+            !cache
+                .topology()
+                .order()
+                .iter()
+                .enumerate()
+                .all(|(i, &o)| i == o as usize),
+            "round {round}: the despawns were meant to break the identity order"
+        );
+    }
+}

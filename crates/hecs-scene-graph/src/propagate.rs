@@ -398,6 +398,14 @@ pub struct TransformCache {
     /// Length of each node archetype at the last rebuild: with the entity
     /// sequence, this pins down `location`.
     archetype_lens: Vec<u32>,
+    /// Nodes whose parent comes later in storage, or is such a node, in
+    /// parents-first order: the fused walk leaves them to a second, short
+    /// pass (`run_deferred`).
+    deferred: Vec<u32>,
+    /// Per node: whether it is in `deferred`.
+    is_deferred: Vec<bool>,
+    /// The fused walk applies: few enough nodes are deferred.
+    fusable: bool,
     /// Rebuilds so far (the parallel plan is made for one of them).
     rebuilds: u64,
     /// The last pass did not rebuild.
@@ -410,6 +418,11 @@ pub struct TransformCache {
     #[cfg(feature = "parallel")]
     par: parallel::ParPlan,
 }
+
+/// The fused walk applies while at most one node in this many has to be
+/// deferred (its parent comes later in storage); beyond that the gather and
+/// the kernel over the flat order are as fast.
+const MAX_DEFERRED_FRACTION: usize = 8;
 
 /// Below this many nodes [`propagate_transforms`] stays on the calling
 /// thread: splitting costs more than it saves.
@@ -512,10 +525,11 @@ impl TransformCache {
     /// either way, to the bit.
     ///
     /// The split is by trees: it applies when the storage order is
-    /// parents-first and tree after tree in each archetype (what spawning
-    /// one tree after another gives), and not in the pass right after the
-    /// flat order was rebuilt. Other layouts, and a single tree, are walked
-    /// on the calling thread.
+    /// parents-first, or nearly (a few nodes stored before their parents,
+    /// as despawns leave it), and tree after tree in each archetype (what
+    /// spawning one tree after another gives). It does not apply in the
+    /// pass that rebuilds the flat order or the pass after it. Other
+    /// layouts, and a single tree, are walked on the calling thread.
     pub fn set_min_parallel_nodes(&mut self, nodes: usize) {
         self.min_parallel_nodes = MinParallelNodes(nodes);
     }
@@ -528,7 +542,8 @@ impl TransformCache {
     }
 
     /// How many tasks the last pass was split into: 1 when it ran on the
-    /// calling thread (0 before the first pass). For diagnostics and tests.
+    /// calling thread, as every pass that rebuilds the flat order does (0
+    /// before the first pass). For diagnostics and tests.
     #[must_use]
     pub fn last_pass_tasks(&self) -> usize {
         self.tasks
@@ -653,16 +668,102 @@ impl TransformCache {
         self.changed.resize(n, false);
         self.worlds.clear();
         self.worlds.resize(n, WorldTransformA::IDENTITY);
+        self.defer();
     }
 
-    /// The fused pass, for the common case where storage order is already
-    /// parents-first (the topology is the identity): one walk over the node
-    /// query that checks, compares, recomputes and writes. Stops at the
+    /// Finds the nodes a walk in storage order cannot compute when it meets
+    /// them (their parent comes later, or is one of them), and whether the
+    /// fused walk applies: at most one node in [`MAX_DEFERRED_FRACTION`] is
+    /// deferred.
+    fn defer(&mut self) {
+        let n = self.entities.len();
+        refill(&mut self.is_deferred, n, false);
+        self.deferred.clear();
+        let parents = self.topology.parents();
+        for &k in self.topology.order() {
+            let k = k as usize;
+            let p = parents[k];
+            if p != NO_PARENT && (p as usize > k || self.is_deferred[p as usize]) {
+                self.is_deferred[k] = true;
+                self.deferred.push(k as u32);
+            }
+        }
+        self.fusable = n > 0 && self.deferred.len() <= n / MAX_DEFERRED_FRACTION;
+    }
+
+    /// The second pass of the fused walks: checks, compares and recomputes
+    /// the deferred nodes, in parents-first order, reading and writing the
+    /// archetype columns at their recorded places. `None` at a structural
+    /// difference from the cache.
+    fn run_deferred(&mut self, world: &World) -> Option<usize> {
+        if self.deferred.is_empty() {
+            return Some(0);
+        }
+        let archetypes: SmallVec<[&hecs::Archetype; 8]> =
+            world.archetypes().filter(|a| holds_nodes(a)).collect();
+        let mut outs: SmallVec<[ArchetypeColumnMut<'_, WorldTransform>; 8]> = SmallVec::new();
+        let mut locals: SmallVec<[hecs::ArchetypeColumn<'_, LocalTransform>; 8]> = SmallVec::new();
+        let mut parent_columns: SmallVec<[Option<hecs::ArchetypeColumn<'_, Parent>>; 8]> =
+            SmallVec::new();
+        let mut inherit_columns: SmallVec<[Option<hecs::ArchetypeColumn<'_, Inherit>>; 8]> =
+            SmallVec::new();
+        for a in &archetypes {
+            outs.push(a.get::<&mut WorldTransform>()?);
+            locals.push(a.get::<&LocalTransform>()?);
+            parent_columns.push(a.get::<&Parent>());
+            inherit_columns.push(a.get::<&Inherit>());
+        }
+        let parents = self.topology.parents();
+        let mut updated = 0;
+        for &d in &self.deferred {
+            let d = d as usize;
+            let (a, row) = self.location[d];
+            let (a, row) = (a as usize, row as usize);
+            let entity = self.entities[d];
+            let parent = parent_columns[a].as_ref().map(|c| c[row].0);
+            if archetypes[a].ids().get(row) != Some(&entity.id())
+                || !world.contains(entity)
+                || parent != self.parent_entities[d]
+            {
+                return None;
+            }
+            let local = &locals[a][row];
+            let inherit = inherit_columns[a]
+                .as_ref()
+                .map_or_else(Inherit::default, |c| c[row]);
+            let out = &mut outs[a][row];
+            let dirty = refresh(
+                (&mut self.locals[d], &mut self.inherit[d], &self.worlds[d]),
+                (local, inherit, out),
+                self.trust_worlds,
+            );
+            let p = parents[d];
+            let recompute = dirty || (p != NO_PARENT && self.changed[p as usize]);
+            self.changed[d] = recompute;
+            if recompute {
+                updated += 1;
+                let w = if p == NO_PARENT {
+                    WorldTransformA::from(*local)
+                } else {
+                    self.worlds[p as usize].compose(local, inherit)
+                };
+                *out = w.into();
+                self.worlds[d] = w;
+            }
+        }
+        Some(updated)
+    }
+
+    /// The fused pass, for the common case where storage order is
+    /// parents-first, or nearly (hecs moves the last row of an archetype
+    /// into a despawned one): one walk over the node query that checks,
+    /// compares, recomputes and writes, leaving the few nodes whose parent
+    /// comes later to [`run_deferred`](Self::run_deferred). Stops at the
     /// first structural difference from the cache ([`Fused::Mismatch`]),
     /// having written only correct values, for the nodes before it.
     fn fused(&mut self, world: &mut World) -> Fused {
         let n = self.entities.len();
-        if !self.topology.identity || n == 0 || !self.same_archetypes(world) {
+        if !self.fusable || !self.same_archetypes(world) {
             return Fused::NotApplicable;
         }
         let parents = self.topology.parents();
@@ -680,6 +781,11 @@ impl TransformCache {
                 || self.parent_entities[k] != parent.map(|p| p.0)
             {
                 return Fused::Mismatch;
+            }
+            if self.is_deferred[k] {
+                // Its parent is not computed yet: the second pass does it.
+                k += 1;
+                continue;
             }
             let inherit = inherit.copied().unwrap_or_default();
             // A world transform that is not what this cache last wrote (a
@@ -705,10 +811,12 @@ impl TransformCache {
             }
             k += 1;
         }
-        if k == n {
-            Fused::Done(updated)
-        } else {
-            Fused::Mismatch
+        if k != n {
+            return Fused::Mismatch;
+        }
+        match self.run_deferred(world) {
+            Some(more) => Fused::Done(updated + more),
+            None => Fused::Mismatch,
         }
     }
 

@@ -60,18 +60,20 @@ impl ParPlan {
         self.pieces.clear();
         self.usable = false;
         self.root.clear();
-        self.root.reserve(n);
         self.per_root.clear();
         self.per_root.resize(n, 0);
-        for (k, &p) in parents.iter().enumerate() {
-            // Parents come first (the order is the identity).
+        self.root.resize(n, NO_PARENT);
+        for &k in cache.order {
+            let p = parents[k as usize];
             let r = if p == NO_PARENT {
-                k as u32
+                k
             } else {
                 self.root[p as usize]
             };
-            self.root.push(r);
-            self.per_root[r as usize] += 1;
+            self.root[k as usize] = r;
+            if !cache.deferred[k as usize] {
+                self.per_root[r as usize] += 1;
+            }
         }
         // Deal the trees, by root position, into chunks of about `target`
         // nodes; `per_root` becomes the chunk of each root.
@@ -93,6 +95,10 @@ impl ParPlan {
         let archetypes = cache.archetype_lens.len();
         let mut spans = vec![EMPTY; self.chunks * archetypes];
         for (k, &(a, row)) in cache.location.iter().enumerate() {
+            if cache.deferred[k] {
+                // Walked by the second pass, wherever it lies.
+                continue;
+            }
             let c = self.per_root[self.root[k] as usize] as usize;
             let s = &mut spans[c * archetypes + a as usize];
             s.0 = s.0.min(row);
@@ -129,6 +135,8 @@ impl ParPlan {
 /// The parts of a [`TransformCache`] the plan is made from.
 struct Cache<'a> {
     parents: &'a [u32],
+    order: &'a [u32],
+    deferred: &'a [bool],
     location: &'a [(u32, u32)],
     archetype_lens: &'a [u32],
 }
@@ -140,6 +148,7 @@ struct Part<'a> {
     entities: &'a [Entity],
     parent_entities: &'a [Option<Entity>],
     parents: &'a [u32],
+    deferred: &'a [bool],
     locals: &'a mut [LocalTransform],
     inherit: &'a mut [Inherit],
     changed: &'a mut [bool],
@@ -171,7 +180,7 @@ impl TransformCache {
         let n = self.entities.len();
         if threads < 2
             || n < self.min_parallel_nodes.0.max(1)
-            || !self.topology.identity
+            || !self.fusable
             || !self.stable
             || !self.same_archetypes(world)
         {
@@ -180,6 +189,8 @@ impl TransformCache {
         if self.par.made_for != Some((self.rebuilds, threads)) {
             let cache = Cache {
                 parents: self.topology.parents(),
+                order: self.topology.order(),
+                deferred: &self.is_deferred,
                 location: &self.location,
                 archetype_lens: &self.archetype_lens,
             };
@@ -221,6 +232,7 @@ impl TransformCache {
                 entities: &self.entities[p0..p0 + len],
                 parent_entities: &self.parent_entities[p0..p0 + len],
                 parents: &self.topology.parents[p0..p0 + len],
+                deferred: &self.is_deferred[p0..p0 + len],
                 locals: take(&mut locals, at, piece),
                 inherit: take(&mut inherit, at, piece),
                 changed: take(&mut changed, at, piece),
@@ -247,16 +259,24 @@ impl TransformCache {
             .par_iter_mut()
             .map(|parts| walk(parts, world, trust))
             .collect();
-        self.tasks = results.len();
         let mut updated = 0;
-        for r in results {
-            // A difference: the caller rebuilds and recomputes everything.
+        for r in results.iter() {
+            // A difference: the caller rebuilds and recomputes everything,
+            // on this thread.
             match r {
                 Some(u) => updated += u,
                 None => return Some(Fused::Mismatch),
             }
         }
-        Some(Fused::Done(updated))
+        drop(out_guards);
+        let more = self.run_deferred(world);
+        match more {
+            Some(more) => {
+                self.tasks = results.len();
+                Some(Fused::Done(updated + more))
+            }
+            None => Some(Fused::Mismatch),
+        }
     }
 }
 
@@ -268,6 +288,11 @@ fn walk(parts: &mut [Part<'_>], world: &World, trust: bool) -> Option<usize> {
         let (earlier, rest) = parts.split_at_mut(current);
         let part = &mut rest[0];
         for i in 0..part.locals.len() {
+            if part.deferred[i] {
+                // Another tree's node, or one whose parent comes later:
+                // checked and walked by the second pass.
+                continue;
+            }
             let entity = part.entities[i];
             let parent = part.now_parents.map(|c| c[i].0);
             if part.ids[i] != entity.id()
