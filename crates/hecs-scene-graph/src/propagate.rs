@@ -462,6 +462,49 @@ fn refresh(
     changed
 }
 
+/// The cache's per-node arrays a fused walk updates.
+struct Flat<'a> {
+    locals: &'a mut [LocalTransform],
+    inherit: &'a mut [Inherit],
+    worlds: &'a mut [WorldTransformA],
+    changed: &'a mut [bool],
+    trust_worlds: bool,
+}
+
+impl Flat<'_> {
+    /// One node `k` (parent `p`) of a fused walk: the change test, then,
+    /// if it or its parent changed, the world transform from the parent's
+    /// flat copy, written to `out` and the copy. Returns whether it was
+    /// recomputed.
+    #[inline(always)]
+    fn step(
+        &mut self,
+        k: usize,
+        p: u32,
+        local: &LocalTransform,
+        inherit: Inherit,
+        out: &mut WorldTransform,
+    ) -> bool {
+        let dirty = refresh(
+            (&mut self.locals[k], &mut self.inherit[k], &self.worlds[k]),
+            (local, inherit, out),
+            self.trust_worlds,
+        );
+        let recompute = dirty || (p != NO_PARENT && self.changed[p as usize]);
+        self.changed[k] = recompute;
+        if recompute {
+            let w = if p == NO_PARENT {
+                WorldTransformA::from(*local)
+            } else {
+                self.worlds[p as usize].compose(local, inherit)
+            };
+            *out = w.into();
+            self.worlds[k] = w;
+        }
+        recompute
+    }
+}
+
 /// Whether an archetype holds nodes (the set `hecs` queries over nodes
 /// visit, in the same order).
 fn holds_nodes(archetype: &hecs::Archetype) -> bool {
@@ -714,6 +757,13 @@ impl TransformCache {
             inherit_columns.push(a.get::<&Inherit>());
         }
         let parents = self.topology.parents();
+        let mut flat = Flat {
+            locals: &mut self.locals,
+            inherit: &mut self.inherit,
+            worlds: &mut self.worlds,
+            changed: &mut self.changed,
+            trust_worlds: self.trust_worlds,
+        };
         let mut updated = 0;
         for &d in &self.deferred {
             let d = d as usize;
@@ -727,28 +777,11 @@ impl TransformCache {
             {
                 return None;
             }
-            let local = &locals[a][row];
             let inherit = inherit_columns[a]
                 .as_ref()
                 .map_or_else(Inherit::default, |c| c[row]);
-            let out = &mut outs[a][row];
-            let dirty = refresh(
-                (&mut self.locals[d], &mut self.inherit[d], &self.worlds[d]),
-                (local, inherit, out),
-                self.trust_worlds,
-            );
-            let p = parents[d];
-            let recompute = dirty || (p != NO_PARENT && self.changed[p as usize]);
-            self.changed[d] = recompute;
-            if recompute {
+            if flat.step(d, parents[d], &locals[a][row], inherit, &mut outs[a][row]) {
                 updated += 1;
-                let w = if p == NO_PARENT {
-                    WorldTransformA::from(*local)
-                } else {
-                    self.worlds[p as usize].compose(local, inherit)
-                };
-                *out = w.into();
-                self.worlds[d] = w;
             }
         }
         Some(updated)
@@ -767,6 +800,13 @@ impl TransformCache {
             return Fused::NotApplicable;
         }
         let parents = self.topology.parents();
+        let mut flat = Flat {
+            locals: &mut self.locals,
+            inherit: &mut self.inherit,
+            worlds: &mut self.worlds,
+            changed: &mut self.changed,
+            trust_worlds: self.trust_worlds,
+        };
         let mut updated = 0;
         let mut k = 0;
         for (entity, local, parent, inherit, out) in world.query_mut::<(
@@ -782,32 +822,21 @@ impl TransformCache {
             {
                 return Fused::Mismatch;
             }
-            if self.is_deferred[k] {
-                // Its parent is not computed yet: the second pass does it.
-                k += 1;
-                continue;
-            }
-            let inherit = inherit.copied().unwrap_or_default();
-            // A world transform that is not what this cache last wrote (a
-            // hand write, or another world whose entity handles happen to
-            // match, e.g. after `World::clear`) is recomputed too.
-            let dirty = refresh(
-                (&mut self.locals[k], &mut self.inherit[k], &self.worlds[k]),
-                (local, inherit, out),
-                self.trust_worlds,
-            );
-            let p = parents[k];
-            let recompute = dirty || (p != NO_PARENT && self.changed[p as usize]);
-            self.changed[k] = recompute;
-            if recompute {
+            // A deferred node's parent is not computed yet: the second
+            // pass does it. A world transform that is not what this cache
+            // last wrote (a hand write, or another world whose entity
+            // handles happen to match, e.g. after `World::clear`) is
+            // recomputed too (`refresh`).
+            if !self.is_deferred[k]
+                && flat.step(
+                    k,
+                    parents[k],
+                    local,
+                    inherit.copied().unwrap_or_default(),
+                    out,
+                )
+            {
                 updated += 1;
-                let w = if p == NO_PARENT {
-                    WorldTransformA::from(*local)
-                } else {
-                    self.worlds[p as usize].compose(local, inherit)
-                };
-                *out = w.into();
-                self.worlds[k] = w;
             }
             k += 1;
         }
