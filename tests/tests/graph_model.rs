@@ -379,34 +379,54 @@ fn check(world: &mut World, model: &mut Model, cache: &mut TransformCache, propa
     if structure_changed {
         assert!(stats.rebuilt, "a hierarchy change must rebuild");
     }
-    if stats.rebuilt {
+    // The nodes that must be recomputed: those whose local transform,
+    // flags or parent changed, and their descendants.
+    let needed = match &model.last {
+        None => model.nodes.len(),
+        Some(last) => {
+            let dirty: HashSet<Entity> = seen
+                .iter()
+                .filter(|(e, s)| last.get(*e) != Some(*s))
+                .map(|(&e, _)| e)
+                .collect();
+            model
+                .nodes
+                .keys()
+                .filter(|&&e| {
+                    let mut current = Some(e);
+                    while let Some(c) = current {
+                        if dirty.contains(&c) {
+                            return true;
+                        }
+                        current = reference_parent(world, c);
+                    }
+                    false
+                })
+                .count()
+        }
+    };
+    let node_set_changed = model
+        .last
+        .as_ref()
+        .is_none_or(|last| last.len() != seen.len() || seen.keys().any(|e| !last.contains_key(e)));
+    if node_set_changed {
         assert_eq!(
             stats.updated,
             model.nodes.len(),
-            "a rebuild updates every node"
+            "a new node set is recomputed whole"
+        );
+    } else if stats.rebuilt {
+        // Parent links changed in place: the links are patched and exactly
+        // the changed subtrees are recomputed. (Nodes that moved in storage
+        // make a full rebuild: everything.)
+        assert!(
+            stats.updated == needed || stats.updated == model.nodes.len(),
+            "stats.updated {} after a hierarchy edit: needed {needed} of {}",
+            stats.updated,
+            model.nodes.len()
         );
     } else {
-        let last = model.last.as_ref().unwrap();
-        let dirty: HashSet<Entity> = seen
-            .iter()
-            .filter(|(e, s)| last[*e] != **s)
-            .map(|(&e, _)| e)
-            .collect();
-        let expected = model
-            .nodes
-            .keys()
-            .filter(|&&e| {
-                let mut current = Some(e);
-                while let Some(c) = current {
-                    if dirty.contains(&c) {
-                        return true;
-                    }
-                    current = reference_parent(world, c);
-                }
-                false
-            })
-            .count();
-        assert_eq!(stats.updated, expected, "stats.updated for a sparse edit");
+        assert_eq!(stats.updated, needed, "stats.updated for a sparse edit");
     }
     for (&e, expected) in &refs {
         let m = magnitude(&refs, world, e);

@@ -288,9 +288,14 @@ fn rebuilt_is_reported_only_when_the_hierarchy_or_the_node_set_changes() {
         (a, b)
     };
     world.set_parent(child, parent).unwrap();
+    let moved = subtree(&world, child).len();
     let stats = propagate_transforms(&mut world, &mut cache);
     assert!(stats.rebuilt, "re-parented");
-    assert_eq!(stats.updated, stats.nodes);
+    assert!(
+        stats.updated == moved || stats.updated == stats.nodes,
+        "the moved subtree ({moved} nodes), or all after a full rebuild: {}",
+        stats.updated
+    );
     assert_propagated_matches_reference(&world, TOLERANCE);
 
     let extra = world.spawn_node(LocalTransform::IDENTITY);
@@ -1244,6 +1249,52 @@ fn despawns_that_leave_storage_nearly_parents_first_give_the_reference_frame_aft
                 .enumerate()
                 .all(|(i, &o)| i == o as usize),
             "round {round}: the despawns were meant to break the identity order"
+        );
+    }
+}
+
+#[test]
+fn re_parenting_in_place_recomputes_only_the_moved_subtrees() {
+    // Nodes that already had a parent get another one: the nodes and their
+    // places in storage are unchanged, so the pass patches the links and
+    // re-derives the order instead of rebuilding everything.
+    let mut rng = Rng::new(43);
+    let mut world = World::new();
+    let nodes = tree_after_tree(&mut world, &mut rng, 10, 40);
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    propagate_transforms(&mut world, &mut cache);
+    for round in 0..8 {
+        // Two non-root nodes move under nodes of other trees, keeping their
+        // world transform (as the `reparent` workload does).
+        let mut moved = std::collections::HashSet::new();
+        for _ in 0..2 {
+            let child = loop {
+                let c = nodes[rng.below(nodes.len())];
+                if world.get::<&Parent>(c).is_ok() {
+                    break c;
+                }
+            };
+            let parent = nodes[rng.below(nodes.len())];
+            if is_ancestor_or_self(&world, child, parent) {
+                continue;
+            }
+            world.set_parent_keep_world(child, parent).unwrap();
+            moved.extend(subtree(&world, child));
+        }
+        let stats = propagate_transforms(&mut world, &mut cache);
+        assert!(stats.rebuilt, "round {round}: the links changed");
+        assert_eq!(
+            stats.updated,
+            moved.len(),
+            "round {round}: only the moved subtrees"
+        );
+        assert_propagated_matches_reference(&world, TOLERANCE);
+        let stats = propagate_transforms(&mut world, &mut cache);
+        assert_eq!(
+            (stats.rebuilt, stats.updated),
+            (false, 0),
+            "round {round}: quiet"
         );
     }
 }

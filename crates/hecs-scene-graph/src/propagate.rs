@@ -343,6 +343,17 @@ enum Fused {
     NotApplicable,
 }
 
+/// What the gather found.
+enum Gather {
+    /// The same structure as the cache.
+    Same,
+    /// Only parent links changed; they were patched in and the order
+    /// re-derived.
+    Relinked,
+    /// The nodes changed: a full rebuild is needed.
+    Rebuild,
+}
+
 /// What one [`propagate_transforms`] pass did and found.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
@@ -406,6 +417,9 @@ pub struct TransformCache {
     is_deferred: Vec<bool>,
     /// The fused walk applies: few enough nodes are deferred.
     fusable: bool,
+    /// (position, new parent) of the nodes whose `Parent` the gather found
+    /// changed, reused.
+    relinks: Vec<(u32, Option<Entity>)>,
     /// Rebuilds so far (the parallel plan is made for one of them).
     rebuilds: u64,
     /// The last pass did not rebuild.
@@ -610,15 +624,19 @@ impl TransformCache {
         self.archetype_lens.iter().all(|&l| lens.next() == Some(l)) && lens.all(|l| l == 0)
     }
 
-    /// Gathers from the world; returns `false` when the set of nodes, their
-    /// order in storage, their archetypes or a parent link differs from the
-    /// cache.
-    fn gather(&mut self, world: &mut World) -> bool {
+    /// Gathers from the world: compares every node with the cache and marks
+    /// the changed ones dirty. Parent links that changed (with the same
+    /// nodes in the same places) are patched in and the flat order is
+    /// re-derived ([`Gather::Relinked`]); any other structural difference
+    /// (a node appeared, disappeared or moved in storage) needs the full
+    /// [`rebuild`](Self::rebuild).
+    fn gather(&mut self, world: &mut World) -> Gather {
         if !self.same_archetypes(world) {
-            return false;
+            return Gather::Rebuild;
         }
         let n = self.entities.len();
         self.any_dirty = false;
+        self.relinks.clear();
         let mut k = 0;
         let mut cached = self
             .entities
@@ -635,22 +653,67 @@ impl TransformCache {
         )>() {
             let Some((((&e, &p), (old_local, old_inherit)), (dirty, old_world))) = cached.next()
             else {
-                return false;
+                return Gather::Rebuild;
             };
-            if e != entity || p != parent.map(|p| p.0) {
-                return false;
+            if e != entity {
+                return Gather::Rebuild;
+            }
+            let parent = parent.map(|p| p.0);
+            let relinked = p != parent;
+            if relinked {
+                self.relinks.push((k as u32, parent));
             }
             let inherit = inherit.copied().unwrap_or_default();
             let changed = refresh(
                 (old_local, old_inherit, old_world),
                 (local, inherit, world_now),
                 self.trust_worlds,
-            );
+            ) || relinked;
             *dirty = changed;
             self.any_dirty |= changed;
             k += 1;
         }
-        k == n
+        if k != n {
+            return Gather::Rebuild;
+        }
+        if self.relinks.is_empty() {
+            return Gather::Same;
+        }
+        self.relink();
+        Gather::Relinked
+    }
+
+    /// Patches the parent links the gather found changed into the flat
+    /// arrays and re-derives the order (the nodes and their places are
+    /// unchanged, so the rest of the cache stays valid).
+    fn relink(&mut self) {
+        self.rebuilds += 1;
+        for &(k, parent) in &self.relinks {
+            let k = k as usize;
+            self.parent_entities[k] = parent;
+            self.parent_index[k] = self.index_of(parent);
+        }
+        self.orphans = self
+            .parent_entities
+            .iter()
+            .zip(&self.parent_index)
+            .filter(|&(p, &i)| p.is_some() && i == NO_PARENT)
+            .count();
+        self.topology
+            .rebuild(&self.parent_index, &mut self.topology_scratch);
+        self.defer();
+    }
+
+    /// The position of node `parent` ([`NO_PARENT`] for none, a dead
+    /// entity or a non-node).
+    fn index_of(&self, parent: Option<Entity>) -> u32 {
+        match parent {
+            None => NO_PARENT,
+            Some(p) => match self.slot_of_id.get(p.id() as usize) {
+                Some(&k) if k != NO_PARENT && self.entities[k as usize] == p => k,
+                _ => NO_PARENT,
+            },
+        }
     }
 
     /// Reads every node afresh and rebuilds the topology; every node is
@@ -689,17 +752,12 @@ impl TransformCache {
         }
         self.orphans = 0;
         self.parent_index.clear();
-        for p in &self.parent_entities {
-            let index = match p {
-                None => NO_PARENT,
-                Some(p) => match self.slot_of_id.get(p.id() as usize) {
-                    Some(&k) if k != NO_PARENT && self.entities[k as usize] == *p => k,
-                    _ => {
-                        self.orphans += 1;
-                        NO_PARENT
-                    }
-                },
-            };
+        for k in 0..n {
+            let p = self.parent_entities[k];
+            let index = self.index_of(p);
+            if p.is_some() && index == NO_PARENT {
+                self.orphans += 1;
+            }
             self.parent_index.push(index);
         }
         self.topology
@@ -734,6 +792,25 @@ impl TransformCache {
         self.fusable = n > 0 && self.deferred.len() <= n / MAX_DEFERRED_FRACTION;
     }
 
+    /// After a walk stopped at position `k`: clears `changed` from `k` on
+    /// and for every deferred node (none of them was walked), so that
+    /// `changed` names exactly the nodes this pass recomputed (see the
+    /// relink in [`propagate_transforms`]).
+    fn forget_from(&mut self, k: usize) {
+        if let Some(rest) = self.changed.get_mut(k..) {
+            rest.fill(false);
+        }
+        self.forget_deferred();
+    }
+
+    /// Clears `changed` for every deferred node (the second pass did not
+    /// run).
+    fn forget_deferred(&mut self) {
+        for &d in &self.deferred {
+            self.changed[d as usize] = false;
+        }
+    }
+
     /// The second pass of the fused walks: checks, compares and recomputes
     /// the deferred nodes, in parents-first order, reading and writing the
     /// archetype columns at their recorded places. `None` at a structural
@@ -765,7 +842,7 @@ impl TransformCache {
             trust_worlds: self.trust_worlds,
         };
         let mut updated = 0;
-        for &d in &self.deferred {
+        for (m, &d) in self.deferred.iter().enumerate() {
             let d = d as usize;
             let (a, row) = self.location[d];
             let (a, row) = (a as usize, row as usize);
@@ -775,6 +852,9 @@ impl TransformCache {
                 || !world.contains(entity)
                 || parent != self.parent_entities[d]
             {
+                for &rest in &self.deferred[m..] {
+                    flat.changed[rest as usize] = false;
+                }
                 return None;
             }
             let inherit = inherit_columns[a]
@@ -820,6 +900,7 @@ impl TransformCache {
                 || self.entities[k] != entity
                 || self.parent_entities[k] != parent.map(|p| p.0)
             {
+                self.forget_from(k);
                 return Fused::Mismatch;
             }
             // A deferred node's parent is not computed yet: the second
@@ -841,6 +922,7 @@ impl TransformCache {
             k += 1;
         }
         if k != n {
+            self.forget_from(k);
             return Fused::Mismatch;
         }
         match self.run_deferred(world) {
@@ -953,16 +1035,35 @@ pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> Pr
     let fused = cache.fused(world);
     let (rebuilt, updated) = match fused {
         Fused::Done(updated) => (false, updated),
-        // The gather would find the same difference: rebuild at once.
         Fused::Mismatch => {
-            cache.rebuild(world);
+            // The walk stopped at a difference, having written some nodes
+            // (their cached copies are current now, so the gather will not
+            // see them as changed): recompute those again, so that their
+            // descendants past the stop follow. `changed` names exactly
+            // those (the walk cleared what it did not reach).
+            // (A walk that stopped although the gather finds nothing
+            // changed would be a bug here: the full rebuild is the safe
+            // answer.)
+            match cache.gather(world) {
+                Gather::Rebuild | Gather::Same => cache.rebuild(world),
+                Gather::Relinked => {
+                    for (dirty, &changed) in cache.dirty.iter_mut().zip(&cache.changed) {
+                        *dirty |= changed;
+                    }
+                    cache.any_dirty = true;
+                }
+            }
             (true, cache.run(world))
         }
         Fused::NotApplicable => {
-            let rebuilt = !cache.gather(world);
-            if rebuilt {
-                cache.rebuild(world);
-            }
+            let rebuilt = match cache.gather(world) {
+                Gather::Same => false,
+                Gather::Relinked => true,
+                Gather::Rebuild => {
+                    cache.rebuild(world);
+                    true
+                }
+            };
             (rebuilt, cache.run(world))
         }
     };

@@ -261,11 +261,13 @@ impl TransformCache {
             .collect();
         let mut updated = 0;
         for r in results.iter() {
-            // A difference: the caller rebuilds and recomputes everything,
-            // on this thread.
+            // A difference: the caller relinks or rebuilds, on this thread.
             match r {
                 Some(u) => updated += u,
-                None => return Some(Fused::Mismatch),
+                None => {
+                    self.forget_deferred();
+                    return Some(Fused::Mismatch);
+                }
             }
         }
         drop(out_guards);
@@ -280,8 +282,20 @@ impl TransformCache {
     }
 }
 
+/// Ends a walk at node `i` of `rest[0]`: what it did not reach was not
+/// recomputed, so its `changed` entries are cleared.
+fn stop(rest: &mut [Part<'_>], i: usize) -> Option<usize> {
+    if let Some((part, later)) = rest.split_first_mut() {
+        part.changed[i..].fill(false);
+        for p in later {
+            p.changed.fill(false);
+        }
+    }
+    None
+}
+
 /// Walks one task's parts in storage order; `None` at the first structural
-/// difference from the cache.
+/// difference from the cache, with `changed` cleared from there on.
 fn walk(parts: &mut [Part<'_>], world: &World, trust: bool) -> Option<usize> {
     let mut updated = 0;
     for current in 0..parts.len() {
@@ -299,7 +313,7 @@ fn walk(parts: &mut [Part<'_>], world: &World, trust: bool) -> Option<usize> {
                 || !world.contains(entity)
                 || parent != part.parent_entities[i]
             {
-                return None;
+                return stop(rest, i);
             }
             let local = &part.now_locals[i];
             let inherit = part.now_inherit.map_or_else(Inherit::default, |c| c[i]);
@@ -310,19 +324,28 @@ fn walk(parts: &mut [Part<'_>], world: &World, trust: bool) -> Option<usize> {
             );
             let p = part.parents[i];
             // The parent is in this task: in this part (before `i`) or in
-            // an earlier one. Read by reference (see `WorldSink`).
+            // an earlier one (the plan makes sure of it). Read by reference
+            // (see `WorldSink`).
+            let earlier_part = if p == NO_PARENT || p >= part.position {
+                None
+            } else {
+                let found = earlier
+                    .iter()
+                    .rposition(|e| p >= e.position && ((p - e.position) as usize) < e.worlds.len());
+                if found.is_none() {
+                    return stop(rest, i);
+                }
+                found
+            };
             let parent: Option<(bool, &WorldTransformA)> = if p == NO_PARENT {
                 None
-            } else if p >= part.position {
-                let j = (p - part.position) as usize;
-                Some((part.changed[j], &part.worlds[j]))
-            } else {
-                let e = earlier
-                    .iter()
-                    .rev()
-                    .find(|e| p >= e.position && ((p - e.position) as usize) < e.worlds.len())?;
+            } else if let Some(e) = earlier_part {
+                let e = &earlier[e];
                 let j = (p - e.position) as usize;
                 Some((e.changed[j], &e.worlds[j]))
+            } else {
+                let j = (p - part.position) as usize;
+                Some((part.changed[j], &part.worlds[j]))
             };
             let recompute = dirty || parent.is_some_and(|(c, _)| c);
             if recompute {
