@@ -2186,3 +2186,79 @@ fn a_small_scene_below_the_default_threshold_gives_the_same_bits() {
     let f = pair.frame(0.1);
     assert_eq!(f.report.events.len(), 1, "{f:?}");
 }
+
+/// A marker that moves a node to another archetype.
+#[derive(Clone, Copy, Debug)]
+struct CloneTag;
+
+/// A marker that gives a player entity an archetype of its own.
+#[derive(Clone, Copy, Debug)]
+struct PlayerTag;
+
+/// A clip holding `target` at `v` (step keys).
+fn hold(name: &str, target: &str, v: Vec3) -> Clip {
+    Clip::builder(name, 1.0)
+        .translation_channel(
+            target,
+            RawChannel::new(Interpolation::Step, [(0.0, v), (1.0, v)]),
+        )
+        .build()
+        .expect("a valid clip")
+}
+
+/// Found in review. Player Y drives M (one archetype) and N (another); Z
+/// drives Q (M's archetype, after M); X, first in query order, holds a copy
+/// of Y's player with the state on M unbound and the one on N at weight
+/// 0.25, so X and Y both drive N. The plan would put Y and Z in tasks and X
+/// on the calling thread, after them; on one thread Y, later in query
+/// order, writes N last.
+fn cloned_player_scene() -> (World, ClipLibrary, Entity) {
+    let mut world = World::new();
+    let mut lib = ClipLibrary::new();
+    let cm = lib.add(hold("m", "m", Vec3::X));
+    let cn = lib.add(hold("n", "n", Vec3::new(0.0, 8.0, 0.0)));
+    let cq = lib.add(hold("q", "q", Vec3::Z));
+    let x = world.spawn((AnimationPlayer::new(),));
+    let m = world.spawn_node(LocalTransform::IDENTITY);
+    let n = world.spawn_node(LocalTransform::IDENTITY);
+    world.insert_one(n, CloneTag).expect("live");
+    let q = world.spawn_node(LocalTransform::IDENTITY);
+    let y = world.spawn((PlayerTag,));
+    let z = world.spawn((PlayerTag,));
+    for (player, clip, node) in [(y, cm, m), (y, cn, n), (z, cq, q)] {
+        bind_clip(
+            &mut world,
+            player,
+            &lib,
+            clip,
+            &Binding::Entities(vec![node]),
+            ApplyMode::Absolute,
+        )
+        .expect("free nodes");
+    }
+    let mut copy = AnimationPlayer::clone(&world.get::<&AnimationPlayer>(y).expect("a player"));
+    let on_n = copy.states()[1].id();
+    copy.state_mut(on_n).expect("a state").playback.weight = 0.25;
+    world.insert_one(x, copy).expect("live");
+    let on_m = world.get::<&AnimationPlayer>(x).expect("a player").states()[0].id();
+    unbind_clip(&mut world, x, on_m).expect("bound");
+    (world, lib, n)
+}
+
+#[test]
+fn copies_of_a_player_sharing_a_node_give_the_same_bits_on_one_and_two_threads() {
+    let mut poses = Vec::new();
+    for threads in [1, 2] {
+        let (mut world, lib, n) = cloned_player_scene();
+        let mut scratch = SampleScratch::new();
+        scratch.set_min_parallel_nodes(0);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        let report = pool.install(|| sample_animations(&mut world, &lib, &mut scratch));
+        assert_eq!(report.nodes_written, 4, "{threads} threads: {report:?}");
+        poses.push(bits(&world.get::<&LocalTransform>(n).expect("a node")));
+    }
+    assert_eq!(poses[0], poses[1], "node N differs between 1 and 2 threads");
+}

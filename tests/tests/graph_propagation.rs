@@ -1298,3 +1298,77 @@ fn re_parenting_in_place_recomputes_only_the_moved_subtrees() {
         );
     }
 }
+
+/// Every node's world transform as bits, by entity.
+fn world_bits(world: &World) -> Vec<(Entity, [u32; 10])> {
+    let mut v: Vec<(Entity, [u32; 10])> = world
+        .query::<(Entity, &WorldTransform)>()
+        .with::<&LocalTransform>()
+        .iter()
+        .map(|(e, w)| {
+            let (t, r, s) = (
+                w.translation.to_array(),
+                w.rotation.to_array(),
+                w.scale.to_array(),
+            );
+            let b = [t[0], t[1], t[2], r[0], r[1], r[2], r[3], s[0], s[1], s[2]];
+            (e, b.map(f32::to_bits))
+        })
+        .collect();
+    v.sort_by_key(|(e, _)| e.to_bits());
+    v
+}
+
+#[test]
+fn a_loop_closed_by_hand_in_place_is_cut_and_the_cut_node_recomputed() {
+    // Found in review: swapping two `Parent` values by hand closes a loop
+    // a -> b -> a; the pass relinks (same nodes, same places) and the order
+    // cuts the loop at b, whose own Parent did not change. b must still be
+    // recomputed as the root it now is, like a fresh cache does.
+    let mut world = World::new();
+    let g = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    // b is stored before a; then b goes under a, and x under b.
+    let b = world
+        .spawn_child(g, LocalTransform::from_translation(Vec3::Y))
+        .unwrap();
+    let a = world
+        .spawn_child(g, LocalTransform::from_translation(Vec3::Z))
+        .unwrap();
+    world.set_parent(b, a).unwrap();
+    let x = world
+        .spawn_child(b, LocalTransform::from_translation(Vec3::ONE))
+        .unwrap();
+    let mut cache = TransformCache::new();
+    propagate_transforms(&mut world, &mut cache);
+    propagate_transforms(&mut world, &mut cache);
+    // In place: a takes x's Parent (b), x takes a's (g).
+    let [Ok(pa), Ok(px)] = world.query_disjoint_mut::<&mut Parent, 2>([a, x]) else {
+        panic!("both have a Parent");
+    };
+    std::mem::swap(pa, px);
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert!(stats.rebuilt);
+    assert_eq!(stats.cycles_broken, 1);
+    let incremental = world_bits(&world);
+    let fresh = propagate_transforms(&mut world, &mut TransformCache::new());
+    assert_eq!(fresh.cycles_broken, 1);
+    assert_eq!(
+        incremental,
+        world_bits(&world),
+        "as a fresh cache computes it"
+    );
+    assert_eq!(
+        world.get::<&WorldTransform>(b).unwrap().translation,
+        Vec3::Y,
+        "b, cut to a root, is its own local transform"
+    );
+    // And opening the loop again (x back under b, a under g) recomputes b
+    // under a once more.
+    let [Ok(pa), Ok(px)] = world.query_disjoint_mut::<&mut Parent, 2>([a, x]) else {
+        panic!("both have a Parent");
+    };
+    std::mem::swap(pa, px);
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stats.cycles_broken, 0);
+    assert_propagated_matches_reference(&world, TOLERANCE);
+}

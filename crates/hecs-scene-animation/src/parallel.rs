@@ -1,26 +1,30 @@
 //! The parallel path of [`sample_animations`](crate::sample_animations).
 //!
-//! Players are independent (a node is driven by one player), so they can
-//! be sampled at the same time, provided each thread can write its
-//! players' nodes and no other. Safe Rust gets that from disjoint pieces of
-//! the archetypes' `LocalTransform` columns: a [`Plan`] records, per
-//! player, the (archetype, row) of every node it drives, which gives it a
-//! row interval in each archetype it touches. Players are taken in storage
-//! order and dealt into chunks, one task each; a chunk owns, in every
-//! archetype, the interval covering its players' intervals, and the chunks'
-//! intervals follow each other up the column, so one `split_at_mut` per
-//! interval hands them out. Players spawned with their rigs (the usual
-//! case) get compact intervals that follow each other; a player whose
-//! nodes sit below a chunk already closed (storage interleaved against
-//! player order) is left to the calling thread.
+//! Players are independent when no two drive the same node (a claim
+//! allows one player per node), so they can be sampled at the same time,
+//! provided each thread can write its players' nodes and no other. Safe
+//! Rust gets that from disjoint pieces of the archetypes' `LocalTransform`
+//! columns: a [`Plan`] records, per player, the (archetype, row) of every
+//! node it drives, which gives it a row interval in each archetype it
+//! touches. Players are taken in storage order and dealt into chunks, one
+//! task each; a chunk owns, in every archetype, the interval covering its
+//! players' intervals, and the chunks' intervals follow each other up the
+//! column, so one `split_at_mut` per interval hands them out. Players
+//! spawned with their rigs (the usual case) get compact intervals that
+//! follow each other. A player whose nodes sit below a chunk already closed
+//! (storage interleaved against player order) is left to the calling
+//! thread, and so is every player that shares a node with another (copies
+//! of a player), so that those are sampled in query order.
 //!
 //! The plan is rebuilt when the players or their bindings change (see
 //! `AnimationPlayer::revision`). Every frame, each player's nodes are
 //! checked against it (each row still holds that live entity) before the
-//! player is sampled; a player that fails the check, or that the plan left
-//! to the calling thread, is sampled afterwards on the calling thread through the `World`'s view, exactly as
-//! on one thread. `sample_player` does the same arithmetic either way, so
-//! the results do not depend on the thread count.
+//! player is sampled. A player that fails the check, or that the plan left
+//! to the calling thread, is sampled after the tasks, on the calling thread
+//! in query order, through the `World`'s view. No such player shares a node
+//! with a task's player, so the order between the two groups does not
+//! matter; `sample_player` does the same arithmetic either way, so the
+//! results do not depend on the thread count.
 
 use crate::library::{ClipId, ClipLibrary};
 use crate::player::{AnimationPlayer, StateId};
@@ -66,6 +70,8 @@ pub(crate) struct Plan {
     sequential: Vec<u32>,
     /// Entity id → (archetype, row), reused by rebuilds.
     place_of_id: Vec<(u32, u32)>,
+    /// Entity id → the first player driving it, reused by rebuilds.
+    owner: Vec<u32>,
     /// Per-task buffers and results, reused.
     tasks: Vec<TaskOut>,
 }
@@ -399,6 +405,25 @@ impl Plan {
                 self.place_of_id[id] = (a as u32, row as u32);
             }
         }
+        // Players that share a node with another (copies of a player: a
+        // claim allows one) are all sampled on the calling thread, in query
+        // order, so that the last of them wins as on one thread.
+        self.owner.clear();
+        self.owner.resize(self.place_of_id.len(), NONE);
+        let mut shared = vec![false; players.len()];
+        for (i, (_, player)) in players.iter().flatten().enumerate() {
+            for &node in &player.targets {
+                let Some(owner) = self.owner.get_mut(node.id() as usize) else {
+                    continue;
+                };
+                if *owner == NONE {
+                    *owner = i as u32;
+                } else if *owner != i as u32 {
+                    shared[*owner as usize] = true;
+                    shared[i] = true;
+                }
+            }
+        }
         // Each player's spans, one per archetype it touches.
         let mut spans: Vec<Span> = Vec::new();
         let mut span_ranges: Vec<(u32, u32)> = Vec::with_capacity(players.len());
@@ -436,7 +461,7 @@ impl Plan {
             }
             self.place_ranges.push((from, self.places.len() as u32));
             span_ranges.push((first_span as u32, spans.len() as u32));
-            if placed {
+            if placed && !shared[i] {
                 let first = spans[first_span..]
                     .iter()
                     .map(|s| (s.archetype, s.lo))

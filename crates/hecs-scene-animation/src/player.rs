@@ -117,9 +117,9 @@ pub(crate) struct Fade {
 ///
 /// Cloning a player copies its bindings, so the copy drives the same nodes
 /// without holding their claims. A node driven by two players gets the
-/// pose of one of them. Which one is unspecified, and may depend on the
-/// number of threads sampling runs on. To play the same clips on other
-/// nodes, bind a fresh player: [`bind_clip`] checks the claims.
+/// pose of the one sampled last, in `hecs` query order, on any number of
+/// threads. To play the same clips on other nodes, bind a fresh player:
+/// [`bind_clip`] checks the claims.
 #[derive(Clone, Debug, Default)]
 pub struct AnimationPlayer {
     pub(crate) states: Vec<ClipState>,
@@ -130,8 +130,9 @@ pub struct AnimationPlayer {
     pub(crate) next_stamp: u64,
     pub(crate) fades: Vec<Fade>,
     /// Changes whenever `targets` or a state's slots change, to a value no
-    /// other player has had: lets a cached plan of the targets' storage
-    /// places tell it is still current (0: never bound).
+    /// other player has had (a clone copies it, with the same targets):
+    /// lets a cached plan of the targets' storage places tell it is still
+    /// current (0: never bound).
     pub(crate) revision: u64,
 }
 

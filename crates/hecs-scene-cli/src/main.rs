@@ -39,7 +39,7 @@ enum Command {
         /// Frames to run at 60 Hz.
         #[arg(long, default_value_t = 600)]
         frames: usize,
-        /// Worker threads sampling and propagation split their work over (default: one per core).
+        /// Worker threads sampling and propagation split their work over (default: one per core, at most 256).
         #[arg(long, default_value_t = default_threads())]
         threads: usize,
         /// Where to write the picture of the last frame (PNG).

@@ -337,7 +337,8 @@ enum Fused {
     /// Every node was checked and the pass is complete.
     Done(usize),
     /// The structure differs from the cache (the nodes before the
-    /// difference were handled correctly; a rebuild recomputes all).
+    /// difference were handled correctly; the relink or the rebuild that
+    /// follows recomputes what the walk did not reach).
     Mismatch,
     /// The storage order is not parents-first, or the cache is empty.
     NotApplicable,
@@ -420,6 +421,8 @@ pub struct TransformCache {
     /// (position, new parent) of the nodes whose `Parent` the gather found
     /// changed, reused.
     relinks: Vec<(u32, Option<Entity>)>,
+    /// Nodes made roots to cut a loop, around a relink, reused.
+    cuts: Vec<u32>,
     /// Rebuilds so far (the parallel plan is made for one of them).
     rebuilds: u64,
     /// The last pass did not rebuild.
@@ -685,9 +688,18 @@ impl TransformCache {
 
     /// Patches the parent links the gather found changed into the flat
     /// arrays and re-derives the order (the nodes and their places are
-    /// unchanged, so the rest of the cache stays valid).
+    /// unchanged, so the rest of the cache stays valid); the relinked nodes,
+    /// and the nodes where a parent loop is cut or no longer cut, are
+    /// marked dirty.
     fn relink(&mut self) {
         self.rebuilds += 1;
+        // Nodes made roots to cut a parent loop have another parent in the
+        // order than in `parent_index`; a relink can close or open a loop
+        // elsewhere than at a relinked node, so the cut nodes, before and
+        // after, are recomputed too.
+        let mut cuts = std::mem::take(&mut self.cuts);
+        cuts.clear();
+        self.find_cuts(&mut cuts);
         for &(k, parent) in &self.relinks {
             let k = k as usize;
             self.parent_entities[k] = parent;
@@ -701,7 +713,25 @@ impl TransformCache {
             .count();
         self.topology
             .rebuild(&self.parent_index, &mut self.topology_scratch);
+        self.find_cuts(&mut cuts);
+        for &k in &cuts {
+            self.dirty[k as usize] = true;
+        }
+        self.cuts = cuts;
         self.defer();
+    }
+
+    /// Appends the nodes the topology made roots to cut a parent loop.
+    fn find_cuts(&self, cuts: &mut Vec<u32>) {
+        if self.topology.cycles_broken() == 0 {
+            return;
+        }
+        let parents = self.topology.parents();
+        cuts.extend(
+            (0..parents.len())
+                .filter(|&k| parents[k] == NO_PARENT && self.parent_index[k] != NO_PARENT)
+                .map(|k| k as u32),
+        );
     }
 
     /// The position of node `parent` ([`NO_PARENT`] for none, a dead
@@ -978,9 +1008,11 @@ impl TransformCache {
 /// transform that is not the one the cache wrote (written by hand, or an
 /// entity respawned at a reused handle after `World::clear` or `spawn_at`)
 /// makes the node dirty too. The hierarchy is checked in the
-/// same walk: if any node entity appeared, disappeared, moved in storage
-/// (a component added or removed) or has another `Parent`, the flat order is
-/// rebuilt and every node is recomputed.
+/// same walk: if any node entity appeared, disappeared or moved in storage
+/// (a component added or removed), the flat order is rebuilt and every node
+/// is recomputed; if nodes only have another `Parent`, the links are patched
+/// and the order re-derived, and the moved subtrees are recomputed
+/// ([`PropagationStats::rebuilt`] is set either way).
 ///
 /// A node whose `Parent` names a dead entity or a non-node is treated as a
 /// root and counted in [`PropagationStats::orphans`]; parent loops made by

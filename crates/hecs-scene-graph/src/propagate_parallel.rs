@@ -11,7 +11,8 @@
 //! in one archetype, the other nodes in another, say). Each task then walks
 //! its pieces in storage order, parents before children, with the same
 //! checks, change test and arithmetic as the sequential fused walk; any
-//! structural difference from the cache sends the pass to the rebuild.
+//! structural difference from the cache sends the pass to the relink or
+//! the rebuild.
 //!
 //! The plan is built on the first parallel pass after a rebuild of the flat
 //! order, and only once the order has survived a pass unchanged (a
@@ -172,9 +173,9 @@ fn take<'a, T>(v: &mut &'a mut [T], at: u32, piece: &PieceSpan) -> &'a mut [T] {
 
 impl TransformCache {
     /// The fused pass over rayon's current pool, or `None` when it does not
-    /// apply (one thread, few nodes, an order that is not the identity or
-    /// just rebuilt, a layout the plan cannot split); the caller then runs
-    /// the sequential walk.
+    /// apply (one thread, few nodes, an order too far from storage order
+    /// for the fused walk, an order just rebuilt, a layout the plan cannot
+    /// split); the caller then runs the sequential walk.
     pub(super) fn fused_parallel(&mut self, world: &mut World) -> Option<Fused> {
         let threads = rayon::current_num_threads();
         let n = self.entities.len();
