@@ -528,6 +528,37 @@ fn holds_nodes(archetype: &hecs::Archetype) -> bool {
     archetype.has::<LocalTransform>() && archetype.has::<WorldTransform>()
 }
 
+/// The columns of every node archetype a fused walk reads and writes, in
+/// node-archetype order (the order of `location`), borrowed for one pass.
+struct NodeColumns<'w> {
+    archetypes: SmallVec<[&'w hecs::Archetype; 8]>,
+    outs: SmallVec<[ArchetypeColumnMut<'w, WorldTransform>; 8]>,
+    locals: SmallVec<[hecs::ArchetypeColumn<'w, LocalTransform>; 8]>,
+    parents: SmallVec<[Option<hecs::ArchetypeColumn<'w, Parent>>; 8]>,
+    inherit: SmallVec<[Option<hecs::ArchetypeColumn<'w, Inherit>>; 8]>,
+}
+
+impl<'w> NodeColumns<'w> {
+    /// Borrows the columns (`None` if one is already borrowed, which a
+    /// pass never leaves behind).
+    fn borrow(world: &'w World) -> Option<Self> {
+        let mut columns = Self {
+            archetypes: world.archetypes().filter(|a| holds_nodes(a)).collect(),
+            outs: SmallVec::new(),
+            locals: SmallVec::new(),
+            parents: SmallVec::new(),
+            inherit: SmallVec::new(),
+        };
+        for a in &columns.archetypes {
+            columns.outs.push(a.get::<&mut WorldTransform>()?);
+            columns.locals.push(a.get::<&LocalTransform>()?);
+            columns.parents.push(a.get::<&Parent>());
+            columns.inherit.push(a.get::<&Inherit>());
+        }
+        Some(columns)
+    }
+}
+
 /// The `World`'s `WorldTransform` columns, addressed by node position,
 /// written through; parents are read from the flat copy in the kernel's
 /// layout (see [`WorldTransformA`] for why).
@@ -705,12 +736,7 @@ impl TransformCache {
             self.parent_entities[k] = parent;
             self.parent_index[k] = self.index_of(parent);
         }
-        self.orphans = self
-            .parent_entities
-            .iter()
-            .zip(&self.parent_index)
-            .filter(|&(p, &i)| p.is_some() && i == NO_PARENT)
-            .count();
+        self.count_orphans();
         self.topology
             .rebuild(&self.parent_index, &mut self.topology_scratch);
         self.find_cuts(&mut cuts);
@@ -719,6 +745,16 @@ impl TransformCache {
         }
         self.cuts = cuts;
         self.defer();
+    }
+
+    /// Counts the nodes whose `Parent` does not resolve to a node.
+    fn count_orphans(&mut self) {
+        self.orphans = self
+            .parent_entities
+            .iter()
+            .zip(&self.parent_index)
+            .filter(|&(p, &i)| p.is_some() && i == NO_PARENT)
+            .count();
     }
 
     /// Appends the nodes the topology made roots to cut a parent loop.
@@ -780,16 +816,12 @@ impl TransformCache {
             }
             self.slot_of_id[id] = k as u32;
         }
-        self.orphans = 0;
         self.parent_index.clear();
         for k in 0..n {
-            let p = self.parent_entities[k];
-            let index = self.index_of(p);
-            if p.is_some() && index == NO_PARENT {
-                self.orphans += 1;
-            }
+            let index = self.index_of(self.parent_entities[k]);
             self.parent_index.push(index);
         }
+        self.count_orphans();
         self.topology
             .rebuild(&self.parent_index, &mut self.topology_scratch);
         self.dirty.clear();
@@ -849,20 +881,13 @@ impl TransformCache {
         if self.deferred.is_empty() {
             return Some(0);
         }
-        let archetypes: SmallVec<[&hecs::Archetype; 8]> =
-            world.archetypes().filter(|a| holds_nodes(a)).collect();
-        let mut outs: SmallVec<[ArchetypeColumnMut<'_, WorldTransform>; 8]> = SmallVec::new();
-        let mut locals: SmallVec<[hecs::ArchetypeColumn<'_, LocalTransform>; 8]> = SmallVec::new();
-        let mut parent_columns: SmallVec<[Option<hecs::ArchetypeColumn<'_, Parent>>; 8]> =
-            SmallVec::new();
-        let mut inherit_columns: SmallVec<[Option<hecs::ArchetypeColumn<'_, Inherit>>; 8]> =
-            SmallVec::new();
-        for a in &archetypes {
-            outs.push(a.get::<&mut WorldTransform>()?);
-            locals.push(a.get::<&LocalTransform>()?);
-            parent_columns.push(a.get::<&Parent>());
-            inherit_columns.push(a.get::<&Inherit>());
-        }
+        let NodeColumns {
+            archetypes,
+            mut outs,
+            locals,
+            parents: parent_columns,
+            inherit: inherit_columns,
+        } = NodeColumns::borrow(world)?;
         let parents = self.topology.parents();
         let mut flat = Flat {
             locals: &mut self.locals,

@@ -18,10 +18,11 @@
 //! order, and only once the order has survived a pass unchanged (a
 //! hierarchy edited every frame is rebuilt every frame anyway).
 
-use super::{Fused, NO_PARENT, TransformCache, WorldTransformA, holds_nodes, refresh};
+use super::{Fused, NO_PARENT, NodeColumns, TransformCache, WorldTransformA, refresh};
 use crate::{Inherit, LocalTransform, Parent, WorldTransform};
 use hecs::{Entity, World};
 use rayon::prelude::*;
+use smallvec::SmallVec;
 
 /// Marks an empty interval.
 const EMPTY: (u32, u32) = (u32::MAX, 0);
@@ -161,12 +162,12 @@ struct Part<'a> {
     out: &'a mut [WorldTransform],
 }
 
-/// Cuts `piece`'s range off the front of `v`, which starts at position
-/// `at`.
-fn take<'a, T>(v: &mut &'a mut [T], at: u32, piece: &PieceSpan) -> &'a mut [T] {
+/// Skips `skip` elements of `v`, then cuts the next `len` off and returns
+/// them; `v` keeps what follows.
+fn cut<'a, T>(v: &mut &'a mut [T], skip: usize, len: usize) -> &'a mut [T] {
     let rest = std::mem::take(v);
-    let (_, rest) = rest.split_at_mut((piece.position - at) as usize);
-    let (mine, rest) = rest.split_at_mut((piece.hi - piece.lo) as usize);
+    let (_, rest) = rest.split_at_mut(skip);
+    let (mine, rest) = rest.split_at_mut(len);
     *v = rest;
     mine
 }
@@ -202,19 +203,15 @@ impl TransformCache {
             return None;
         }
         let world: &World = world;
-        let archetypes: Vec<&hecs::Archetype> =
-            world.archetypes().filter(|a| holds_nodes(a)).collect();
-        let mut out_guards = Vec::with_capacity(archetypes.len());
-        let mut local_guards = Vec::with_capacity(archetypes.len());
-        let mut parent_guards = Vec::with_capacity(archetypes.len());
-        let mut inherit_guards = Vec::with_capacity(archetypes.len());
-        for a in &archetypes {
-            out_guards.push(a.get::<&mut WorldTransform>()?);
-            local_guards.push(a.get::<&LocalTransform>()?);
-            parent_guards.push(a.get::<&Parent>());
-            inherit_guards.push(a.get::<&Inherit>());
-        }
-        let mut outs: Vec<(&mut [WorldTransform], u32)> =
+        let mut columns = NodeColumns::borrow(world)?;
+        let NodeColumns {
+            archetypes,
+            outs: out_guards,
+            locals: local_guards,
+            parents: parent_guards,
+            inherit: inherit_guards,
+        } = &mut columns;
+        let mut outs: SmallVec<[(&mut [WorldTransform], u32); 8]> =
             out_guards.iter_mut().map(|g| (&mut **g, 0)).collect();
 
         // Cut every array along the pieces, in storage order.
@@ -228,26 +225,25 @@ impl TransformCache {
             let a = piece.archetype as usize;
             let (p0, len) = (piece.position as usize, (piece.hi - piece.lo) as usize);
             let rows = piece.lo as usize..piece.hi as usize;
+            // The cache's arrays start at position `at` now.
+            let skip = (piece.position - at) as usize;
             let part = Part {
                 position: piece.position,
                 entities: &self.entities[p0..p0 + len],
                 parent_entities: &self.parent_entities[p0..p0 + len],
                 parents: &self.topology.parents[p0..p0 + len],
                 deferred: &self.is_deferred[p0..p0 + len],
-                locals: take(&mut locals, at, piece),
-                inherit: take(&mut inherit, at, piece),
-                changed: take(&mut changed, at, piece),
-                worlds: take(&mut worlds, at, piece),
+                locals: cut(&mut locals, skip, len),
+                inherit: cut(&mut inherit, skip, len),
+                changed: cut(&mut changed, skip, len),
+                worlds: cut(&mut worlds, skip, len),
                 ids: &archetypes[a].ids()[rows.clone()],
                 now_locals: &local_guards[a][rows.clone()],
                 now_parents: parent_guards[a].as_ref().map(|c| &c[rows.clone()]),
                 now_inherit: inherit_guards[a].as_ref().map(|c| &c[rows.clone()]),
                 out: {
                     let (column, base) = &mut outs[a];
-                    let rest = std::mem::take(column);
-                    let (_, rest) = rest.split_at_mut((piece.lo - *base) as usize);
-                    let (mine, rest) = rest.split_at_mut(len);
-                    *column = rest;
+                    let mine = cut(column, (piece.lo - *base) as usize, len);
                     *base = piece.hi;
                     mine
                 },
@@ -271,7 +267,8 @@ impl TransformCache {
                 }
             }
         }
-        drop(out_guards);
+        drop((tasks, outs));
+        drop(columns);
         let more = self.run_deferred(world);
         match more {
             Some(more) => {
