@@ -195,11 +195,13 @@ pub(crate) fn sample(
     }
     let world: &World = world;
     let mut query = world.query::<(Entity, &mut AnimationPlayer)>();
-    let mut players: Vec<Option<(Entity, &mut AnimationPlayer)>> = query.iter().map(Some).collect();
-    let nodes: usize = players.iter().flatten().map(|(_, p)| p.targets.len()).sum();
+    // Counted before anything is collected: below the threshold (the usual
+    // case for small scenes on a multi-thread pool) nothing is allocated.
+    let nodes: usize = query.iter().map(|(_, p)| p.targets.len()).sum();
     if nodes < scratch.min_parallel_nodes.max(1) {
         return false;
     }
+    let mut players: Vec<Option<(Entity, &mut AnimationPlayer)>> = query.iter().map(Some).collect();
     let plan = &mut scratch.plan;
     let current = plan.threads == threads
         && plan.key.len() == players.len()

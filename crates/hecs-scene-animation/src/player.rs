@@ -593,11 +593,16 @@ fn release_unused(world: &mut World, player: Entity, before: &[Entity]) {
         .unwrap_or_default();
     for &node in before {
         if !still.contains(&node) {
-            let ours = world.get::<&AnimatedBy>(node).is_ok_and(|a| a.0 == player);
-            if ours {
-                let _ = world.remove_one::<AnimatedBy>(node);
-            }
+            release_claim(world, player, node);
         }
+    }
+}
+
+/// Removes `node`'s claim if it is `player`'s.
+pub(crate) fn release_claim(world: &mut World, player: Entity, node: Entity) {
+    let ours = world.get::<&AnimatedBy>(node).is_ok_and(|a| a.0 == player);
+    if ours {
+        let _ = world.remove_one::<AnimatedBy>(node);
     }
 }
 

@@ -2,7 +2,7 @@ use crate::clip::{Clip, RotationMode};
 use crate::library::{ClipId, ClipLibrary};
 use crate::playback::MarkerHit;
 use crate::player::{
-    AnimatedBy, AnimationPlayer, ApplyMode, BlendMode, NO_SLOT, StateId, unbind_clip,
+    AnimationPlayer, ApplyMode, BlendMode, NO_SLOT, StateId, release_claim, unbind_clip,
 };
 use crate::quat::weighted;
 use crate::sample::{TrackSample, locate, sample_track, sample_track_at};
@@ -369,17 +369,15 @@ pub fn sample_animations(
         nodes_written: counts.nodes,
         events: Vec::new(),
     };
-    for &(player, node) in &scratch.skipped.missing {
+    // Missing nodes come grouped by player (query order): unbind each, and
+    // re-index a player after the last of its run (once per player).
+    let missing = &scratch.skipped.missing;
+    for (i, &(player, node)) in missing.iter().enumerate() {
         report
             .events
             .push(SampleEvent::TargetMissing { player, node });
         // The node may still exist without its LocalTransform: release it.
-        let ours = world
-            .get::<&AnimatedBy>(node)
-            .is_ok_and(|a| a.get() == player);
-        if ours {
-            let _ = world.remove_one::<AnimatedBy>(node);
-        }
+        release_claim(world, player, node);
         if let Ok(mut p) = world.get::<&mut AnimationPlayer>(player) {
             for s in &mut p.states {
                 for t in &mut s.targets {
@@ -388,7 +386,9 @@ pub fn sample_animations(
                     }
                 }
             }
-            p.reindex();
+            if missing.get(i + 1).is_none_or(|&(next, _)| next != player) {
+                p.reindex();
+            }
         }
     }
     for &(player, state, clip) in &scratch.skipped.removed {
