@@ -12,7 +12,7 @@ use hecs::{Entity, World};
 use hecs_scene_animation::{
     Clip, ClipLibrary, Interpolation, RawChannel, RawClip, RawTrack, RotationMode,
 };
-use hecs_scene_graph::{LocalTransform, Name, SceneGraphExt};
+use hecs_scene_graph::{InitialTransform, LocalTransform, Name, SceneGraphExt};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -753,12 +753,11 @@ impl Plan {
                 None => world.spawn_node(local),
             };
             spawned.push(entity);
-            if let Some(name) = &self.names[i] {
-                let _ = world.insert_one(entity, Name(name.clone()));
-            }
-            if let Ok(mut node) = world.node_mut(entity) {
-                node.set_initial_state();
-            }
+            // The bundle's initial state is the identity: record `local`.
+            let _ = match &self.names[i] {
+                Some(name) => world.insert(entity, (InitialTransform(local), Name(name.clone()))),
+                None => world.insert_one(entity, InitialTransform(local)),
+            };
             nodes[i] = Some(entity);
         }
         let clips = self

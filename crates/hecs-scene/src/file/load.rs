@@ -2,14 +2,12 @@ use super::error::{Place, Problem, SceneFileError};
 use super::locate::{fill_names, place_at};
 use super::model::{NodeDesc, SceneFile};
 use glam::{Quat, Vec3};
-use hecs::{Entity, EntityBuilder, World};
+use hecs::{Entity, World};
 use hecs_scene_animation::{
     ApplyMode, BindError, Binding, Clip, ClipId, ClipLibrary, Interpolation, RawChannel, RawClip,
     RawTrack, RotationMode, StateId, bind_clip,
 };
-use hecs_scene_graph::{
-    Inherit, InitialTransform, LocalTransform, Name, SceneGraphExt, node_bundle,
-};
+use hecs_scene_graph::{Inherit, InitialTransform, LocalTransform, Name, SceneGraphExt};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -531,29 +529,36 @@ pub(super) fn spawn_plan(
     for &i in &plan.spawn_order {
         let desc = &file.nodes[i];
         let local = plan.locals[i];
-        let mut builder = EntityBuilder::new();
-        builder
-            .add_bundle(node_bundle(local))
-            .add(Inherit {
-                orientation: desc.inherit_orientation,
-                scale: desc.inherit_scale,
-            })
-            .add(InitialTransform(local))
-            .add(Name(desc.name.clone()));
-        let e = world.spawn(builder.build());
+        // Parents are spawned first; `spawn_child` links in O(1) (a
+        // `set_parent` here walked up to the root and scanned the siblings
+        // for every node).
+        let e = match plan.parents[i].and_then(|p| entities[p]) {
+            Some(parent) => match world.spawn_child(parent, local) {
+                Ok(e) => e,
+                Err(err) => {
+                    for e in spawned {
+                        let _ = world.despawn(e);
+                    }
+                    let place = Place::node(i, &desc.name).field("parent");
+                    return Err(SceneFileError::new(source, place, Problem::Hierarchy(err)));
+                }
+            },
+            None => world.spawn_node(local),
+        };
+        // Replaces the bundle's `Inherit` and `InitialTransform`, adds `Name`.
+        let _ = world.insert(
+            e,
+            (
+                Inherit {
+                    orientation: desc.inherit_orientation,
+                    scale: desc.inherit_scale,
+                },
+                InitialTransform(local),
+                Name(desc.name.clone()),
+            ),
+        );
         spawned.push(e);
         entities[i] = Some(e);
-        let linked = match plan.parents[i].and_then(|p| entities[p]) {
-            Some(parent) => world.set_parent(e, parent),
-            None => Ok(()),
-        };
-        if let Err(err) = linked {
-            for e in spawned {
-                let _ = world.despawn(e);
-            }
-            let place = Place::node(i, &desc.name).field("parent");
-            return Err(SceneFileError::new(source, place, Problem::Hierarchy(err)));
-        }
     }
     let nodes: Vec<Entity> = entities.into_iter().flatten().collect();
     let animations = plan
