@@ -2441,3 +2441,76 @@ fn a_player_replaced_in_place_does_not_keep_its_old_claims() {
     assert_eq!(release_stale_claims(&mut world), 1);
     assert!(world.get::<&AnimatedBy>(r.hips).is_err());
 }
+
+/// A state at weight 0 blends its channels fully to the rest pose
+/// (SEMANTICS §5: `Σ wᵢ vᵢ + (1 − Σ wᵢ) · rest`), whether it is the
+/// player's only enabled state or one of several (found in review: with
+/// several, a channel whose weights summed to 0 kept its last pose).
+mod weight_zero {
+    use glam::Vec3;
+    use hecs::World;
+    use hecs_scene::animation::{
+        AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, RawChannel,
+        SampleScratch, bind_clip, sample_animations,
+    };
+    use hecs_scene::{InitialTransform, LocalTransform, SceneGraphExt};
+
+    fn hold(name: &str, target: &str, v: Vec3) -> Clip {
+        Clip::builder(name, 1.0)
+            .translation_channel(
+                target,
+                RawChannel::new(Interpolation::Linear, [(0.0, v), (1.0, v)]),
+            )
+            .build()
+            .expect("a valid clip")
+    }
+
+    /// Node `x` (rest (0, 1, 0), current pose (0, 0, 9)) played at weight 0
+    /// by one player, alone or next to a state on another node `y`.
+    fn x_after_one_pass(with_second_state: bool) -> Vec3 {
+        let mut world = World::new();
+        let mut lib = ClipLibrary::new();
+        let on_x = lib.add(hold("x", "x", Vec3::new(5.0, 5.0, 5.0)));
+        let on_y = lib.add(hold("y", "y", Vec3::X));
+        let rest = LocalTransform::from_translation(Vec3::Y);
+        let x = world.spawn_node(LocalTransform::from_translation(Vec3::new(0.0, 0.0, 9.0)));
+        world.insert_one(x, InitialTransform(rest)).expect("live");
+        let y = world.spawn_node(LocalTransform::IDENTITY);
+        let player = world.spawn(());
+        let sx = bind_clip(
+            &mut world,
+            player,
+            &lib,
+            on_x,
+            &Binding::Entities(vec![x]),
+            ApplyMode::Absolute,
+        )
+        .expect("free node");
+        if with_second_state {
+            bind_clip(
+                &mut world,
+                player,
+                &lib,
+                on_y,
+                &Binding::Entities(vec![y]),
+                ApplyMode::Absolute,
+            )
+            .expect("free node");
+        }
+        world
+            .get::<&mut AnimationPlayer>(player)
+            .expect("a player")
+            .state_mut(sx)
+            .expect("bound")
+            .playback
+            .weight = 0.0;
+        sample_animations(&mut world, &lib, &mut SampleScratch::new());
+        world.get::<&LocalTransform>(x).expect("a node").translation
+    }
+
+    #[test]
+    fn a_weight_zero_state_gives_the_rest_pose_alone_or_with_others() {
+        assert_eq!(x_after_one_pass(false), Vec3::Y, "one enabled state");
+        assert_eq!(x_after_one_pass(true), Vec3::Y, "two enabled states");
+    }
+}

@@ -132,6 +132,9 @@ struct Acc {
     rw: f32,
     s: Vec3,
     sw: f32,
+    /// An absolute state has the translation, rotation, scale channel
+    /// (whatever its weight: weight 0 blends to the rest pose).
+    present: [bool; 3],
     relative: bool,
     dp: Vec3,
     dq: Quat,
@@ -150,6 +153,7 @@ impl Default for Acc {
             rw: 0.0,
             s: Vec3::ZERO,
             sw: 0.0,
+            present: [false; 3],
             relative: false,
             dp: Vec3::ZERO,
             dq: Quat::IDENTITY,
@@ -566,6 +570,7 @@ pub(crate) fn sample_player<A: NodeAccess>(
                         let w = norm(a.sums[0], w);
                         a.t += w * v;
                         a.tw += w;
+                        a.present[0] = true;
                     }
                     if let Some(v) = sample.rotation {
                         let w = norm(a.sums[1], w);
@@ -573,11 +578,13 @@ pub(crate) fn sample_player<A: NodeAccess>(
                         let q = if a.rw > 0.0 { align(q, a.r) } else { q };
                         a.r += w * q;
                         a.rw += w;
+                        a.present[1] = true;
                     }
                     if let Some(v) = sample.scale {
                         let w = norm(a.sums[2], w);
                         a.s += w * v;
                         a.sw += w;
+                        a.present[2] = true;
                     }
                 }
                 ApplyMode::Relative => {
@@ -602,7 +609,7 @@ pub(crate) fn sample_player<A: NodeAccess>(
         }
     }
     for (slot, (a, &node)) in acc.iter().zip(&player.targets).enumerate() {
-        let touched = a.relative || a.tw > 0.0 || a.rw > 0.0 || a.sw > 0.0;
+        let touched = a.relative || a.present.contains(&true);
         if !touched {
             continue;
         }
@@ -612,14 +619,14 @@ pub(crate) fn sample_player<A: NodeAccess>(
         };
         let rest = initial.map_or(LocalTransform::IDENTITY, |i| i.0);
         let mut base = if a.relative { rest } else { *local };
-        if a.tw > 0.0 {
+        if a.present[0] {
             base.translation = a.t + (1.0 - a.tw) * rest.translation;
         }
-        if a.rw > 0.0 {
+        if a.present[1] {
             let r = align(Vec4::from(rest.rotation), a.r);
             base.rotation = Quat::from_vec4((a.r + (1.0 - a.rw) * r).normalize_or(r));
         }
-        if a.sw > 0.0 {
+        if a.present[2] {
             base.scale = a.s + (1.0 - a.sw) * rest.scale;
         }
         if a.relative {
