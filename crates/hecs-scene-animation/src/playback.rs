@@ -163,10 +163,13 @@ impl Playback {
         let l = self.length;
         if l > 0.0 && !markers.is_empty() {
             match self.loop_mode {
-                LoopMode::Loop => crossings(self.phase, d, l, markers, false, &mut out),
+                LoopMode::Loop => {
+                    crossings(self.phase, d, l, &plain(markers), false, &mut out);
+                }
                 LoopMode::Once => {
                     let end = (self.phase + d).clamp(0.0, l);
-                    crossings(self.phase, end - self.phase, l, markers, true, &mut out);
+                    let points = plain(markers);
+                    crossings(self.phase, end - self.phase, l, &points, true, &mut out);
                 }
                 LoopMode::PingPong => ping_pong_crossings(self.phase, d, l, markers, &mut out),
             }
@@ -200,10 +203,36 @@ fn hit(out: &mut Advance, markers: &[Marker], i: usize) {
     });
 }
 
-/// Markers met moving from `start` by `d` on a line where marker `m` sits
-/// at `m.time + k·l` for every integer `k` (or only `k = 0` when `once`).
-/// Forward: `start < x ≤ start + d`; backward: `start + d ≤ x < start`.
-fn crossings(start: f32, d: f32, l: f32, markers: &[Marker], once: bool, out: &mut Advance) {
+/// The points [`crossings`] looks for on one lap: `(marker, time) =
+/// point(j)` for `j < n`, in time order; meeting one reports its marker.
+struct Points<'a, F: Fn(usize) -> (usize, f32)> {
+    n: usize,
+    point: F,
+    markers: &'a [Marker],
+}
+
+/// The markers as they are: point `i` is marker `i`.
+fn plain(markers: &[Marker]) -> Points<'_, impl Fn(usize) -> (usize, f32) + '_> {
+    Points {
+        n: markers.len(),
+        point: move |i| (i, markers[i].time),
+        markers,
+    }
+}
+
+/// Markers met moving from `start` by `d` on a line where each of the
+/// `points` sits at its time `+ k·l` for every integer `k` (or only `k = 0`
+/// when `once`). Forward: `start < x ≤ start + d`; backward:
+/// `start + d ≤ x < start`.
+fn crossings<F: Fn(usize) -> (usize, f32)>(
+    start: f32,
+    d: f32,
+    l: f32,
+    points: &Points<'_, F>,
+    once: bool,
+    out: &mut Advance,
+) {
+    let n = points.n;
     let forward = d > 0.0;
     let (lo, hi) = if forward {
         (f64::from(start), f64::from(start) + f64::from(d))
@@ -217,19 +246,19 @@ fn crossings(start: f32, d: f32, l: f32, markers: &[Marker], once: bool, out: &m
             x >= lo && x < hi
         }
     };
+    let time = |j: usize| f64::from((points.point)(j).1);
     let before = out.markers.len();
     if once {
-        lap(0.0, 0.0, markers, forward, &inside, out);
-        let total = markers.iter().filter(|m| inside(f64::from(m.time))).count();
+        lap(0.0, 0.0, points, forward, &inside, out);
+        let total = (0..n).filter(|&j| inside(time(j))).count();
         out.markers_dropped += (total - (out.markers.len() - before)) as u64;
         return;
     }
     let l = f64::from(l);
     // Exact number of crossings, so that what is not listed is counted.
-    let total: f64 = markers
-        .iter()
-        .map(|m| {
-            let m = f64::from(m.time);
+    let total: f64 = (0..n)
+        .map(|j| {
+            let m = time(j);
             if forward {
                 ((hi - m) / l).floor() - ((lo - m) / l).floor()
             } else {
@@ -243,30 +272,31 @@ fn crossings(start: f32, d: f32, l: f32, markers: &[Marker], once: bool, out: &m
         ((hi / l).floor() + 1.0, (lo / l).floor() - 1.0, -1.0)
     };
     while out.markers.len() < MAX_MARKER_HITS && (k - end) * step <= 0.0 {
-        lap(k, l, markers, forward, &inside, out);
+        lap(k, l, points, forward, &inside, out);
         k += step;
     }
     let listed = (out.markers.len() - before) as f64;
     out.markers_dropped += (total - listed).max(0.0) as u64;
 }
 
-fn lap(
+fn lap<F: Fn(usize) -> (usize, f32)>(
     k: f64,
     l: f64,
-    markers: &[Marker],
+    points: &Points<'_, F>,
     forward: bool,
     inside: &impl Fn(f64) -> bool,
     out: &mut Advance,
 ) {
-    let mut visit = |i: usize| {
-        if out.markers.len() < MAX_MARKER_HITS && inside(f64::from(markers[i].time) + k * l) {
-            hit(out, markers, i);
+    let mut visit = |j: usize| {
+        let (i, t) = (points.point)(j);
+        if out.markers.len() < MAX_MARKER_HITS && inside(f64::from(t) + k * l) {
+            hit(out, points.markers, i);
         }
     };
     if forward {
-        (0..markers.len()).for_each(&mut visit);
+        (0..points.n).for_each(&mut visit);
     } else {
-        (0..markers.len()).rev().for_each(&mut visit);
+        (0..points.n).rev().for_each(&mut visit);
     }
 }
 
@@ -282,17 +312,10 @@ fn ping_pong_crossings(start: f32, d: f32, l: f32, markers: &[Marker], out: &mut
         }
     }
     mirrored.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let phase_markers: Vec<Marker> = mirrored
-        .iter()
-        .map(|&(i, t)| Marker {
-            name: markers[i].name.clone(),
-            time: t,
-        })
-        .collect();
-    let mut tmp = Advance::default();
-    crossings(start, d, 2.0 * l, &phase_markers, false, &mut tmp);
-    for h in tmp.markers {
-        hit(out, markers, mirrored[h.marker].0);
-    }
-    out.markers_dropped += tmp.markers_dropped;
+    let points = Points {
+        n: mirrored.len(),
+        point: |j: usize| mirrored[j],
+        markers,
+    };
+    crossings(start, d, 2.0 * l, &points, false, out);
 }
