@@ -440,6 +440,8 @@ impl Animations<'_, '_> {
     ) -> Result<(Clip, Vec<usize>), GltfErrorKind> {
         let mut tracks: Vec<RawTrack> = Vec::new();
         let mut track_nodes: Vec<usize> = Vec::new();
+        // Node → its track, so each channel finds it without a search.
+        let mut track_of: Vec<Option<usize>> = vec![None; self.target_names.len()];
         let mut seen: HashMap<(usize, TrsPath), usize> = HashMap::new();
         let mut length = 0.0f32;
         for (c, channel) in animation.channels.iter().enumerate() {
@@ -456,7 +458,7 @@ impl Animations<'_, '_> {
                 });
             }
             seen.insert((node, path), c);
-            let track = match track_nodes.iter().position(|&t| t == node) {
+            let track = match track_of[node] {
                 Some(t) => t,
                 None => {
                     track_nodes.push(node);
@@ -465,6 +467,7 @@ impl Animations<'_, '_> {
                         rotation_mode: RotationMode::Slerp,
                         ..RawTrack::default()
                     });
+                    track_of[node] = Some(tracks.len() - 1);
                     tracks.len() - 1
                 }
             };
