@@ -969,22 +969,118 @@ fn look_at_with_fixed_yaw_axis_keeps_the_node_upright() {
     assert!((dw.rotation * Vec3::Y).y > 0.0);
 }
 
+/// `yaw(0.4, space)` with a fixed yaw axis on `n` of [`scene`], as OGRE
+/// 1.12.10 (`SceneNode::setFixedYawAxis`, then `yaw`) printed the local
+/// orientation `(x, y, z, w)`, per axis, inherit-orientation flag and space.
+const OGRE_FIXED_AXIS_YAW: [([f32; 3], bool, TransformSpace, [f32; 4]); 12] = {
+    use TransformSpace::{Local, Parent, World};
+    [
+        (
+            [0.0, 1.0, 0.0],
+            true,
+            Local,
+            [0.07342733, -0.19285792, -0.3622284, 0.90895814],
+        ),
+        (
+            [0.0, 1.0, 0.0],
+            true,
+            Parent,
+            [-0.07342733, -0.19285792, -0.3622284, 0.90895814],
+        ),
+        (
+            [0.0, 1.0, 0.0],
+            true,
+            World,
+            [-0.028974444, -0.18831587, -0.44478697, 0.87513554],
+        ),
+        (
+            [0.0, 1.0, 0.0],
+            false,
+            Local,
+            [0.07342733, -0.19285792, -0.3622284, 0.90895814],
+        ),
+        (
+            [0.0, 1.0, 0.0],
+            false,
+            Parent,
+            [-0.07342733, -0.19285792, -0.3622284, 0.90895814],
+        ),
+        (
+            [0.0, 1.0, 0.0],
+            false,
+            World,
+            [-0.07342733, -0.19285792, -0.3622284, 0.90895814],
+        ),
+        (
+            [1.0, 1.0, 0.0],
+            true,
+            Local,
+            [0.17168397, -0.29438633, -0.31030744, 0.88745177],
+        ),
+        (
+            [1.0, 1.0, 0.0],
+            true,
+            Parent,
+            [0.06784205, -0.19054441, -0.41414934, 0.88745177],
+        ),
+        (
+            [1.0, 1.0, 0.0],
+            true,
+            World,
+            [-0.036834188, -0.20181851, -0.3039678, 0.93033123],
+        ),
+        (
+            [1.0, 1.0, 0.0],
+            false,
+            Local,
+            [0.17168397, -0.29438633, -0.31030744, 0.88745177],
+        ),
+        (
+            [1.0, 1.0, 0.0],
+            false,
+            Parent,
+            [0.06784205, -0.19054441, -0.41414934, 0.88745177],
+        ),
+        (
+            [1.0, 1.0, 0.0],
+            false,
+            World,
+            [0.06784205, -0.19054441, -0.41414934, 0.88745177],
+        ),
+    ]
+};
+
 #[test]
-fn yaw_with_fixed_yaw_axis_turns_about_that_axis_in_parent_space() {
-    let axis = Vec3::new(0.0, 1.0, 1.0).normalize();
-    for space in SPACES {
-        let Scene { mut world, n, .. } = scene(Inherit::ALL);
-        let q = stored_local(&world, n).rotation;
+fn yaw_with_fixed_yaw_axis_turns_about_that_axis_in_the_given_space() {
+    for (axis, inherit_orientation, space, expected) in OGRE_FIXED_AXIS_YAW {
+        let inherit = Inherit {
+            orientation: inherit_orientation,
+            scale: true,
+        };
+        let Scene { mut world, n, .. } = scene(inherit);
         let mut node = world.node_mut(n).unwrap();
-        node.set_fixed_yaw_axis(Some(axis)).unwrap();
+        node.set_fixed_yaw_axis(Some(Vec3::from_array(axis)))
+            .unwrap();
         node.yaw(0.4, space).unwrap();
         assert_quat_near(
             node.local().rotation,
-            Quat::from_axis_angle(axis, 0.4) * q,
-            TOLERANCE,
-            &format!("{space:?}"),
+            Quat::from_array(expected),
+            1e-6,
+            &format!("axis {axis:?}, inherit orientation {inherit_orientation}, {space:?}"),
         );
     }
+}
+
+#[test]
+fn yaw_with_fixed_yaw_axis_in_local_space_matches_ogre_on_a_rolled_root() {
+    // The repro; OGRE 1.12.10 gives Rz(0.3) * Ry(0.5).
+    let mut world = World::new();
+    let n = world.spawn_node(LocalTransform::from_rotation(Quat::from_rotation_z(0.3)));
+    let mut node = world.node_mut(n).unwrap();
+    node.set_fixed_yaw_axis(Some(Vec3::Y)).unwrap();
+    node.yaw(0.5, TransformSpace::Local).unwrap();
+    let ogre = Quat::from_xyzw(-0.036971588, 0.24462588, 0.14479247, 0.9580326);
+    assert_quat_near(node.local().rotation, ogre, 1e-6, "local yaw");
 }
 
 #[test]

@@ -16,6 +16,7 @@ use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene::{
     Inherit, LocalTransform, SceneGraphExt, TransformCache, TransformSpace, propagate_transforms,
+    rotation_arc,
 };
 use hecs_scene_tests::{
     TOLERANCE, assert_quat_near, assert_vec3_within, deg, reference_world_transform, stored_world,
@@ -291,4 +292,53 @@ fn case6_set_direction_and_look_at_match_ogre() {
         xyzw(0.5, 0.5, -0.5, 0.5),
         Vec3::ONE,
     );
+}
+
+/// `Vector3::getRotationTo` as OGRE 1.12.10 printed it, `(x, y, z, w)`:
+/// Hocevar's form, with OGRE's half-turn axis for opposite vectors.
+const OGRE_ROTATION_TO: [([f32; 3], [f32; 3], [f32; 4]); 9] = [
+    ([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]),
+    ([0.0, 0.0, -1.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 0.0]),
+    ([0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0, 0.0]),
+    (
+        [1.0, 2.0, 3.0],
+        [-1.0, -2.0, -3.0],
+        [0.0, -0.8320503, 0.5547002, 0.0],
+    ),
+    (
+        [3.0, 0.5, -2.0],
+        [-6.0, -1.0, 4.0],
+        [-0.16439898, 0.98639393, 0.0, 0.0],
+    ),
+    (
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.70710677, 0.70710677],
+    ),
+    (
+        [2.0, -1.0, 0.5],
+        [0.3, 4.0, -2.0],
+        [0.0, 0.37794617, 0.75589234, 0.53458714],
+    ),
+    ([0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0]),
+    ([0.001, 0.0, -1.0], [-0.001, 0.0, 1.0], [0.0, 1.0, 0.0, 0.0]),
+];
+
+#[test]
+fn rotation_arc_matches_ogre_get_rotation_to_including_half_turns() {
+    for (from, to, expected) in OGRE_ROTATION_TO {
+        let got = rotation_arc(Vec3::from_array(from), Vec3::from_array(to));
+        let expected = Quat::from_array(expected);
+        // The same quaternion, sign included: a half turn's axis is OGRE's.
+        assert!(
+            got.abs_diff_eq(expected, 1e-6),
+            "rotation_arc({from:?}, {to:?}) = {got:?}, OGRE {expected:?}"
+        );
+    }
+}
+
+#[test]
+fn rotation_arc_of_a_zero_vector_is_the_identity() {
+    assert_eq!(rotation_arc(Vec3::ZERO, Vec3::X), Quat::IDENTITY);
+    assert_eq!(rotation_arc(Vec3::Y, Vec3::ZERO), Quat::IDENTITY);
 }

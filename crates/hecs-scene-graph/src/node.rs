@@ -62,26 +62,43 @@ pub(crate) fn derived(world: &World, entity: Entity) -> WorldTransform {
     })
 }
 
-/// OGRE's `Vector3::getRotationTo`: the shortest rotation taking direction
-/// `from` onto direction `to`, with OGRE's choice of axis for a half turn.
+/// OGRE 1.12's `Vector3::getRotationTo` (Sam Hocevar's form): the shortest
+/// rotation taking direction `from` onto direction `to` (docs/SEMANTICS.md
+/// §3). Neither vector needs to be unit length.
+///
+/// With `a = |from|·|to|` and `b = a + from·to`, the result is the
+/// quaternion `(from × to, b)` normalised. For opposite vectors
+/// (`b < 1e−6·a`) it is a half turn about OGRE's axis: `(−y, x, 0)` of
+/// `from` when `|x| > |z|`, else `(0, −z, y)`. A zero vector gives the
+/// identity.
+///
+/// # Examples
+///
+/// ```
+/// use glam::{Quat, Vec3};
+/// use hecs_scene_graph::rotation_arc;
+///
+/// let q = rotation_arc(Vec3::X, Vec3::Y);
+/// assert!(q.abs_diff_eq(Quat::from_rotation_z(std::f32::consts::FRAC_PI_2), 1e-6));
+/// // A half turn from +X to −X is about +Y, as in OGRE.
+/// assert_eq!(rotation_arc(Vec3::X, Vec3::NEG_X), Quat::from_xyzw(0.0, 1.0, 0.0, 0.0));
+/// ```
 #[must_use]
 pub fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
-    let v0 = from.normalize_or_zero();
-    let v1 = to.normalize_or_zero();
-    let d = v0.dot(v1);
-    if d >= 1.0 {
-        return Quat::IDENTITY;
-    }
-    if d < 1e-6 - 1.0 {
-        let mut axis = Vec3::X.cross(from);
-        if axis.length_squared() < 1e-12 {
-            axis = Vec3::Y.cross(from);
-        }
-        return Quat::from_axis_angle(axis.normalize(), std::f32::consts::PI);
-    }
-    let s = ((1.0 + d) * 2.0).sqrt();
-    let c = v0.cross(v1) / s;
-    Quat::from_xyzw(c.x, c.y, c.z, s * 0.5).normalize()
+    let a = (from.length_squared() * to.length_squared()).sqrt();
+    let b = a + to.dot(from);
+    let (axis, w) = if b < 1e-6 * a {
+        let axis = if from.x.abs() > from.z.abs() {
+            Vec3::new(-from.y, from.x, 0.0)
+        } else {
+            Vec3::new(0.0, -from.z, from.y)
+        };
+        (axis, 0.0)
+    } else {
+        (from.cross(to), b)
+    };
+    let q = glam::Vec4::new(axis.x, axis.y, axis.z, w);
+    Quat::from_vec4(q.try_normalize().unwrap_or(glam::Vec4::W))
 }
 
 macro_rules! node_reads {
@@ -490,19 +507,34 @@ impl<'w> NodeMut<'w> {
         self.rotate(Quat::from_axis_angle(axis, angle), space)
     }
 
-    /// Rotates by `angle` radians about Y in `space`. With a
-    /// [fixed yaw axis](Self::set_fixed_yaw_axis) it rotates about that axis
-    /// in parent space instead, whatever `space` is (OGRE's
-    /// `SceneNode::yaw`).
+    /// Rotates by `angle` radians about Y in `space`; with a
+    /// [fixed yaw axis](Self::set_fixed_yaw_axis), about that axis in
+    /// `space` instead (OGRE 1.12 `SceneNode::yaw` is
+    /// `rotate(fixed_axis, angle, space)`; docs/SEMANTICS.md §3).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let n = world.spawn_node(LocalTransform::from_rotation(Quat::from_rotation_z(0.3)));
+    /// let mut node = world.node_mut(n)?;
+    /// node.set_fixed_yaw_axis(Some(Vec3::Y))?;
+    /// node.yaw(0.5, TransformSpace::Local)?;
+    /// // About the fixed axis in local space: Rz(0.3) * Ry(0.5).
+    /// let expected = Quat::from_rotation_z(0.3) * Quat::from_rotation_y(0.5);
+    /// assert!(node.local().rotation.abs_diff_eq(expected, 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     ///
     /// # Errors
     ///
     /// [`NodeError::NonFinite`].
     pub fn yaw(&mut self, angle: f32, space: TransformSpace) -> Result<(), NodeError> {
-        match self.fixed_yaw_axis() {
-            Some(axis) => self.rotate_axis(axis, angle, TransformSpace::Parent),
-            None => self.rotate_axis(Vec3::Y, angle, space),
-        }
+        let axis = self.fixed_yaw_axis().unwrap_or(Vec3::Y);
+        self.rotate_axis(axis, angle, space)
     }
 
     /// Rotates by `angle` radians about X in `space`.
