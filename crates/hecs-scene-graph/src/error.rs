@@ -123,3 +123,39 @@ impl fmt::Display for NodeError {
 }
 
 impl std::error::Error for NodeError {}
+
+/// Why a [`NodeBatch`](crate::NodeBatch) was refused. Indices are positions
+/// in the batch.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum BatchError {
+    /// Node `node` names parent `parent`, past the end of the batch.
+    ParentOutOfRange {
+        /// The node.
+        node: usize,
+        /// Its parent index.
+        parent: usize,
+    },
+    /// Parent links loop through these nodes, from the smallest index,
+    /// each the parent of the one before.
+    Cycle {
+        /// The nodes of the loop.
+        nodes: Vec<usize>,
+    },
+    /// More nodes than `u32` indices can hold.
+    TooManyNodes(usize),
+}
+
+impl fmt::Display for BatchError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::ParentOutOfRange { node, parent } => {
+                write!(f, "node {node}: parent {parent} is not in the batch")
+            }
+            Self::Cycle { nodes } => write!(f, "parent links loop through nodes {nodes:?}"),
+            Self::TooManyNodes(n) => write!(f, "{n} nodes are more than a batch can index"),
+        }
+    }
+}
+
+impl std::error::Error for BatchError {}

@@ -88,7 +88,7 @@ fn unlink_child(world: &mut World, parent: Entity, child: Entity) {
     }
 }
 
-fn link_child(world: &mut World, parent: Entity, child: Entity) {
+pub(crate) fn link_child(world: &mut World, parent: Entity, child: Entity) {
     let pushed = match world.get::<&mut Children>(parent) {
         Ok(mut children) => {
             children.0.push(child);

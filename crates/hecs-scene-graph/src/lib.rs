@@ -40,6 +40,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod batch;
 mod components;
 mod error;
 mod hierarchy;
@@ -47,11 +48,12 @@ mod node;
 mod propagate;
 mod validate;
 
+pub use batch::{NewNode, NodeBatch};
 pub use components::{
     Children, FixedYawAxis, Inherit, InitialTransform, LocalTransform, Name, Parent,
     TransformSpace, WorldTransform, WorldTransformA,
 };
-pub use error::{HierarchyError, NodeError};
+pub use error::{BatchError, HierarchyError, NodeError};
 pub use hierarchy::{SceneGraphExt, node_bundle, parent_of};
 pub use node::{NodeMut, NodeRef, rotation_arc};
 pub use propagate::{

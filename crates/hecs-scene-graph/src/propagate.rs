@@ -19,7 +19,8 @@ pub const NO_PARENT: u32 = u32::MAX;
 pub struct Topology {
     order: Vec<u32>,
     parents: Vec<u32>,
-    cycles_broken: usize,
+    /// One `(node, its parent in the input)` per parent loop cut.
+    cuts: Vec<(u32, u32)>,
     /// `order` is `0..n`.
     identity: bool,
 }
@@ -58,7 +59,7 @@ impl Topology {
         );
         self.order.clear();
         self.order.reserve(n);
-        self.cycles_broken = 0;
+        self.cuts.clear();
         let TopologyScratch {
             emitted,
             first_waiting,
@@ -126,8 +127,8 @@ impl Topology {
                     k = self.parents[k] as usize;
                 }
                 let j = cut;
+                self.cuts.push((j as u32, self.parents[j]));
                 self.parents[j] = NO_PARENT;
-                self.cycles_broken += 1;
                 emit(
                     j as u32,
                     &mut self.order,
@@ -169,7 +170,44 @@ impl Topology {
     /// How many parent loops were cut.
     #[must_use]
     pub fn cycles_broken(&self) -> usize {
-        self.cycles_broken
+        self.cuts.len()
+    }
+
+    /// The nodes made roots to cut a parent loop, one per loop: the
+    /// smallest index on the loop, in the order the loops were found.
+    pub fn cuts(&self) -> impl ExactSizeIterator<Item = u32> + '_ {
+        self.cuts.iter().map(|&(node, _)| node)
+    }
+
+    /// Every parent loop that was cut, each listed from its cut node (its
+    /// smallest index) along the parent links, each node the parent of the
+    /// one before, up to the node whose parent is the cut node. This is the
+    /// one loop detector of the project: the loaders and
+    /// [`validate`](crate::validate) report what it finds.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{Topology, NO_PARENT};
+    ///
+    /// // 0 is a root; 1 → 3 → 2 → 1 is a loop; 4 hangs off it.
+    /// let topology = Topology::from_parents(&[NO_PARENT, 3, 1, 2, 2]);
+    /// assert_eq!(topology.cut_loops(), vec![vec![1, 3, 2]]);
+    /// ```
+    #[must_use]
+    pub fn cut_loops(&self) -> Vec<Vec<u32>> {
+        self.cuts
+            .iter()
+            .map(|&(node, mut next)| {
+                let mut nodes = vec![node];
+                // The other nodes of the loop keep their parent links.
+                while next != node && nodes.len() <= self.parents.len() {
+                    nodes.push(next);
+                    next = self.parents[next as usize];
+                }
+                nodes
+            })
+            .collect()
     }
 }
 
@@ -730,7 +768,7 @@ impl TransformCache {
         // after, are recomputed too.
         let mut cuts = std::mem::take(&mut self.cuts);
         cuts.clear();
-        self.find_cuts(&mut cuts);
+        cuts.extend(self.topology.cuts());
         for &(k, parent) in &self.relinks {
             let k = k as usize;
             self.parent_entities[k] = parent;
@@ -739,7 +777,7 @@ impl TransformCache {
         self.count_orphans();
         self.topology
             .rebuild(&self.parent_index, &mut self.topology_scratch);
-        self.find_cuts(&mut cuts);
+        cuts.extend(self.topology.cuts());
         for &k in &cuts {
             self.dirty[k as usize] = true;
         }
@@ -755,19 +793,6 @@ impl TransformCache {
             .zip(&self.parent_index)
             .filter(|&(p, &i)| p.is_some() && i == NO_PARENT)
             .count();
-    }
-
-    /// Appends the nodes the topology made roots to cut a parent loop.
-    fn find_cuts(&self, cuts: &mut Vec<u32>) {
-        if self.topology.cycles_broken() == 0 {
-            return;
-        }
-        let parents = self.topology.parents();
-        cuts.extend(
-            (0..parents.len())
-                .filter(|&k| parents[k] == NO_PARENT && self.parent_index[k] != NO_PARENT)
-                .map(|k| k as u32),
-        );
     }
 
     /// The position of node `parent` ([`NO_PARENT`] for none, a dead

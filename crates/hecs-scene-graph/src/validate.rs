@@ -1,5 +1,5 @@
 use crate::node::is_node;
-use crate::{Children, LocalTransform, Parent, WorldTransform};
+use crate::{Children, LocalTransform, NO_PARENT, Parent, Topology, WorldTransform};
 use hecs::{Entity, World};
 use std::collections::{HashMap, HashSet};
 use std::fmt;
@@ -151,38 +151,29 @@ pub fn validate(world: &World) -> Vec<Inconsistency> {
             }
         }
     }
-    // Loops: walk up from every node, colouring the path; meeting the
-    // current colour again closes a loop.
-    let mut colour: HashMap<Entity, usize> = HashMap::new();
-    for (start, (entity, ())) in world
+    found.extend(parent_loops(world, &parent_of));
+    found
+}
+
+/// The loops of `Parent` links among nodes, found by the one loop detector
+/// ([`Topology::cut_loops`]): each listed from its node stored first.
+fn parent_loops(world: &World, parent_of: &HashMap<Entity, Entity>) -> Vec<Inconsistency> {
+    let nodes: Vec<Entity> = world
         .query::<(Entity, ())>()
         .with::<(&LocalTransform, &WorldTransform, &Parent)>()
         .iter()
-        .enumerate()
-    {
-        let mut e = entity;
-        loop {
-            match colour.get(&e) {
-                Some(&c) if c == start => {
-                    let mut nodes = vec![e];
-                    let mut n = parent_of[&e];
-                    while n != e {
-                        nodes.push(n);
-                        n = parent_of[&n];
-                    }
-                    found.push(Inconsistency::Cycle { nodes });
-                    break;
-                }
-                Some(_) => break,
-                None => {
-                    colour.insert(e, start);
-                    match parent_of.get(&e) {
-                        Some(&p) => e = p,
-                        None => break,
-                    }
-                }
-            }
-        }
-    }
-    found
+        .map(|(e, ())| e)
+        .collect();
+    let index: HashMap<Entity, u32> = nodes.iter().zip(0..).map(|(&e, i)| (e, i)).collect();
+    let parents: Vec<u32> = nodes
+        .iter()
+        .map(|e| index.get(&parent_of[e]).copied().unwrap_or(NO_PARENT))
+        .collect();
+    Topology::from_parents(&parents)
+        .cut_loops()
+        .into_iter()
+        .map(|cycle| Inconsistency::Cycle {
+            nodes: cycle.into_iter().map(|i| nodes[i as usize]).collect(),
+        })
+        .collect()
 }
