@@ -11,7 +11,9 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Quat, Vec3};
 use hecs::World;
 use hecs_scene::Scene;
-use hecs_scene::animation::{Clip, Interpolation, RawChannel, RotationMode, sample_track};
+use hecs_scene::animation::{
+    ApplyMode, Clip, Interpolation, RawChannel, RotationMode, sample_track,
+};
 use hecs_scene::scenes::{StandardScene, animated_clip, setup_animated};
 use hecs_scene_benches::AnimatedBaseline;
 use std::hint::black_box;
@@ -106,6 +108,7 @@ fn sampling(c: &mut Criterion) {
         ("cubic", Interpolation::Cubic, RotationMode::Slerp),
     ] {
         let clip = clip(interpolation, mode);
+        let end = clip.end(ApplyMode::Absolute);
         let mut times: Vec<f32> = (0..INSTANCES).map(|i| (i as f32 * 0.0137) % 1.0).collect();
         let mut cursors = vec![[0u32; 3]; TRACKS * INSTANCES];
         group.bench_function(format!("{name}/{INSTANCES}"), |b| {
@@ -113,7 +116,7 @@ fn sampling(c: &mut Criterion) {
                 for (i, t) in times.iter_mut().enumerate() {
                     *t = (*t + 1.0 / 60.0) % 1.0;
                     for (j, track) in clip.tracks().iter().enumerate() {
-                        black_box(sample_track(track, *t, &mut cursors[i * TRACKS + j]));
+                        black_box(sample_track(track, *t, end, &mut cursors[i * TRACKS + j]));
                     }
                 }
             });

@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
 """Writes the hand-made oracle inputs in cases/ and the case listings
 cases.json (golden cases) and differences.json (cases where an oracle
-knowingly disagrees with SEMANTICS.md, kept apart so no test compares
+knowingly disagrees with docs/SEMANTICS.md, kept apart so no test compares
 against them). Plain Python 3, no dependencies; deterministic.
 
     python3 tests/oracle/make_cases.py
 
-Then `bash tests/oracle/run.sh` runs the oracles and writes expected/.
+Then `python3 tests/oracle/run.py` runs the oracles and writes expected/.
 """
 
 import base64
@@ -142,8 +142,10 @@ CAMERA_RIG = {
     }],
 }
 
-# OGRE wraps past the last key to the first one (NodeAnimationTrack /
-# AnimationTrack::getKeyFramesAtTime), SEMANTICS holds the last key's value.
+# The last key (t=1) comes before the clip's end (L=2): OGRE's
+# AnimationTrack::getKeyFramesAtTime interpolates from it back towards the
+# first key as if that came again at L + first (the "wrap" after-last-key
+# rule, the default of a relative clip; docs/SEMANTICS.md §5).
 LAST_KEY_BEFORE_LENGTH = {
     "nodes": [{"name": "n"}],
     "animations": [{
@@ -155,6 +157,73 @@ LAST_KEY_BEFORE_LENGTH = {
         ]}],
     }],
 }
+
+
+# ------------------------------------------------ the after-last-key rule
+#
+# Every track's last key comes before the clip's end (L = 2); the scene:
+# a 4-level hierarchy (root `body` -> `arm` -> `hand` -> `tip`, all
+# rotated and non-uniformly scaled, a child listed before its parent) and
+# a root `probe` with the rule's worked example.
+
+AFTER_LAST_NODES = [
+    {"name": "probe"},
+    {"name": "arm", "parent": "body", "translation": [0, 1.5, 0.5], "rotation": aa(Z, 45), "scale": [1, 0.5, 2]},
+    {"name": "body", "translation": [1, 0, -1], "rotation": aa(Y, 30), "scale": [2, 1, 0.5]},
+    {"name": "hand", "parent": "arm", "translation": [0.5, 0, 1], "rotation": aa(X, -30), "scale": [0.5, 1, 1.5]},
+    {"name": "tip", "parent": "hand", "translation": [0, 0, 1], "rotation": aa([1, 1, 0], 20), "scale": [1, 2, 1]},
+]
+
+AFTER_LAST_TRACKS = [
+    # keys at 0 (0) and 1 ((2,0,0)), translation only: wrap gives (1,0,0) at
+    # t = 1.5, and (0,0,0) at t = L with --no-loop
+    {"node": "probe", "keyframes": [
+        {"time": 0.0, "translation": [0, 0, 0]},
+        {"time": 1.0, "translation": [2, 0, 0]},
+    ]},
+    # last key at 1.25; its rotation and the first key's have a negative dot
+    # product, so the wrap segment 1.25 -> 2 takes the shortest path to -first
+    {"node": "body", "keyframes": [
+        {"time": 0.0, "translation": [0, 0, 0], "rotation": aa(X, 40), "scale": [1, 1, 1]},
+        {"time": 0.5, "translation": [1, 0.5, -1], "rotation": aa(Y, 90), "scale": [1.5, 1, 0.5]},
+        {"time": 1.25, "translation": [-0.5, 2, 0.25], "rotation": neg(aa([0, 1, 1], 110)), "scale": [0.5, 2, 1]},
+    ]},
+    # first key after 0 (the wrap segment 1.6 -> L + 0.4 = 2.4, half done at
+    # t = L); keys leave fields out
+    {"node": "arm", "keyframes": [
+        {"time": 0.4, "translation": [0.5, 0, 0], "rotation": aa(Z, 90)},
+        {"time": 1.0, "scale": [2, 1, 1]},
+        {"time": 1.6, "translation": [0, -1, 0.5], "rotation": aa(X, 150), "scale": [1, 0.5, 1]},
+    ]},
+    # a single key: constant
+    {"node": "hand", "keyframes": [
+        {"time": 0.7, "translation": [0, 1, 0], "rotation": aa(Y, 50), "scale": [1, 2, 1]},
+    ]},
+    # last and first rotations 170 degrees apart across the wrap 1.8 -> 2:
+    # nlerp and slerp differ a lot
+    {"node": "tip", "keyframes": [
+        {"time": 0.0, "rotation": aa(Y, -20)},
+        {"time": 1.8, "translation": [0, 0, 2], "rotation": aa(Y, 150), "scale": [2, 2, 2]},
+    ]},
+]
+
+
+def after_last_key_scene():
+    def clip(name, interp, rim, rule=None):
+        c = {"name": name, "length": 2.0, "interpolation": interp, "rotation_interpolation": rim,
+             "mode": "relative"}
+        if rule is not None:
+            c["after_last_key"] = rule
+        c["tracks"] = AFTER_LAST_TRACKS
+        return c
+
+    return {"nodes": AFTER_LAST_NODES, "animations": [
+        clip("linear_nlerp", "linear", "linear"),  # wrap by default (relative)
+        clip("linear_slerp", "linear", "spherical", "wrap"),  # wrap, said explicitly
+        clip("spline", "spline", "spherical"),  # wrap: IM_SPLINE holds the last key
+        clip("step", "step", "linear"),  # wrap: step holds the last key
+        clip("hold_slerp", "linear", "spherical", "hold"),
+    ]}
 
 # ============================================================ glTF files
 
@@ -310,6 +379,7 @@ def main():
     write_json("ogre_camera_track.json", CAMERA)
     write_json("ogre_camera_rig.json", CAMERA_RIG)
     write_json("ogre_last_key_before_length.json", LAST_KEY_BEFORE_LENGTH)
+    write_json("ogre_after_last_key.json", after_last_key_scene())
     write_json("gltf_channels.gltf", channels_gltf())
 
     cases = []
@@ -341,6 +411,32 @@ def main():
     cases.append(case("ogre_camera_rig", "cases/ogre_camera_rig.json", "ogre",
                       [0.0, 0.5, 1.25, 2.5, 3.75, 5.0, 6.0, 7.5, 8.75, 9.9, 10.0, 11.0, -1.0], "CameraRig",
                       note="closed translation and rotation (squad) splines on a child of a rotated, scaled parent"))
+
+    # ---- the after-last-key rule (OGRE's wrap; hold emulated)
+    cases.append(case("ogre_last_key_before_length", "cases/ogre_last_key_before_length.json", "ogre",
+                      [0.5, 1.0, 1.25, 1.5, 1.75, 1.999], "short",
+                      note="wrap: OGRE interpolates from the last key (t=1) back towards the first "
+                           "(again at L + 0 = 2)"))
+    alk = "cases/ogre_after_last_key.json"
+    # clip time: before arm's first key, exact last keys (1.25 body, 1.6 arm,
+    # 1.8 tip), inside the wrap segments, L, beyond L, negative
+    t_w = [0.0, 0.2, 0.4, 0.7, 1.0, 1.25, 1.4, 1.5, 1.6, 1.75, 1.8, 1.85, 1.95, 1.999, 2.0, 2.3, 3.45, 5.25,
+           5.9, -0.3, -2.0, -3.1]
+    t_wc = [0.0, 0.2, 1.25, 1.5, 1.7, 1.95, 2.0, 2.5, 9.0, -0.5]
+    t_ww = [0.2, 1.4, 1.7, 1.85, 1.95, 2.0, -0.2]
+    for anim in ["linear_nlerp", "linear_slerp", "spline", "step"]:
+        cases.append(case("ogre_wrap_%s" % anim, alk, "ogre", t_w, anim))
+        cases.append(case("ogre_wrap_%s_noloop" % anim, alk, "ogre", t_wc, anim, no_loop=True,
+                          note="at t = L a linear wrap clip ends on the first key's value when that key is at 0 "
+                               "(probe, body, tip), part-way to it otherwise (arm)" if anim.startswith("linear")
+                          else None))
+    for anim in ["linear_nlerp", "linear_slerp"]:
+        for w in [0.5, 0.25]:
+            cases.append(case("ogre_wrap_%s_w%s" % (anim, w), alk, "ogre", t_ww, anim, w))
+    hold_note = ("after_last_key: hold; OGRE has no hold, ogre/sample.py adds to every track whose last key is "
+                 "before L a key at L equal to its last key")
+    cases.append(case("ogre_hold_slerp", alk, "ogre", t_w, "hold_slerp", note=hold_note))
+    cases.append(case("ogre_hold_slerp_noloop", alk, "ogre", t_wc, "hold_slerp", no_loop=True, note=hold_note))
 
     # ---- three.js
     fox = ASSETS + "/Fox.glb"
@@ -398,10 +494,6 @@ def main():
         fh.write("\n")
 
     diffs = [
-        case("ogre_last_key_before_length", "cases/ogre_last_key_before_length.json", "ogre",
-             [0.5, 1.0, 1.25, 1.5, 1.75, 1.999], "short",
-             note="OGRE interpolates from the last key (t=1) back to the first (at t=L=2); "
-                  "SEMANTICS holds the last key's value"),
         case("threejs_channels_linear_w0.25", ch, "threejs", [0.6, 1.3, 1.8], "linear", 0.25,
              note="three.js blends rotations with the rest pose by slerp (PropertyMixer._slerp); "
                   "SEMANTICS absolute mode uses nlerp"),
@@ -409,7 +501,7 @@ def main():
     for d in diffs:
         d["expected"] = "expected/differences/%s.json" % d["name"]
     with open(os.path.join(HERE, "differences.json"), "w") as fh:
-        json.dump({"about": "Cases where the oracle knowingly disagrees with SEMANTICS.md; not golden data.",
+        json.dump({"about": "Cases where the oracle knowingly disagrees with docs/SEMANTICS.md; not golden data.",
                    "cases": diffs}, fh, indent=2)
         fh.write("\n")
     print("%d golden cases, %d difference cases" % (len(cases), len(diffs)))

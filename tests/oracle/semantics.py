@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""An independent, double-precision reading of /work/shared/docs/SEMANTICS.md
-(kept as docs/SEMANTICS.md's contract), used only to cross-check the oracle
-data in expected/ against the contract. Plain Python 3, no dependencies.
+"""An independent, double-precision reading of the repository's contract,
+docs/SEMANTICS.md, used only to cross-check the oracle data in expected/
+against it. Plain Python 3, no dependencies.
 
     python3 tests/oracle/semantics.py            # check every case in cases.json
     python3 tests/oracle/semantics.py -v         # and print the worst value per case
@@ -10,7 +10,9 @@ data in expected/ against the contract. Plain Python 3, no dependencies.
 It implements: scene files (relative mode, OGRE's model) and glTF files
 (absolute mode), §2 derived transforms (T·R·S, no shear), §5 key lookup,
 step / linear (nlerp or slerp) / spline (Catmull-Rom by index, squad) /
-cubic (glTF CUBICSPLINE), playback-state time wrapping and weights.
+cubic (glTF CUBICSPLINE), the after-last-key rule (§5: "wrap", the default
+of relative clips, or "hold", the default of absolute ones and glTF's),
+playback-state time wrapping and weights.
 Quaternions are [x, y, z, w]; comparisons of rotations are sign-invariant.
 """
 
@@ -180,10 +182,14 @@ def decompose(m):
 class Channel:
     """kind: 'vec' or 'quat'; interp: step | linear | spline | cubic;
     rot_mode: 'nlerp' | 'slerp' (linear rotations only).
-    values: list of values (cubic: list of (in, v, out))."""
+    values: list of values (cubic: list of (in, v, out)).
+    after_last: 'hold' | 'wrap', what a time after the last key reads (§5);
+    length: the clip's length (used by 'wrap')."""
 
-    def __init__(self, kind, interp, times, values, rot_mode="slerp"):
+    def __init__(self, kind, interp, times, values, rot_mode="slerp", after_last="hold", length=0.0):
         self.kind, self.interp, self.times, self.values, self.rot_mode = kind, interp, times, values, rot_mode
+        assert after_last in ("hold", "wrap"), after_last
+        self.after_last, self.length = after_last, length
         if interp == "spline":
             self._build_spline()
 
@@ -232,22 +238,32 @@ class Channel:
             v = v[1]
         return list(v)
 
+    def _linear(self, a, b, u):
+        if self.kind == "vec":
+            return v_lerp(a, b, u)
+        return nlerp(u, a, b) if self.rot_mode == "nlerp" else slerp(u, a, b)
+
     def sample(self, t):
         ts = self.times
         n = len(ts)
         if n == 1 or t <= ts[0]:
             return self.value_at_key(0)
         if t >= ts[-1]:
+            # After the last key. Hold: its value. Wrap: a linear channel
+            # goes from it towards the first key, as if that came again at
+            # length + first (u at most 1); step, spline and cubic channels
+            # hold the last key under both rules.
+            if self.after_last == "wrap" and self.interp == "linear" and t > ts[-1]:
+                span = self.length + ts[0] - ts[-1]
+                u = 1.0 if span <= 0 else min((t - ts[-1]) / span, 1.0)
+                return self._linear(self.values[-1], self.values[0], u)
             return self.value_at_key(n - 1)
         i = max(k for k in range(n) if ts[k] <= t)
         u = (t - ts[i]) / (ts[i + 1] - ts[i])
         if self.interp == "step":
             return self.value_at_key(i)
         if self.interp == "linear":
-            a, b = self.values[i], self.values[i + 1]
-            if self.kind == "vec":
-                return v_lerp(a, b, u)
-            return nlerp(u, a, b) if self.rot_mode == "nlerp" else slerp(u, a, b)
+            return self._linear(self.values[i], self.values[i + 1], u)
         if self.interp == "spline":
             if u == 0.0:
                 return list(self.values[i])
@@ -349,17 +365,21 @@ def sample_scene(path, animation=None, times=(0.0,), weight=1.0, loop=True, f32_
         if idx is None:
             idx = int(animation)
         ad = anims[idx]
-        assert ad.get("mode", "relative") == "relative"
+        mode = ad.get("mode", "relative")
+        assert mode == "relative", "only relative scene-file clips are implemented here"
+        # §5: a clip that does not choose wraps in relative mode, holds in absolute
+        after_last = ad.get("after_last_key", {"relative": "wrap", "absolute": "hold"}[mode])
         length = cv(ad["length"])
         interp = ad.get("interpolation", "linear")
         rim = {"linear": "nlerp", "spherical": "slerp"}[ad.get("rotation_interpolation", "linear")]
+        end = dict(after_last=after_last, length=length)
         for td in ad["tracks"]:
             kts = [cv(k["time"]) for k in td["keyframes"]]
             T = [[cv(x) for x in k.get("translation", [0, 0, 0])] for k in td["keyframes"]]
             R = [[cv(x) for x in k.get("rotation", [0, 0, 0, 1])] for k in td["keyframes"]]
             S = [[cv(x) for x in k.get("scale", [1, 1, 1])] for k in td["keyframes"]]
-            tracks.append((ref(td["node"]), Channel("vec", interp, kts, T), Channel("quat", interp, kts, R, rim),
-                           Channel("vec", interp, kts, S)))
+            tracks.append((ref(td["node"]), Channel("vec", interp, kts, T, **end),
+                           Channel("quat", interp, kts, R, rim, **end), Channel("vec", interp, kts, S, **end)))
     out = []
     for t in times:
         if tracks:
@@ -464,7 +484,9 @@ def sample_gltf(path, animation=None, times=(0.0,), weight=1.0, loop=True):
             if interp == "cubic":
                 vals = [(vals[3 * k], vals[3 * k + 1], vals[3 * k + 2]) for k in range(len(ts))]
             length = max(length, max(ts))
-            chans.append((ch["target"]["node"], path_, Channel("quat" if path_ == "rotation" else "vec", interp, ts, vals, "slerp")))
+            # glTF (absolute mode): every channel holds its last key
+            chans.append((ch["target"]["node"], path_,
+                          Channel("quat" if path_ == "rotation" else "vec", interp, ts, vals, "slerp", "hold")))
     out = []
     for t in times:
         if chans:

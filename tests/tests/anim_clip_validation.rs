@@ -20,6 +20,7 @@ fn raw(name: &str, length: f32, tracks: Vec<RawTrack>) -> RawClip {
         length,
         tracks,
         markers: Vec::new(),
+        after_last_key: None,
     }
 }
 

@@ -2299,7 +2299,12 @@ fn clips_with_shared_key_times_sample_like_per_channel_lookup() {
                 .playback
                 .time();
             for (track, &node) in shared.tracks().iter().zip(&targets) {
-                let fresh = hecs_scene::animation::sample_track(track, t, &mut [0; 3]);
+                let fresh = hecs_scene::animation::sample_track(
+                    track,
+                    t,
+                    shared.end(ApplyMode::Absolute),
+                    &mut [0; 3],
+                );
                 let local = stored_local(&world, node);
                 assert_eq!(
                     Some(local.translation),

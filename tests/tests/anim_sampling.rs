@@ -15,8 +15,8 @@
 
 use glam::{EulerRot, Quat, Vec3, Vec4};
 use hecs_scene::animation::{
-    Clip, Interpolation, RawChannel, RawClip, RawTrack, RotationMode, TrackSample, locate, quat,
-    sample_quat, sample_track, sample_vec3,
+    AfterLastKey, Clip, ClipEnd, Interpolation, RawChannel, RawClip, RawTrack, RotationMode,
+    TrackSample, locate, quat, sample_quat, sample_track, sample_vec3,
 };
 use hecs_scene_tests::{assert_quat_near, assert_vec3_near, deg};
 use proptest::prelude::*;
@@ -66,15 +66,19 @@ fn quat_clip(
         .expect("valid clip")
 }
 
-/// The translation of `clip`'s first track at `t`, with a fresh cursor.
+/// The translation of `clip`'s first track at `t`, with a fresh cursor,
+/// holding the last key (the after-last-key rule has tests of its own).
 fn at_t(clip: &Clip, t: f32) -> Vec3 {
-    sample_vec3(clip.tracks()[0].translation().unwrap(), t, &mut 0)
+    let channel = clip.tracks()[0].translation().unwrap();
+    sample_vec3(channel, t, ClipEnd::HOLD, &mut 0)
 }
 
-/// The rotation of `clip`'s first track at `t`, with a fresh cursor.
+/// The rotation of `clip`'s first track at `t`, with a fresh cursor,
+/// holding the last key.
 fn at_r(clip: &Clip, t: f32) -> Quat {
     let track = &clip.tracks()[0];
-    sample_quat(track.rotation().unwrap(), track.rotation_mode(), t, &mut 0)
+    let channel = track.rotation().unwrap();
+    sample_quat(channel, track.rotation_mode(), t, ClipEnd::HOLD, &mut 0)
 }
 
 /// The rotation angle of a unit quaternion, in degrees, in `[0, 180]`.
@@ -245,12 +249,24 @@ fn ogre_squad_tangents(points: &[Q], closed: bool) -> Vec<Q> {
         .collect()
 }
 
-/// Key lookup written from the contract: `t ≤ first` → key 0; `t ≥ last` →
-/// the last key; otherwise the last key with time ≤ `t` and the fraction.
+/// Key lookup written from the contract (docs/SEMANTICS.md §5), holding
+/// the last key.
 fn reference_locate(times: &[f32], t: f32) -> (usize, f32) {
+    reference_locate_in(times, t, ClipEnd::HOLD)
+}
+
+/// Key lookup written from the contract: `t ≤ first` → key 0; past the
+/// last key, the last key and 0 (hold) or the fraction towards the first
+/// key at `length + first`, at most 1 (wrap; a single key is constant);
+/// otherwise the last key with time ≤ `t` and the fraction.
+fn reference_locate_in(times: &[f32], t: f32, end: ClipEnd) -> (usize, f32) {
     let n = times.len();
     if t <= times[0] {
         return (0, 0.0);
+    }
+    if t > times[n - 1] && end.rule() == AfterLastKey::Wrap && n > 1 {
+        let (first, last) = (times[0], times[n - 1]);
+        return (n - 1, ((t - last) / (end.length() + first - last)).min(1.0));
     }
     if t >= times[n - 1] {
         return (n - 1, 0.0);
@@ -355,7 +371,7 @@ fn locate_returns_the_last_key_at_or_before_t_and_the_fraction() {
         for start in [0, 1, 2, 3, 7, u32::MAX] {
             let mut cursor = start;
             assert_eq!(
-                locate(&times, t, &mut cursor),
+                locate(&times, t, ClipEnd::HOLD, &mut cursor),
                 expected,
                 "t = {t}, cursor {start}"
             );
@@ -366,7 +382,9 @@ fn locate_returns_the_last_key_at_or_before_t_and_the_fraction() {
 #[test]
 fn locate_on_a_single_key_always_returns_that_key() {
     for t in [-5.0, 0.0, 2.0, 2.5, 100.0] {
-        assert_eq!(locate(&[2.0], t, &mut 0), (0, 0.0), "t = {t}");
+        for end in [ClipEnd::HOLD, ClipEnd::new(4.0, AfterLastKey::Wrap)] {
+            assert_eq!(locate(&[2.0], t, end, &mut 0), (0, 0.0), "t = {t}, {end:?}");
+        }
     }
 }
 
@@ -477,7 +495,12 @@ fn linear_translation_and_scale_lerp_between_keys() {
         let u = (t - t1) / (t2 - t1);
         let expected = p * (1.0 - u) + q * u;
         assert_vec3_near(at_t(&clip, t), expected, 1e-6, &format!("translation {t}"));
-        let s = sample_vec3(scale_clip.tracks()[0].scale().unwrap(), t, &mut 0);
+        let s = sample_vec3(
+            scale_clip.tracks()[0].scale().unwrap(),
+            t,
+            ClipEnd::HOLD,
+            &mut 0,
+        );
         assert_vec3_near(s, expected, 1e-6, &format!("scale {t}"));
     }
 }
@@ -1005,7 +1028,7 @@ fn sample_track_samples_exactly_the_channels_the_track_has() {
         )
         .build()
         .unwrap();
-    let a = sample_track(&clip.tracks()[0], 1.0, &mut [0; 3]);
+    let a = sample_track(&clip.tracks()[0], 1.0, ClipEnd::HOLD, &mut [0; 3]);
     assert_eq!(
         a,
         TrackSample {
@@ -1014,7 +1037,7 @@ fn sample_track_samples_exactly_the_channels_the_track_has() {
             scale: None,
         }
     );
-    let b = sample_track(&clip.tracks()[1], 1.0, &mut [0; 3]);
+    let b = sample_track(&clip.tracks()[1], 1.0, ClipEnd::HOLD, &mut [0; 3]);
     assert_eq!(b.translation, None);
     assert_eq!(b.scale, Some(Vec3::splat(3.0)));
     assert_quat_near(
@@ -1180,6 +1203,7 @@ fn track_clip() -> impl Strategy<Value = Clip> {
                     scale: Some(vec_channel(st, sm, sv)),
                 }],
                 markers: Vec::new(),
+                after_last_key: None,
             };
             Clip::new(raw).expect("generated clip is valid")
         })
@@ -1197,13 +1221,18 @@ proptest! {
         times in key_times(),
         moves in moves(),
         start in any::<u32>(),
+        tail in 0.0f32..1.0,
+        wrap in any::<bool>(),
     ) {
-        let length = *times.last().unwrap();
+        // The clip may end after the last key, where wrap and hold differ.
+        let length = *times.last().unwrap() + tail;
+        let rule = if wrap { AfterLastKey::Wrap } else { AfterLastKey::Hold };
+        let end = ClipEnd::new(length, rule);
         let mut carried = start;
         for t in visit(&moves, length, &times) {
-            let fresh = locate(&times, t, &mut 0);
-            prop_assert_eq!(fresh, reference_locate(&times, t), "fresh search at {}", t);
-            let got = locate(&times, t, &mut carried);
+            let fresh = locate(&times, t, end, &mut 0);
+            prop_assert_eq!(fresh, reference_locate_in(&times, t, end), "fresh search at {}", t);
+            let got = locate(&times, t, end, &mut carried);
             prop_assert_eq!(got, fresh, "carried cursor at {}", t);
         }
     }
@@ -1218,8 +1247,9 @@ proptest! {
         let keys = track.translation().unwrap().times().to_vec();
         let mut cursors = start;
         for t in visit(&moves, clip.length(), &keys) {
-            let carried = sample_track(track, t, &mut cursors);
-            let fresh = sample_track(track, t, &mut [0; 3]);
+            let end = clip.end(hecs_scene::animation::ApplyMode::Relative);
+            let carried = sample_track(track, t, end, &mut cursors);
+            let fresh = sample_track(track, t, end, &mut [0; 3]);
             prop_assert_eq!(carried, fresh, "at {}", t);
             // Unit up to f32 noise. Squad's outer slerp never flips to the
             // shortest path, so with nearly antipodal inputs OGRE's formula

@@ -12,12 +12,12 @@
 use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene::animation::{
-    ApplyMode, BindError, ChannelKind, Clip, ClipLibrary, Interpolation, RawChannel, RawClip,
+    AfterLastKey, ApplyMode, BindError, Clip, ClipLibrary, Interpolation, RawChannel, RawClip,
     RawTrack, RotationMode, SampleScratch, advance_players, sample_animations, sample_track,
 };
 use hecs_scene::file::{
     ApplyModeDesc, InterpolationDesc, LoadedScene, NodeDesc, Problem, RotationInterpolationDesc,
-    SAVE_SOURCE, SceneFile, SceneFileError, load_scene, load_scene_file, save_scene,
+    SAVE_SOURCE, SceneFile, SceneFileError, TrsDesc, load_scene, load_scene_file, save_scene,
 };
 use hecs_scene::{
     Inherit, InitialTransform, LocalTransform, Name, SceneGraphExt, TransformCache, WorldTransform,
@@ -203,7 +203,7 @@ fn every_invalid_file_is_refused_with_its_place_and_nothing_changes() {
     assert!(matches!(e.problem(), Problem::Schema(_)));
     assert_eq!(
         e.to_string(),
-        "bad.json: node \"hips\", field \"tranlation\" (line 1, column 43): unknown field `tranlation`, expected one of `name`, `parent`, `translation`, `rotation`, `scale`, `inherit_orientation`, `inherit_scale`"
+        "bad.json: node \"hips\", field \"tranlation\" (line 1, column 43): unknown field `tranlation`, expected one of `name`, `parent`, `translation`, `rotation`, `scale`, `inherit_orientation`, `inherit_scale`, `initial`, `fixed_yaw_axis`"
     );
     let e = reject(r#"{ "node": [] }"#);
     assert_eq!(
@@ -274,15 +274,19 @@ fn every_invalid_file_is_refused_with_its_place_and_nothing_changes() {
     assert!(matches!(e.problem(), Problem::Schema(m) if m == "missing field `length`"));
     let e = reject(&with_animation(r#""tracks": [ { "node": "hips" } ]"#));
     assert_eq!(e.place().track, Some((0, Some("hips".into()))));
-    assert!(matches!(e.problem(), Problem::Schema(m) if m == "missing field `keyframes`"));
+    // Neither keyframes nor channels.
+    assert_eq!(e.problem(), &Problem::NoKeyframes);
+    assert_eq!(e.place().field.as_deref(), Some("keyframes"));
     let e = reject(&with_keyframes(r#"{ "translation": [0, 0, 0] }"#));
     assert_eq!(e.place().keyframe, Some(0));
     assert!(matches!(e.problem(), Problem::Schema(m) if m == "missing field `time`"));
 
-    let e = reject(&with_animation(r#""interpolation": "cubic", "tracks": []"#));
+    let e = reject(&with_animation(
+        r#""interpolation": "quadratic", "tracks": []"#,
+    ));
     assert_eq!(e.place().field.as_deref(), Some("interpolation"));
     assert!(matches!(e.problem(), Problem::Schema(m)
-        if m == "unknown variant `cubic`, expected one of `step`, `linear`, `spline`"));
+        if m == "unknown variant `quadratic`, expected one of `step`, `linear`, `spline`, `cubic`"));
     let e = reject(&with_animation(
         r#""rotation_interpolation": "slerp", "tracks": []"#,
     ));
@@ -828,7 +832,12 @@ fn a_bound_animation_samples_the_file_pose() {
     );
     // "nod" (absolute, spline) at 0.5 on tail: the sampled value itself.
     let clip = library.get(scene.animations[nod].id).unwrap();
-    let sample = sample_track(&clip.tracks()[1], 0.5, &mut [0; 3]);
+    let sample = sample_track(
+        &clip.tracks()[1],
+        0.5,
+        clip.end(ApplyMode::Absolute),
+        &mut [0; 3],
+    );
     assert_eq!(local(&world, tail).translation, sample.translation.unwrap());
     assert_eq!(local(&world, body), initial(&world, body), "not animated");
 
@@ -847,14 +856,20 @@ fn a_bound_animation_samples_the_file_pose() {
 // Saving
 // ---------------------------------------------------------------------------
 
-#[test]
-fn save_refuses_what_a_scene_file_cannot_hold() {
+/// A world with two named nodes, `root` and its `child`.
+fn root_and_child() -> (World, Entity, Entity) {
     let mut world = World::new();
-    let mut library = ClipLibrary::new();
     let root = world.spawn_node(LocalTransform::IDENTITY);
     world.insert_one(root, Name::from("root")).unwrap();
     let child = world.spawn_child(root, LocalTransform::IDENTITY).unwrap();
     world.insert_one(child, Name::from("child")).unwrap();
+    (world, root, child)
+}
+
+#[test]
+fn save_refuses_what_a_scene_file_cannot_hold_or_load_back() {
+    let (mut world, root, child) = root_and_child();
+    let mut library = ClipLibrary::new();
     let unnamed = world.spawn_node(LocalTransform::IDENTITY);
     let not_a_node = world.spawn((Name::from("thing"),));
 
@@ -915,103 +930,12 @@ fn save_refuses_what_a_scene_file_cannot_hold() {
         r
     };
     let keys = [(0.0, Vec3::ZERO), (1.0, Vec3::ONE)];
-    let cubic = Clip::new(RawClip {
-        name: "cubic".into(),
-        length: 1.0,
-        tracks: vec![RawTrack {
-            target: "root".into(),
-            translation: Some(RawChannel::cubic([(
-                0.0,
-                Vec3::ZERO,
-                Vec3::ZERO,
-                Vec3::ZERO,
-            )])),
-            ..RawTrack::default()
-        }],
-        markers: Vec::new(),
-    })
-    .unwrap();
-    let e = err(save_clip(cubic, ApplyMode::Relative));
-    assert_eq!(e.problem(), &Problem::CubicInterpolation);
-    assert_eq!(e.place().animation, Some((0, Some("cubic".into()))));
-    assert_eq!(e.place().track, Some((0, Some("root".into()))));
-    assert_eq!(e.place().field.as_deref(), Some("translation"));
-
-    let mixed = Clip::builder("mixed", 1.0)
-        .translation("root", Interpolation::Linear, keys)
-        .scale("child", Interpolation::Step, keys)
-        .build()
-        .unwrap();
-    let e = err(save_clip(mixed, ApplyMode::Relative));
-    assert_eq!(
-        e.problem(),
-        &Problem::MixedInterpolation {
-            first: Interpolation::Linear,
-            other: Interpolation::Step
-        }
-    );
-    assert_eq!(e.place().track, Some((1, Some("child".into()))));
-
-    let rotations = [(0.0, Quat::IDENTITY), (1.0, Quat::from_rotation_x(1.0))];
-    let modes = Clip::builder("modes", 1.0)
-        .rotation(
-            "root",
-            Interpolation::Linear,
-            RotationMode::Nlerp,
-            rotations,
-        )
-        .rotation(
-            "child",
-            Interpolation::Linear,
-            RotationMode::Slerp,
-            rotations,
-        )
-        .build()
-        .unwrap();
-    let e = err(save_clip(modes, ApplyMode::Relative));
-    assert_eq!(e.problem(), &Problem::MixedRotationModes);
-
-    let times = Clip::builder("times", 1.0)
-        .translation("root", Interpolation::Linear, keys)
-        .scale(
-            "root",
-            Interpolation::Linear,
-            [(0.0, Vec3::ONE), (0.5, Vec3::ONE)],
-        )
-        .build()
-        .unwrap();
-    let e = err(save_clip(times, ApplyMode::Relative));
-    assert_eq!(
-        e.problem(),
-        &Problem::ChannelTimesDiffer(ChannelKind::Scale)
-    );
-    assert_eq!(e.place().field.as_deref(), Some("scale"));
-
     let partial = || {
         Clip::builder("partial", 1.0)
             .translation("root", Interpolation::Linear, keys)
             .build()
             .unwrap()
     };
-    let e = err(save_clip(partial(), ApplyMode::Absolute));
-    assert_eq!(e.problem(), &Problem::MissingChannel(ChannelKind::Rotation));
-    // In relative mode a missing channel is the identity: keyframes leave
-    // the field out.
-    let saved = save_clip(partial(), ApplyMode::Relative).unwrap();
-    let key = &saved.animations[0].tracks[0].keyframes[1];
-    assert_eq!(
-        (key.translation, key.rotation, key.scale),
-        (Some([1.0; 3]), None, None)
-    );
-
-    let marked = Clip::builder("marked", 1.0)
-        .translation("root", Interpolation::Linear, keys)
-        .marker("step", 0.5)
-        .build()
-        .unwrap();
-    let e = err(save_clip(marked, ApplyMode::Relative));
-    assert_eq!(e.problem(), &Problem::Markers(1));
-
     let stranger = Clip::builder("stranger", 1.0)
         .translation("ghost", Interpolation::Linear, keys)
         .build()
@@ -1037,6 +961,145 @@ fn save_refuses_what_a_scene_file_cannot_hold() {
     assert_eq!(e.problem(), &Problem::UnknownClip(id));
 }
 
+/// Saves `clip` in `mode` on a two-node world (`root` and its `child`),
+/// writes the text, loads it back and returns the text and the loaded clip.
+fn save_and_reload(clip: Clip, mode: ApplyMode) -> (String, Clip, ApplyMode) {
+    let (world, root, child) = root_and_child();
+    let mut library = ClipLibrary::new();
+    let id = library.add(clip);
+    let saved = save_scene(&world, &[root, child], &library, &[(id, mode)]).unwrap();
+    let text = saved.to_json_pretty();
+    let (_, library2, scene) = load_ok(&text);
+    let loaded = &scene.animations[0];
+    (text, library2.get(loaded.id).unwrap().clone(), loaded.mode)
+}
+
+#[test]
+fn save_writes_every_clip_the_library_can_hold_and_it_loads_back_the_same() {
+    let keys = [(0.0, Vec3::ZERO), (1.0, Vec3::ONE)];
+    let rotations = [(0.0, Quat::IDENTITY), (1.0, Quat::from_rotation_x(1.0))];
+    let cubic = Clip::new(RawClip {
+        name: "cubic".into(),
+        length: 1.5,
+        tracks: vec![RawTrack {
+            target: "root".into(),
+            translation: Some(RawChannel::cubic([
+                (0.0, Vec3::ZERO, Vec3::ZERO, Vec3::new(1.0, 0.5, 0.0)),
+                (1.0, Vec3::new(0.0, -2.0, 0.0), Vec3::ONE, Vec3::Z),
+            ])),
+            rotation: Some(RawChannel::cubic([
+                (
+                    0.0,
+                    Quat::from_xyzw(0.1, 0.0, 0.0, 0.0),
+                    Quat::IDENTITY,
+                    Quat::from_xyzw(0.0, 0.2, 0.0, 0.0),
+                ),
+                // Not unit: its tangents are scaled with it when built.
+                (
+                    0.5,
+                    Quat::from_xyzw(0.0, 0.0, 0.3, 0.0),
+                    Quat::from_xyzw(0.0, 0.0, 2.0, 2.0),
+                    Quat::from_xyzw(0.0, 0.0, 0.0, 0.1),
+                ),
+            ])),
+            rotation_mode: RotationMode::Slerp,
+            ..RawTrack::default()
+        }],
+        markers: vec![
+            ("kick".into(), 0.25),
+            ("land".into(), 1.5),
+            ("kick".into(), 0.75),
+        ],
+        after_last_key: Some(AfterLastKey::Wrap),
+    })
+    .unwrap();
+    let mixed = Clip::builder("mixed", 1.0)
+        .translation("root", Interpolation::Linear, keys)
+        .scale("child", Interpolation::Step, keys)
+        .build()
+        .unwrap();
+    let modes = Clip::builder("modes", 1.0)
+        .rotation(
+            "root",
+            Interpolation::Linear,
+            RotationMode::Nlerp,
+            rotations,
+        )
+        .rotation(
+            "child",
+            Interpolation::Spline,
+            RotationMode::Slerp,
+            rotations,
+        )
+        .build()
+        .unwrap();
+    let times = Clip::builder("times", 1.0)
+        .translation("root", Interpolation::Linear, keys)
+        .scale(
+            "root",
+            Interpolation::Linear,
+            [(0.0, Vec3::ONE), (0.5, Vec3::ONE)],
+        )
+        .after_last_key(AfterLastKey::Hold)
+        .build()
+        .unwrap();
+    let partial = Clip::builder("partial", 1.0)
+        .translation("root", Interpolation::Linear, keys)
+        .marker("mid", 0.5)
+        .build()
+        .unwrap();
+    for (clip, mode) in [
+        (cubic, ApplyMode::Relative),
+        (mixed, ApplyMode::Relative),
+        (modes, ApplyMode::Absolute),
+        (times, ApplyMode::Relative),
+        (partial.clone(), ApplyMode::Absolute),
+        (partial, ApplyMode::Relative),
+    ] {
+        let (text, loaded, loaded_mode) = save_and_reload(clip.clone(), mode);
+        // The same clip, bit for bit: channels, interpolations, key times,
+        // values, tangents, rotation modes, markers, after-last-key rule.
+        assert_eq!(loaded, clip, "{}: {text}", clip.name());
+        assert_eq!(loaded_mode, mode, "{}", clip.name());
+        // Partial tracks are channels: keyframes would add the others.
+        assert!(!text.contains("\"keyframes\""), "{text}");
+    }
+}
+
+#[test]
+fn a_track_whose_channels_share_times_and_interpolation_is_saved_as_keyframes() {
+    let clip = Clip::builder("walk", 1.0)
+        .translation(
+            "root",
+            Interpolation::Spline,
+            [(0.0, Vec3::ZERO), (1.0, Vec3::ONE)],
+        )
+        .rotation(
+            "root",
+            Interpolation::Spline,
+            RotationMode::Slerp,
+            [(0.0, Quat::IDENTITY), (1.0, Quat::from_rotation_y(1.0))],
+        )
+        .scale(
+            "root",
+            Interpolation::Spline,
+            [(0.0, Vec3::ONE), (1.0, Vec3::splat(2.0))],
+        )
+        .build()
+        .unwrap();
+    let (text, loaded, _) = save_and_reload(clip.clone(), ApplyMode::Relative);
+    assert_eq!(loaded, clip);
+    let file = SceneFile::from_json(&text, "walk.json").unwrap();
+    let animation = &file.animations[0];
+    assert_eq!(animation.interpolation, InterpolationDesc::Spline);
+    assert_eq!(
+        animation.rotation_interpolation,
+        RotationInterpolationDesc::Spherical
+    );
+    assert_eq!(animation.tracks[0].keyframes.len(), 2);
+    assert!(!animation.tracks[0].has_channels());
+}
+
 /// Every sampled channel of `a` and `b` at every key time of either (and
 /// half-way between), within `tol`.
 fn assert_same_clip(a: &Clip, b: &Clip, tol: f32) {
@@ -1052,8 +1115,8 @@ fn assert_same_clip(a: &Clip, b: &Clip, tol: f32) {
         at.extend(times.windows(2).map(|w| 0.5 * (w[0] + w[1])));
         for t in at {
             let (sa, sb) = (
-                sample_track(ta, t, &mut [0; 3]),
-                sample_track(tb, t, &mut [0; 3]),
+                sample_track(ta, t, a.end(ApplyMode::Relative), &mut [0; 3]),
+                sample_track(tb, t, b.end(ApplyMode::Relative), &mut [0; 3]),
             );
             let what = format!("clip {} track {} t={t}", a.name(), ta.target());
             assert_vec3_near(sa.translation.unwrap(), sb.translation.unwrap(), tol, &what);
@@ -1107,47 +1170,55 @@ fn load_save_load_round_trips_nodes_and_clips() {
     for (a, b) in first.animations.iter().zip(&second.animations) {
         assert_eq!((&a.name, a.mode), (&b.name, b.mode));
         let (ca, cb) = (library.get(a.id).unwrap(), library2.get(b.id).unwrap());
-        assert_same_clip(ca, cb, 1e-6);
-        for (ta, tb) in ca.tracks().iter().zip(cb.tracks()) {
-            assert_eq!(
-                ta.translation().unwrap().interpolation(),
-                tb.translation().unwrap().interpolation()
-            );
-        }
+        // Bit for bit (no NaN can be in a clip): every key, every tangent.
+        assert_eq!(ca, cb);
+        assert_same_clip(ca, cb, 0.0);
     }
 
-    // Saving again gives the same description (rotations up to rounding).
+    // Saving again gives the same description, so the same text.
     let again = save_scene(&world2, &second.nodes, &library2, &second.clips()).unwrap();
-    assert_eq!(again.nodes, saved.nodes);
-    assert_eq!(again.animations.len(), saved.animations.len());
+    assert_eq!(again, saved);
+    assert_eq!(again.to_json_pretty(), text);
 }
 
 #[test]
-fn save_writes_the_current_local_transform_which_loads_as_initial_state() {
+fn save_writes_the_current_local_transform_the_initial_state_and_the_fixed_yaw_axis() {
     let mut world = World::new();
     let node = world.spawn_node(LocalTransform::from_translation(Vec3::X));
     world.insert_one(node, Name::from("n")).unwrap();
-    world.node_mut(node).unwrap().set_initial_state();
-    world
-        .node_mut(node)
-        .unwrap()
-        .set_position(Vec3::new(0.0, 0.0, 4.0))
+    let mut n = world.node_mut(node).unwrap();
+    n.set_initial_state();
+    n.set_position(Vec3::new(0.0, 0.0, 4.0)).unwrap();
+    n.set_inherit_scale(false);
+    n.set_fixed_yaw_axis(Some(Vec3::new(0.0, 3.0, 4.0)))
         .unwrap();
-    world.node_mut(node).unwrap().set_inherit_scale(false);
     let saved = save_scene(&world, &[node], &ClipLibrary::new(), &[]).unwrap();
     assert_eq!(
         saved.nodes,
         [NodeDesc {
             translation: [0.0, 0.0, 4.0],
             inherit_scale: false,
+            initial: Some(TrsDesc {
+                translation: [1.0, 0.0, 0.0],
+                rotation: [0.0, 0.0, 0.0, 1.0],
+                scale: [1.0, 1.0, 1.0],
+            }),
+            fixed_yaw_axis: Some([0.0, 0.6, 0.8]),
             ..NodeDesc::new("n")
         }]
     );
     let (world2, _, scene) = load_ok(&saved.to_json_pretty());
+    let loaded = scene.nodes[0];
+    assert_eq!(local(&world2, loaded).translation, Vec3::new(0.0, 0.0, 4.0));
+    assert_eq!(initial(&world2, loaded).translation, Vec3::X);
     assert_eq!(
-        initial(&world2, scene.nodes[0]).translation,
-        Vec3::new(0.0, 0.0, 4.0)
+        world2.node(loaded).unwrap().fixed_yaw_axis(),
+        Some(Vec3::new(0.0, 0.6, 0.8))
     );
+    // Without `initial`, the initial state is the node's TRS.
+    world.node_mut(node).unwrap().set_initial_state();
+    let saved = save_scene(&world, &[node], &ClipLibrary::new(), &[]).unwrap();
+    assert_eq!(saved.nodes[0].initial, None);
 }
 
 // ---------------------------------------------------------------------------

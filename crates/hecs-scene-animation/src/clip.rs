@@ -1,4 +1,6 @@
+use crate::player::ApplyMode;
 use crate::quat::squad_tangents;
+use crate::sample::ClipEnd;
 use glam::{Quat, Vec3};
 use std::fmt;
 
@@ -29,6 +31,35 @@ pub enum RotationMode {
     Nlerp,
     /// Spherical lerp along the shortest path (OGRE `RIM_SPHERICAL`; glTF).
     Slerp,
+}
+
+/// What a clip's channels read after their last key, when that key comes
+/// before the clip's end (docs/SEMANTICS.md §5).
+///
+/// A clip that does not choose gets [`AfterLastKey::default_for`] the mode
+/// it is played in: `Wrap` in [`ApplyMode::Relative`] (OGRE's model),
+/// `Hold` in [`ApplyMode::Absolute`] (glTF's).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AfterLastKey {
+    /// The last key's value (glTF, three.js).
+    Hold,
+    /// OGRE 1.12's `AnimationTrack::getKeyFramesAtTime`: a linear channel
+    /// interpolates from its last key towards its first key, as if the
+    /// first key came again at `length + first`; step, spline and cubic
+    /// channels hold the last key.
+    Wrap,
+}
+
+impl AfterLastKey {
+    /// The rule for a clip played in `mode` that did not choose one:
+    /// `Wrap` for [`ApplyMode::Relative`], `Hold` for [`ApplyMode::Absolute`].
+    #[must_use]
+    pub fn default_for(mode: ApplyMode) -> Self {
+        match mode {
+            ApplyMode::Relative => Self::Wrap,
+            ApplyMode::Absolute => Self::Hold,
+        }
+    }
 }
 
 /// One of a track's three channels.
@@ -120,6 +151,9 @@ pub struct RawClip {
     pub tracks: Vec<RawTrack>,
     /// Named times in `[0, length]`, reported when playback crosses them.
     pub markers: Vec<(String, f32)>,
+    /// What the channels read after their last key; `None`: the default of
+    /// the mode the clip is played in ([`AfterLastKey::default_for`]).
+    pub after_last_key: Option<AfterLastKey>,
 }
 
 /// What is wrong with a [`RawClip`].
@@ -275,6 +309,17 @@ impl<T: Copy> Channel<T> {
         &self.values
     }
 
+    /// `Cubic` channels: each key's `(in, out)` tangents (a rotation key's
+    /// tangents scaled with it to unit length); none for the other
+    /// interpolations.
+    pub fn cubic_tangents(&self) -> impl ExactSizeIterator<Item = (T, T)> + '_ {
+        let tangents: &[T] = match self.interpolation {
+            Interpolation::Cubic => &self.tangents,
+            _ => &[],
+        };
+        tangents.chunks_exact(2).map(|p| (p[0], p[1]))
+    }
+
     /// Number of keys.
     #[must_use]
     pub fn len(&self) -> usize {
@@ -348,6 +393,7 @@ pub struct Clip {
     pub(crate) length: f32,
     pub(crate) tracks: Vec<Track>,
     pub(crate) markers: Vec<Marker>,
+    pub(crate) after_last_key: Option<AfterLastKey>,
     /// The key times, when every channel of every track has exactly these
     /// (scene files, and clips like the `animated` workload's): the sampler
     /// then finds the segment once per clip instead of once per channel.
@@ -456,6 +502,7 @@ impl Clip {
             length,
             tracks,
             markers,
+            after_last_key: raw.after_last_key,
             shared_times,
         })
     }
@@ -476,6 +523,15 @@ impl Clip {
     #[must_use]
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// The same clip under another name.
+    #[must_use]
+    pub fn renamed(self, name: impl Into<String>) -> Self {
+        Self {
+            name: name.into(),
+            ..self
+        }
     }
 
     /// The length in seconds.
@@ -500,6 +556,44 @@ impl Clip {
     #[must_use]
     pub fn markers(&self) -> &[Marker] {
         &self.markers
+    }
+
+    /// The after-last-key rule the clip chose (`None`: the default of the
+    /// mode it is played in).
+    #[must_use]
+    pub fn after_last_key(&self) -> Option<AfterLastKey> {
+        self.after_last_key
+    }
+
+    /// The clip's end as sampling sees it when played in `mode`: its length
+    /// and its after-last-key rule (the clip's own, else
+    /// [`AfterLastKey::default_for`] `mode`).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{sample_track, ApplyMode, Clip, Interpolation};
+    ///
+    /// // OGRE's worked case: the last key (1 s) comes before the end (2 s).
+    /// let clip = Clip::builder("step_out", 2.0)
+    ///     .translation("hips", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::new(2.0, 0.0, 0.0))])
+    ///     .build()?;
+    /// let track = &clip.tracks()[0];
+    /// // Relative clips wrap: half way from the last key back to the first.
+    /// let wrap = sample_track(track, 1.5, clip.end(ApplyMode::Relative), &mut [0; 3]);
+    /// assert_eq!(wrap.translation, Some(Vec3::new(1.0, 0.0, 0.0)));
+    /// // Absolute clips hold the last key.
+    /// let hold = sample_track(track, 1.5, clip.end(ApplyMode::Absolute), &mut [0; 3]);
+    /// assert_eq!(hold.translation, Some(Vec3::new(2.0, 0.0, 0.0)));
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
+    #[must_use]
+    pub fn end(&self, mode: ApplyMode) -> ClipEnd {
+        let rule = self
+            .after_last_key
+            .unwrap_or(AfterLastKey::default_for(mode));
+        ClipEnd::new(self.length, rule)
     }
 }
 
@@ -828,6 +922,15 @@ impl ClipBuilder {
     #[must_use]
     pub fn marker(mut self, name: impl Into<String>, time: f32) -> Self {
         self.raw.markers.push((name.into(), time));
+        self
+    }
+
+    /// Chooses what the channels read after their last key (without it,
+    /// the default of the mode the clip is played in:
+    /// [`AfterLastKey::default_for`]).
+    #[must_use]
+    pub fn after_last_key(mut self, rule: AfterLastKey) -> Self {
+        self.raw.after_last_key = Some(rule);
         self
     }
 

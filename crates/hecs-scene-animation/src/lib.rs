@@ -54,6 +54,7 @@
 
 mod clip;
 mod library;
+mod loaded;
 #[cfg(feature = "parallel")]
 mod parallel;
 mod playback;
@@ -63,16 +64,17 @@ mod sample;
 mod systems;
 
 pub use clip::{
-    Channel, ChannelKind, Clip, ClipBuilder, ClipError, ClipErrorKind, Interpolation, Marker,
-    RawChannel, RawClip, RawTrack, RotationMode, Track,
+    AfterLastKey, Channel, ChannelKind, Clip, ClipBuilder, ClipError, ClipErrorKind, Interpolation,
+    Marker, RawChannel, RawClip, RawTrack, RotationMode, Track,
 };
 pub use library::{ClipId, ClipLibrary};
+pub use loaded::LoadedClip;
 pub use playback::{Advance, LoopMode, MAX_MARKER_HITS, MarkerHit, Playback};
 pub use player::{
     AnimatedBy, AnimationPlayer, ApplyMode, BindError, Binding, BlendMode, ClipState, StateId,
     bind_clip, release_stale_claims, remove_player, unbind_clip,
 };
-pub use sample::{TrackSample, locate, sample_quat, sample_track, sample_vec3};
+pub use sample::{ClipEnd, TrackSample, locate, sample_quat, sample_track, sample_vec3};
 pub use systems::{
     AnimationEvent, DEFAULT_MIN_PARALLEL_NODES, SampleEvent, SampleReport, SampleScratch,
     advance_players, sample_animations,

@@ -1,9 +1,53 @@
-use crate::clip::{Channel, Interpolation, RotationMode, Track};
+use crate::clip::{AfterLastKey, Channel, Interpolation, RotationMode, Track};
 use crate::quat::{nlerp, slerp, squad};
 use glam::{Quat, Vec3, Vec4};
 
+/// A clip's end as a key lookup sees it: the clip's length and its
+/// [`AfterLastKey`] rule, which say what a channel reads after its last key
+/// (docs/SEMANTICS.md §5). Made by [`Clip::end`](crate::Clip::end) for the
+/// mode a clip is played in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClipEnd {
+    length: f32,
+    rule: AfterLastKey,
+}
+
+impl ClipEnd {
+    /// Every channel holds its last key (what a track sampled without its
+    /// clip reads: glTF's and three.js's rule).
+    pub const HOLD: Self = Self {
+        length: 0.0,
+        rule: AfterLastKey::Hold,
+    };
+
+    /// The end of a clip of `length` seconds under `rule`.
+    #[must_use]
+    pub fn new(length: f32, rule: AfterLastKey) -> Self {
+        Self { length, rule }
+    }
+
+    /// The clip's length.
+    #[must_use]
+    pub fn length(&self) -> f32 {
+        self.length
+    }
+
+    /// The after-last-key rule.
+    #[must_use]
+    pub fn rule(&self) -> AfterLastKey {
+        self.rule
+    }
+}
+
 /// Where a time falls among a channel's keys: key `k` and the fraction `u`
-/// towards key `k + 1` (`u = 0` means exactly key `k`'s value).
+/// towards the key after it (`u = 0` means exactly key `k`'s value).
+///
+/// After the last key `k` is the last key; `u` is 0 under
+/// [`AfterLastKey::Hold`], and under [`AfterLastKey::Wrap`] the fraction
+/// towards the first key as if it came again at `length + first`, at most
+/// 1 (docs/SEMANTICS.md §5). The sampling functions then read the first key
+/// as the next one (linear) or hold (step, spline, cubic). A single key is
+/// always `(0, 0.0)`.
 ///
 /// `cursor` is the `k` of the previous lookup on this channel: forward
 /// playback finds the next segment in a step or two (amortised O(1)); a jump
@@ -11,7 +55,7 @@ use glam::{Quat, Vec3, Vec4};
 /// answer as a fresh search; only the speed differs.
 #[must_use]
 #[inline(always)]
-pub fn locate(times: &[f32], t: f32, cursor: &mut u32) -> (usize, f32) {
+pub fn locate(times: &[f32], t: f32, end: ClipEnd, cursor: &mut u32) -> (usize, f32) {
     let n = times.len();
     let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
         return (0, 0.0);
@@ -23,7 +67,12 @@ pub fn locate(times: &[f32], t: f32, cursor: &mut u32) -> (usize, f32) {
     }
     if t >= last {
         *cursor = (n - 1) as u32;
-        return (n - 1, 0.0);
+        let u = if n > 1 {
+            past_last(t, first, last, end)
+        } else {
+            0.0
+        };
+        return (n - 1, u);
     }
     // Here n ≥ 2 and times[0] < t < times[n-1].
     let mut k = (*cursor as usize).min(n - 2);
@@ -45,6 +94,18 @@ pub fn locate(times: &[f32], t: f32, cursor: &mut u32) -> (usize, f32) {
     (k, (t - t1) / (t2 - t1))
 }
 
+/// The fraction past the last key (`t ≥ last`, `first < t`): 0 under hold
+/// or at the last key itself; under wrap, `(t − last) / (length + first −
+/// last)`, at most 1 (a time past the clip's end reads the first key).
+#[cold]
+fn past_last(t: f32, first: f32, last: f32, end: ClipEnd) -> f32 {
+    if end.rule == AfterLastKey::Hold || t <= last {
+        return 0.0;
+    }
+    // Positive over a non-negative span: +inf (then 1) when the span is 0.
+    ((t - last) / (end.length + first - last)).min(1.0)
+}
+
 /// The Hermite basis `(h00, h10, h01, h11)` at `u`.
 #[inline]
 fn hermite(u: f32) -> (f32, f32, f32, f32) {
@@ -61,8 +122,8 @@ fn hermite(u: f32) -> (f32, f32, f32, f32) {
 /// Samples a translation or scale channel at clip time `t`.
 #[must_use]
 #[inline(always)]
-pub fn sample_vec3(channel: &Channel<Vec3>, t: f32, cursor: &mut u32) -> Vec3 {
-    let (k, u) = locate(&channel.times, t, cursor);
+pub fn sample_vec3(channel: &Channel<Vec3>, t: f32, end: ClipEnd, cursor: &mut u32) -> Vec3 {
+    let (k, u) = locate(&channel.times, t, end, cursor);
     sample_vec3_at(channel, k, u)
 }
 
@@ -74,6 +135,13 @@ pub(crate) fn sample_vec3_at(channel: &Channel<Vec3>, k: usize, u: f32) -> Vec3 
     let v = &channel.values;
     if u == 0.0 {
         return v[k];
+    }
+    if k + 1 == v.len() {
+        // After the last key under wrap.
+        return match channel.interpolation {
+            Interpolation::Linear => v[k].lerp(v[0], u),
+            _ => v[k],
+        };
     }
     match channel.interpolation {
         Interpolation::Step => v[k],
@@ -96,8 +164,14 @@ pub(crate) fn sample_vec3_at(channel: &Channel<Vec3>, k: usize, u: f32) -> Vec3 
 /// quaternion.
 #[must_use]
 #[inline(always)]
-pub fn sample_quat(channel: &Channel<Quat>, mode: RotationMode, t: f32, cursor: &mut u32) -> Quat {
-    let (k, u) = locate(&channel.times, t, cursor);
+pub fn sample_quat(
+    channel: &Channel<Quat>,
+    mode: RotationMode,
+    t: f32,
+    end: ClipEnd,
+    cursor: &mut u32,
+) -> Quat {
+    let (k, u) = locate(&channel.times, t, end, cursor);
     sample_quat_at(channel, mode, k, u)
 }
 
@@ -114,12 +188,16 @@ pub(crate) fn sample_quat_at(
     if u == 0.0 {
         return v[k];
     }
+    if k + 1 == v.len() {
+        // After the last key under wrap.
+        return match channel.interpolation {
+            Interpolation::Linear => linear_quat(mode, u, v[k], v[0]),
+            _ => v[k],
+        };
+    }
     match channel.interpolation {
         Interpolation::Step => v[k],
-        Interpolation::Linear => match mode {
-            RotationMode::Nlerp => nlerp(u, v[k], v[k + 1], true),
-            RotationMode::Slerp => slerp(u, v[k], v[k + 1], true),
-        },
+        Interpolation::Linear => linear_quat(mode, u, v[k], v[k + 1]),
         Interpolation::Spline => {
             let tg = &channel.tangents;
             // OGRE's squad drifts from unit length by ~1e-4 near opposite
@@ -139,6 +217,15 @@ pub(crate) fn sample_quat_at(
     }
 }
 
+/// Linear rotation interpolation along the shortest path.
+#[inline(always)]
+fn linear_quat(mode: RotationMode, u: f32, a: Quat, b: Quat) -> Quat {
+    match mode {
+        RotationMode::Nlerp => nlerp(u, a, b, true),
+        RotationMode::Slerp => slerp(u, a, b, true),
+    }
+}
+
 /// A track sampled at one time: the channels the track has.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TrackSample {
@@ -151,18 +238,22 @@ pub struct TrackSample {
 }
 
 /// Samples every channel of `track` at clip time `t`, with one cursor per
-/// channel (translation, rotation, scale).
+/// channel (translation, rotation, scale); `end` is the end of the track's
+/// clip ([`Clip::end`](crate::Clip::end)).
 #[must_use]
 #[inline(always)]
-pub fn sample_track(track: &Track, t: f32, cursors: &mut [u32; 3]) -> TrackSample {
+pub fn sample_track(track: &Track, t: f32, end: ClipEnd, cursors: &mut [u32; 3]) -> TrackSample {
     let [ct, cr, cs] = cursors;
     TrackSample {
-        translation: track.translation.as_ref().map(|c| sample_vec3(c, t, ct)),
+        translation: track
+            .translation
+            .as_ref()
+            .map(|c| sample_vec3(c, t, end, ct)),
         rotation: track
             .rotation
             .as_ref()
-            .map(|c| sample_quat(c, track.rotation_mode, t, cr)),
-        scale: track.scale.as_ref().map(|c| sample_vec3(c, t, cs)),
+            .map(|c| sample_quat(c, track.rotation_mode, t, end, cr)),
+        scale: track.scale.as_ref().map(|c| sample_vec3(c, t, end, cs)),
     }
 }
 
@@ -190,10 +281,11 @@ mod tests {
         let times = [0.0, 0.5, 1.0, 1.5, 2.0, 4.0, 8.0];
         for &t in &[-1.0, 0.0, 0.1, 0.5, 0.7, 1.0, 1.9, 3.0, 7.9, 8.0, 9.0] {
             let mut fresh = 0;
-            let expected = locate(&times, t, &mut fresh);
+            let expected = locate(&times, t, ClipEnd::HOLD, &mut fresh);
             for c in 0..10 {
                 let mut cursor = c;
-                assert_eq!(locate(&times, t, &mut cursor), expected, "t={t} cursor={c}");
+                let got = locate(&times, t, ClipEnd::HOLD, &mut cursor);
+                assert_eq!(got, expected, "t={t} cursor={c}");
             }
         }
     }

@@ -5,7 +5,7 @@ use crate::player::{
     AnimationPlayer, ApplyMode, BlendMode, NO_SLOT, StateId, release_claim, unbind_clip,
 };
 use crate::quat::weighted;
-use crate::sample::{TrackSample, locate, sample_track, sample_track_at};
+use crate::sample::{ClipEnd, TrackSample, locate, sample_track, sample_track_at};
 use glam::{Quat, Vec3, Vec4};
 use hecs::{Entity, World};
 use hecs_scene_graph::{InitialTransform, LocalTransform};
@@ -299,10 +299,15 @@ fn add_delta(local: &mut LocalTransform, sample: &TrackSample, w: [f32; 3], sphe
 /// `t`, found once with the state's first cursor (the other cursors are
 /// then unused).
 #[inline]
-fn shared_segment(clip: &Clip, t: f32, cursors: &mut [[u32; 3]]) -> Option<(usize, f32)> {
+fn shared_segment(
+    clip: &Clip,
+    t: f32,
+    end: ClipEnd,
+    cursors: &mut [[u32; 3]],
+) -> Option<(usize, f32)> {
     let times = clip.shared_times()?;
     let cursor = cursors.first_mut()?;
-    Some(locate(times, t, &mut cursor[0]))
+    Some(locate(times, t, end, &mut cursor[0]))
 }
 
 fn align(q: Vec4, reference: Vec4) -> Vec4 {
@@ -445,7 +450,8 @@ pub(crate) fn sample_player<A: NodeAccess>(
         if average && w > 1.0 {
             w = 1.0;
         }
-        let shared = shared_segment(clip, t, &mut s.cursors);
+        let end = clip.end(s.mode);
+        let shared = shared_segment(clip, t, end, &mut s.cursors);
         for (((track, target), &slot), cursors) in clip
             .tracks()
             .iter()
@@ -456,7 +462,7 @@ pub(crate) fn sample_player<A: NodeAccess>(
             let Some(node) = *target else { continue };
             let sample = match shared {
                 Some((k, u)) => sample_track_at(track, k, u),
-                None => sample_track(track, t, cursors),
+                None => sample_track(track, t, end, cursors),
             };
             counts.tracks += 1;
             let Some((local, initial)) = nodes.node(slot, node) else {
@@ -551,7 +557,8 @@ pub(crate) fn sample_player<A: NodeAccess>(
         };
         let t = s.playback.time();
         let w = s.playback.weight;
-        let shared = shared_segment(clip, t, &mut s.cursors);
+        let end = clip.end(s.mode);
+        let shared = shared_segment(clip, t, end, &mut s.cursors);
         for ((track, &slot), cursors) in clip.tracks().iter().zip(&s.slots).zip(&mut s.cursors) {
             if slot == NO_SLOT {
                 continue;
@@ -561,7 +568,7 @@ pub(crate) fn sample_player<A: NodeAccess>(
             };
             let sample = match shared {
                 Some((k, u)) => sample_track_at(track, k, u),
-                None => sample_track(track, t, cursors),
+                None => sample_track(track, t, end, cursors),
             };
             counts.tracks += 1;
             match s.mode {

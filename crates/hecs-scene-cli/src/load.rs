@@ -2,18 +2,10 @@
 
 use crate::Failure;
 use hecs::{Entity, World};
-use hecs_scene::animation::{ApplyMode, ClipId, ClipLibrary};
+use hecs_scene::animation::{ClipLibrary, LoadedClip};
 use hecs_scene::{Name, Parent};
 use std::collections::HashMap;
 use std::path::Path;
-
-/// A clip of the loaded file and the nodes its tracks drive.
-pub(crate) struct Animation {
-    pub(crate) name: String,
-    pub(crate) id: ClipId,
-    pub(crate) mode: ApplyMode,
-    pub(crate) targets: Vec<Entity>,
-}
 
 /// What a file loaded into.
 pub(crate) struct Loaded {
@@ -21,9 +13,11 @@ pub(crate) struct Loaded {
     pub(crate) library: ClipLibrary,
     /// The node entity of each file index (`None`: not in the scene).
     pub(crate) nodes: Vec<Option<Entity>>,
-    pub(crate) animations: Vec<Animation>,
+    pub(crate) animations: Vec<LoadedClip>,
     /// What the importer did not import (glTF).
     pub(crate) notes: Vec<String>,
+    /// glTF: the unique name each node's tracks go by, per node index.
+    pub(crate) labels: Option<Vec<String>>,
 }
 
 impl Loaded {
@@ -53,12 +47,9 @@ impl Loaded {
 
     /// The animation named `key`, or with index `key`.
     pub(crate) fn find_animation(&self, key: &str, file: &Path) -> Result<usize, Failure> {
-        if let Some(i) = self.animations.iter().position(|a| a.name == key) {
-            return Ok(i);
-        }
-        match key.parse::<usize>() {
-            Ok(i) if i < self.animations.len() => Ok(i),
-            _ => Err(Failure::input(format!(
+        match LoadedClip::find(&self.animations, key) {
+            Some(i) => Ok(i),
+            None => Err(Failure::input(format!(
                 "{}: no animation `{key}` (the file has {}: {})",
                 file.display(),
                 self.animations.len(),
@@ -99,22 +90,13 @@ pub(crate) fn load(path: &Path) -> Result<Loaded, Failure> {
         Some("json") => {
             let scene = hecs_scene::file::load_scene_file(path, &mut world, &mut library)
                 .map_err(|e| Failure::input(e.to_string()))?;
-            let animations = scene
-                .animations
-                .iter()
-                .map(|a| Animation {
-                    name: a.name.clone(),
-                    id: a.id,
-                    mode: a.mode,
-                    targets: a.targets.clone(),
-                })
-                .collect();
             Ok(Loaded {
                 nodes: scene.nodes.iter().map(|&e| Some(e)).collect(),
                 world,
                 library,
-                animations,
+                animations: scene.animations,
                 notes: Vec::new(),
+                labels: None,
             })
         }
         Some("gltf" | "glb") => {
@@ -125,16 +107,6 @@ pub(crate) fn load(path: &Path) -> Result<Loaded, Failure> {
                 &hecs_scene::gltf::ImportOptions::default(),
             )
             .map_err(|e| Failure::input(e.to_string()))?;
-            let animations = scene
-                .clips
-                .iter()
-                .map(|c| Animation {
-                    name: c.name.clone(),
-                    id: c.id,
-                    mode: ApplyMode::Absolute,
-                    targets: c.targets.clone(),
-                })
-                .collect();
             let mut notes: Vec<String> = scene.not_imported.iter().map(|n| n.to_string()).collect();
             if !scene.non_uniform_scale_parents.is_empty() {
                 notes.push(format!(
@@ -143,11 +115,12 @@ pub(crate) fn load(path: &Path) -> Result<Loaded, Failure> {
                 ));
             }
             Ok(Loaded {
-                nodes: scene.nodes.clone(),
+                nodes: scene.nodes,
                 world,
                 library,
-                animations,
+                animations: scene.clips,
                 notes,
+                labels: Some(scene.labels),
             })
         }
         _ => Err(Failure::input(format!(

@@ -9,6 +9,7 @@
 //! on stderr naming the file and the problem).
 
 mod bench;
+mod convert;
 mod demo;
 mod inspect;
 mod load;
@@ -21,7 +22,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-/// Scene graph and node animation for hecs: demo, sample, inspect, plot, bench.
+/// Scene graph and node animation for hecs: demo, sample, convert, inspect, plot, bench.
 #[derive(Debug, Parser)]
 #[command(name = "hecs-scene", version, about)]
 struct Cli {
@@ -67,6 +68,13 @@ enum Command {
         /// Clamp times to the clip instead of looping.
         #[arg(long)]
         no_loop: bool,
+    },
+    /// Write a scene file (.json) or glTF file (.gltf, .glb) as a scene file (.json).
+    Convert {
+        /// The scene or glTF file to read.
+        input: PathBuf,
+        /// The scene file to write (.json).
+        output: PathBuf,
     },
     /// Print the hierarchy with local transforms, and every clip.
     Inspect {
@@ -202,6 +210,7 @@ fn main() -> ExitCode {
             weight,
             no_loop,
         }),
+        Command::Convert { input, output } => convert::run(&input, &output),
         Command::Inspect { file } => inspect::run(&file),
         Command::Plot {
             file,

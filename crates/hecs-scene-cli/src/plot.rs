@@ -147,6 +147,7 @@ pub(crate) fn run(args: &PlotArgs) -> Result<(), Failure> {
             ))
         })?;
     let length = clip.length();
+    let end = clip.end(a.mode);
     let steps = 600;
     let times: Vec<f32> = (0..=steps)
         .map(|k| length * k as f32 / steps as f32)
@@ -154,7 +155,7 @@ pub(crate) fn run(args: &PlotArgs) -> Result<(), Failure> {
     let mut cursors = [0u32; 3];
     let samples: Vec<_> = times
         .iter()
-        .map(|&t| sample_track(track, t, &mut cursors))
+        .map(|&t| sample_track(track, t, end, &mut cursors))
         .collect();
 
     let (width, height) = (1200.0f32, 960.0f32);
@@ -203,7 +204,7 @@ pub(crate) fn run(args: &PlotArgs) -> Result<(), Failure> {
             .collect();
         let keys: Vec<(f32, Vec<f32>)> = key_times
             .iter()
-            .filter_map(|&t| extract(&sample_track(track, t, &mut [0; 3])).map(|v| (t, v)))
+            .filter_map(|&t| extract(&sample_track(track, t, end, &mut [0; 3])).map(|v| (t, v)))
             .collect();
         panel(
             &mut prims,

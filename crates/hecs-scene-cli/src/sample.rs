@@ -3,7 +3,7 @@
 use crate::Failure;
 use crate::load::load;
 use hecs_scene::animation::AnimationPlayer;
-use hecs_scene::animation::{Binding, LoopMode, SampleScratch, bind_clip, sample_animations};
+use hecs_scene::animation::{LoopMode, SampleScratch, sample_animations};
 use hecs_scene::{LocalTransform, TransformCache, WorldTransform, propagate_transforms};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -67,15 +67,9 @@ pub(crate) fn run(args: &SampleArgs) -> Result<(), Failure> {
     if let Some(key) = &args.animation {
         let a = &loaded.animations[loaded.find_animation(key, &args.file)?];
         let player = loaded.world.spawn(());
-        let state = bind_clip(
-            &mut loaded.world,
-            player,
-            &loaded.library,
-            a.id,
-            &Binding::Entities(a.targets.clone()),
-            a.mode,
-        )
-        .map_err(|e| Failure::input(format!("{}: {e}", args.file.display())))?;
+        let state = a
+            .play(&mut loaded.world, &loaded.library, player)
+            .map_err(|e| Failure::input(format!("{}: {e}", args.file.display())))?;
         binding = Some((player, state));
     }
     let mut cache = TransformCache::new();

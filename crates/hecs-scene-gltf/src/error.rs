@@ -1,5 +1,4 @@
 use hecs_scene_animation::ClipError;
-use hecs_scene_graph::HierarchyError;
 use std::fmt;
 
 /// Why an import failed: the file (or the name given to
@@ -192,9 +191,6 @@ pub enum GltfErrorKind {
         /// The clip error, naming track, channel and key.
         error: Box<ClipError>,
     },
-    /// The scene graph refused an edit. Not expected: the importer only
-    /// spawns children under nodes it has just spawned.
-    Graph(HierarchyError),
 }
 
 impl fmt::Display for GltfErrorKind {
@@ -275,7 +271,6 @@ impl fmt::Display for GltfErrorKind {
                 crate::MAX_KEY_COMPONENTS
             ),
             Self::Clip { animation, error } => write!(f, "animation {animation}: {error}"),
-            Self::Graph(e) => write!(f, "scene graph: {e}"),
         }
     }
 }
@@ -285,7 +280,6 @@ impl std::error::Error for GltfErrorKind {
         match self {
             Self::Io(e) => Some(e),
             Self::Clip { error, .. } => Some(error.as_ref()),
-            Self::Graph(e) => Some(e),
             _ => None,
         }
     }

@@ -1,7 +1,7 @@
 use crate::accessor::{self, Layout};
 use crate::error::{GltfError, GltfErrorKind};
 use crate::load::{self, Buffers};
-use crate::scene::{GltfScene, ImportOptions, ImportedClip, NotImported};
+use crate::scene::{GltfScene, ImportOptions, NotImported};
 use glam::{Mat4, Quat, Vec3};
 use gltf::json::{
     self,
@@ -10,9 +10,10 @@ use gltf::json::{
 };
 use hecs::{Entity, World};
 use hecs_scene_animation::{
-    Clip, ClipLibrary, Interpolation, RawChannel, RawClip, RawTrack, RotationMode,
+    AfterLastKey, ApplyMode, Clip, ClipLibrary, Interpolation, LoadedClip, RawChannel, RawClip,
+    RawTrack, RotationMode,
 };
-use hecs_scene_graph::{InitialTransform, LocalTransform, Name, SceneGraphExt};
+use hecs_scene_graph::{LocalTransform, NO_PARENT, NewNode, NodeBatch, Topology};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -117,18 +118,20 @@ pub fn import_slice(
 ) -> Result<GltfScene, GltfError> {
     let error = |kind| GltfError::new(name_for_errors, kind);
     let plan = Plan::new(bytes, base_dir, options).map_err(error)?;
-    plan.apply(world, library).map_err(error)
+    Ok(plan.apply(world, library))
 }
 
 /// Everything an import will do, checked before the world is touched.
 struct Plan {
     scene: Option<usize>,
-    /// Per glTF node.
-    parent: Vec<Option<usize>>,
-    names: Vec<Option<String>>,
-    locals: Vec<LocalTransform>,
-    /// The scene's nodes, depth-first, parents first.
+    /// The number of glTF nodes.
+    node_count: usize,
+    /// The scene's nodes, depth-first, parents first, children in glTF
+    /// order: the glTF index of each node of `batch`.
     order: Vec<usize>,
+    batch: NodeBatch,
+    /// Per glTF node: the name its tracks go by.
+    labels: Vec<String>,
     roots: Vec<usize>,
     /// Built clips and the glTF node of each of their tracks.
     clips: Vec<(Clip, Vec<usize>)>,
@@ -304,30 +307,22 @@ fn hierarchy(root: &json::Root) -> Result<Hierarchy, GltfErrorKind> {
             children[i].push(c);
         }
     }
-    // Walk up from every node, visiting each node once: 0 not seen, 1 on
-    // the current walk, 2 known to reach a root.
-    let mut state = vec![0u8; n];
-    let mut walk = Vec::new();
-    for start in 0..n {
-        let mut current = Some(start);
-        while let Some(c) = current {
-            match state[c] {
-                2 => break,
-                1 => {
-                    return Err(GltfErrorKind::Hierarchy {
-                        node: c,
-                        reason: "is its own ancestor (the children form a cycle)".to_owned(),
-                    });
-                }
-                _ => {}
-            }
-            state[c] = 1;
-            walk.push(c);
-            current = parent[c];
-        }
-        for c in walk.drain(..) {
-            state[c] = 2;
-        }
+    // The one loop detector of the project (docs/ARCHITECTURE.md).
+    if n >= NO_PARENT as usize {
+        return Err(GltfErrorKind::IndexOutOfRange {
+            what: "node count".to_owned(),
+            index: n,
+            len: NO_PARENT as usize,
+        });
+    }
+    let links: Vec<u32> = (parent.iter())
+        .map(|p| p.map_or(NO_PARENT, |p| p as u32))
+        .collect();
+    if let Some(cycle) = Topology::from_parents(&links).cut_loops().first() {
+        return Err(GltfErrorKind::Hierarchy {
+            node: cycle[0] as usize,
+            reason: "is its own ancestor (the children form a cycle)".to_owned(),
+        });
     }
     Ok((parent, children))
 }
@@ -412,6 +407,31 @@ fn target_names(root: &json::Root) -> Vec<String> {
         .collect()
 }
 
+/// The scene's nodes as a batch in `order` (depth-first, so children keep
+/// their glTF order): rest pose as local transform and initial state, the
+/// glTF name.
+fn node_batch(
+    order: &[usize],
+    parent: &[Option<usize>],
+    locals: &[LocalTransform],
+    root: &json::Root,
+) -> Result<NodeBatch, GltfErrorKind> {
+    let mut position = vec![usize::MAX; parent.len()];
+    for (b, &i) in order.iter().enumerate() {
+        position[i] = b;
+    }
+    let nodes = order.iter().map(|&i| NewNode {
+        // A scene node's parent is in the scene and comes before it.
+        parent: parent[i].map(|p| position[p]),
+        name: root.nodes[i].name.clone(),
+        ..NewNode::new(locals[i])
+    });
+    NodeBatch::new(nodes.collect()).map_err(|e| GltfErrorKind::Hierarchy {
+        node: order.first().copied().unwrap_or(0),
+        reason: e.to_string(),
+    })
+}
+
 /// Turns animations into clips, collecting what is not imported and which
 /// nodes the keys scale non-uniformly or rotate.
 struct Animations<'d, 'b> {
@@ -483,6 +503,9 @@ impl Animations<'_, '_> {
             length,
             tracks,
             markers: Vec::new(),
+            // glTF's rule whatever mode the clip is played in
+            // (docs/SEMANTICS.md §6).
+            after_last_key: Some(AfterLastKey::Hold),
         })
         .map_err(|error| GltfErrorKind::Clip {
             animation: a,
@@ -700,11 +723,12 @@ impl Plan {
             }
         }
 
+        let labels = target_names(root);
         let mut animations = Animations {
             root,
             buffers: Buffers::new(root, document.glb_bin, base_dir),
             in_scene,
-            target_names: target_names(root),
+            target_names: labels.clone(),
             not_imported,
             non_uniform_keys: vec![false; n],
             rotated_keys: vec![false; n],
@@ -721,12 +745,13 @@ impl Plan {
         let mut not_imported = animations.not_imported;
         not_imported.extend((0..root.skins.len()).map(|skin| NotImported::Skin { skin }));
 
+        let batch = node_batch(&order, &parent, &locals, root)?;
         Ok(Self {
             scene,
-            parent,
-            names: root.nodes.iter().map(|node| node.name.clone()).collect(),
-            locals,
+            node_count: n,
             order,
+            batch,
+            labels,
             roots,
             clips,
             not_imported,
@@ -734,56 +759,30 @@ impl Plan {
         })
     }
 
-    fn apply(
-        self,
-        world: &mut World,
-        library: &mut ClipLibrary,
-    ) -> Result<GltfScene, GltfErrorKind> {
-        let mut nodes: Vec<Option<Entity>> = vec![None; self.parent.len()];
-        let mut spawned = Vec::with_capacity(self.order.len());
-        for &i in &self.order {
-            let local = self.locals[i];
-            let entity = match self.parent[i].and_then(|p| nodes[p]) {
-                Some(parent) => match world.spawn_child(parent, local) {
-                    Ok(e) => e,
-                    Err(e) => {
-                        for s in spawned {
-                            let _ = world.despawn(s);
-                        }
-                        return Err(GltfErrorKind::Graph(e));
-                    }
-                },
-                None => world.spawn_node(local),
-            };
-            spawned.push(entity);
-            // The bundle's initial state is the identity: record `local`.
-            let _ = match &self.names[i] {
-                Some(name) => world.insert(entity, (InitialTransform(local), Name(name.clone()))),
-                None => world.insert_one(entity, InitialTransform(local)),
-            };
-            nodes[i] = Some(entity);
+    fn apply(self, world: &mut World, library: &mut ClipLibrary) -> GltfScene {
+        let mut nodes: Vec<Option<Entity>> = vec![None; self.node_count];
+        for (&i, e) in self.order.iter().zip(self.batch.spawn(world)) {
+            nodes[i] = Some(e);
         }
         let clips = self
             .clips
             .into_iter()
-            .map(|(clip, target_nodes)| {
-                let name = clip.name().to_owned();
-                let targets = target_nodes.iter().filter_map(|&i| nodes[i]).collect();
-                ImportedClip {
-                    id: library.add(clip),
-                    name,
-                    targets,
-                    target_nodes,
-                }
+            .map(|(clip, target_nodes)| LoadedClip {
+                name: clip.name().to_owned(),
+                id: library.add(clip),
+                mode: ApplyMode::Absolute,
+                targets: target_nodes.iter().filter_map(|&i| nodes[i]).collect(),
+                target_nodes,
             })
             .collect();
-        Ok(GltfScene {
+        GltfScene {
             scene: self.scene,
             roots: self.roots.iter().filter_map(|&r| nodes[r]).collect(),
             nodes,
+            labels: self.labels,
             clips,
             not_imported: self.not_imported,
             non_uniform_scale_parents: self.non_uniform_scale_parents,
-        })
+        }
     }
 }

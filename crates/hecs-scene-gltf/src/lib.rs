@@ -86,4 +86,4 @@ mod scene;
 
 pub use error::{GltfError, GltfErrorKind};
 pub use import::{MAX_KEY_COMPONENTS, import_file, import_slice};
-pub use scene::{GltfScene, ImportOptions, ImportedClip, NotImported};
+pub use scene::{GltfScene, ImportOptions, NotImported};

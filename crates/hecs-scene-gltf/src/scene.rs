@@ -1,7 +1,5 @@
 use hecs::{Entity, World};
-use hecs_scene_animation::{
-    ApplyMode, BindError, Binding, ClipId, ClipLibrary, StateId, bind_clip,
-};
+use hecs_scene_animation::{BindError, ClipLibrary, LoadedClip, StateId};
 use std::fmt;
 
 /// What to import from a glTF document.
@@ -26,8 +24,15 @@ pub struct GltfScene {
     pub nodes: Vec<Option<Entity>>,
     /// The scene's root nodes, in the scene's order.
     pub roots: Vec<Entity>,
-    /// One clip per glTF animation, indexed by glTF animation index.
-    pub clips: Vec<ImportedClip>,
+    /// Per glTF node (imported or not), the name its tracks go by: its
+    /// glTF name where that is unique in the document (and not of the form
+    /// `#<digits>`), else `#<node index>`. Unique, so a scene file can use
+    /// them as node names.
+    pub labels: Vec<String>,
+    /// One clip per glTF animation, indexed by glTF animation index, in
+    /// [`ApplyMode::Absolute`](hecs_scene_animation::ApplyMode::Absolute);
+    /// [`LoadedClip::target_nodes`] are glTF node indices.
+    pub clips: Vec<LoadedClip>,
     /// What the importer met and did not import, in the order found.
     pub not_imported: Vec<NotImported>,
     /// glTF indices (ascending) of the imported nodes whose scale may be
@@ -92,47 +97,7 @@ impl GltfScene {
         player: Entity,
         clip_index: usize,
     ) -> Result<StateId, BindError> {
-        let Some(clip) = self.clips.get(clip_index) else {
-            return Err(BindError::NoSuchClipIndex {
-                index: clip_index,
-                clips: self.clips.len(),
-            });
-        };
-        bind_clip(
-            world,
-            player,
-            library,
-            clip.id,
-            &clip.binding(),
-            ApplyMode::Absolute,
-        )
-    }
-}
-
-/// One glTF animation, imported as a clip.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ImportedClip {
-    /// The clip in the [`ClipLibrary`].
-    pub id: ClipId,
-    /// The clip's name: the animation's name, or `"animation {i}"` when it
-    /// has none.
-    pub name: String,
-    /// The node each of the clip's tracks drives, in track order (for
-    /// [`Binding::Entities`]).
-    pub targets: Vec<Entity>,
-    /// The glTF node index of each track, in track order.
-    pub target_nodes: Vec<usize>,
-}
-
-impl ImportedClip {
-    /// The binding that puts each track on its imported node.
-    ///
-    /// Track target names are the glTF node names where those are unique
-    /// in the document, `"#<node index>"` otherwise, so binding by name
-    /// only works for some files; this binding always does.
-    #[must_use]
-    pub fn binding(&self) -> Binding {
-        Binding::Entities(self.targets.clone())
+        LoadedClip::at(&self.clips, clip_index)?.play(world, library, player)
     }
 }
 

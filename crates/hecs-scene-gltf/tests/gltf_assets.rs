@@ -7,7 +7,8 @@ mod support;
 use glam::{Quat, Vec3};
 use gltf::json::Value;
 use hecs_scene_animation::{
-    Interpolation, RotationMode, SampleScratch, advance_players, sample_animations, sample_track,
+    ClipEnd, Interpolation, RotationMode, SampleScratch, advance_players, sample_animations,
+    sample_track,
 };
 use hecs_scene_gltf::NotImported;
 use hecs_scene_graph::{Children, InitialTransform, LocalTransform, Name, Parent};
@@ -45,7 +46,7 @@ fn check_all_channels(imported: &Imported, json: &Value, buffers: &[Vec<u8>]) ->
             }
             probes.push(*times.last().unwrap());
             for &t in &probes {
-                let sample = sample_track(track, t, &mut [0; 3]);
+                let sample = sample_track(track, t, ClipEnd::HOLD, &mut [0; 3]);
                 let (k, u) = locate_ref(&times, t);
                 let next = (k + 1).min(values.len() - 1);
                 let what = format!("animation {a}, node {node}, {path}, t = {t}");
@@ -362,22 +363,28 @@ fn box_animated_translation_and_rotation_keep_their_own_key_times() {
     // By hand: the rotation goes from [0,0,0,-1] to [1,0,0,~0]; their dot is
     // slightly negative, so the shortest path negates the second key.
     let track = &clip.tracks()[0];
-    let half = sample_track(track, 1.875, &mut [0; 3]).rotation.unwrap();
+    let half = sample_track(track, 1.875, ClipEnd::HOLD, &mut [0; 3])
+        .rotation
+        .unwrap();
     let s = std::f32::consts::FRAC_1_SQRT_2;
     assert_same_rotation(half, Quat::from_xyzw(-s, 0.0, 0.0, -s), 1e-6, "half way");
     assert_same_rotation(
-        sample_track(track, 0.5, &mut [0; 3]).rotation.unwrap(),
+        sample_track(track, 0.5, ClipEnd::HOLD, &mut [0; 3])
+            .rotation
+            .unwrap(),
         Quat::IDENTITY,
         0.0,
         "before",
     );
     assert_same_rotation(
-        sample_track(track, 3.0, &mut [0; 3]).rotation.unwrap(),
+        sample_track(track, 3.0, ClipEnd::HOLD, &mut [0; 3])
+            .rotation
+            .unwrap(),
         Quat::from_xyzw(1.0, 0.0, 0.0, 0.0),
         1e-6,
         "after",
     );
-    let t = sample_track(&clip.tracks()[1], 0.625, &mut [0; 3])
+    let t = sample_track(&clip.tracks()[1], 0.625, ClipEnd::HOLD, &mut [0; 3])
         .translation
         .unwrap();
     assert_vec3(
@@ -409,14 +416,18 @@ fn animated_triangle_rotation_keys_are_normalised() {
     }
     // 45° about Z at t = 0.125; the last segment takes the short way.
     let track = &clip.tracks()[0];
-    let q = sample_track(track, 0.125, &mut [0; 3]).rotation.unwrap();
+    let q = sample_track(track, 0.125, ClipEnd::HOLD, &mut [0; 3])
+        .rotation
+        .unwrap();
     assert_same_rotation(
         q,
         Quat::from_rotation_z(std::f32::consts::FRAC_PI_4),
         1e-5,
         "t = 0.125",
     );
-    let q = sample_track(track, 0.875, &mut [0; 3]).rotation.unwrap();
+    let q = sample_track(track, 0.875, ClipEnd::HOLD, &mut [0; 3])
+        .rotation
+        .unwrap();
     assert_same_rotation(
         q,
         Quat::from_rotation_z(-std::f32::consts::FRAC_PI_4),

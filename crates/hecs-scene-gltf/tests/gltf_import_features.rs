@@ -6,8 +6,8 @@ mod support;
 
 use glam::{Quat, Vec3, Vec4};
 use hecs_scene_animation::{
-    BindError, ClipLibrary, Interpolation, SampleScratch, advance_players, sample_animations,
-    sample_track,
+    BindError, ClipEnd, ClipLibrary, Interpolation, SampleScratch, advance_players,
+    sample_animations, sample_track,
 };
 use hecs_scene_gltf::{GltfErrorKind, ImportOptions, NotImported, import_file, import_slice};
 use hecs_scene_graph::{
@@ -87,7 +87,7 @@ fn matrix_is_decomposed_into_trs() {
     );
     // The animation in the data-URI buffer drives the child.
     let clip = imp.library.get(imp.scene.clips[0].id).unwrap();
-    let t = sample_track(&clip.tracks()[0], 0.5, &mut [0; 3])
+    let t = sample_track(&clip.tracks()[0], 0.5, ClipEnd::HOLD, &mut [0; 3])
         .translation
         .unwrap();
     assert_vec3(t, Vec3::new(1.0, 2.5, 0.0), 1e-6, "sampled");
@@ -184,7 +184,9 @@ fn cubic_spline_keys_are_in_tangent_value_out_tangent() {
         (2.0, v(2.0, 0.0, 0.0)),
         (5.0, v(2.0, 2.0, 2.0)),
     ] {
-        let got = sample_track(track, time, &mut [0; 3]).translation.unwrap();
+        let got = sample_track(track, time, ClipEnd::HOLD, &mut [0; 3])
+            .translation
+            .unwrap();
         assert_vec3(
             got,
             expected.truncate(),
@@ -198,7 +200,9 @@ fn cubic_spline_keys_are_in_tangent_value_out_tangent() {
         (0.5, hermite_ref(q(r0), q(t), q(t), q(r1), 2.0, 0.25)),
         (2.5, hermite_ref(q(r1), q(z), q(z), q(r2), 1.0, 0.5)),
     ] {
-        let got = sample_track(track, time, &mut [0; 3]).rotation.unwrap();
+        let got = sample_track(track, time, ClipEnd::HOLD, &mut [0; 3])
+            .rotation
+            .unwrap();
         assert!((got.length() - 1.0).abs() < 1e-6);
         assert_same_rotation(
             got,
@@ -231,7 +235,7 @@ fn step_holds_the_previous_key() {
         (9.0, 3.0),
     ] {
         assert_eq!(
-            sample_track(track, t, &mut [0; 3]).scale,
+            sample_track(track, t, ClipEnd::HOLD, &mut [0; 3]).scale,
             Some(Vec3::splat(s)),
             "t = {t}"
         );
@@ -513,7 +517,7 @@ fn external_buffers_are_read_relative_to_the_file() {
     let imp = import_path(&data("external.gltf")).unwrap();
     let clip = imp.library.get(imp.scene.clips[0].id).unwrap();
     assert_eq!(clip.name(), "slide");
-    let t = sample_track(&clip.tracks()[0], 0.5, &mut [0; 3])
+    let t = sample_track(&clip.tracks()[0], 0.5, ClipEnd::HOLD, &mut [0; 3])
         .translation
         .unwrap();
     assert_eq!(t, Vec3::new(0.0, 0.0, 2.5));
@@ -577,7 +581,7 @@ fn a_hand_built_glb_with_an_unknown_chunk_imports() {
     let imp = import_bytes(&file).unwrap();
     let clip = imp.library.get(imp.scene.clips[0].id).unwrap();
     assert_eq!(clip.length(), 2.0);
-    let t = sample_track(&clip.tracks()[0], 1.0, &mut [0; 3])
+    let t = sample_track(&clip.tracks()[0], 1.0, ClipEnd::HOLD, &mut [0; 3])
         .translation
         .unwrap();
     assert_eq!(t, Vec3::X);

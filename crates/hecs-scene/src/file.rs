@@ -101,9 +101,9 @@ mod model;
 mod save;
 
 pub use error::{Place, Problem, SAVE_SOURCE, SceneFileError};
-pub use load::{LoadedAnimation, LoadedScene, load_scene, load_scene_file};
+pub use load::{LoadedScene, load_scene, load_scene_file};
 pub use model::{
-    AnimationDesc, ApplyModeDesc, InterpolationDesc, KeyframeDesc, NodeDesc,
-    RotationInterpolationDesc, SceneFile, TrackDesc,
+    AfterLastKeyDesc, AnimationDesc, ApplyModeDesc, ChannelDesc, InterpolationDesc, KeyframeDesc,
+    MarkerDesc, NodeDesc, RotationInterpolationDesc, SceneFile, TrackDesc, TrsDesc,
 };
 pub use save::save_scene;

@@ -25,6 +25,18 @@ OGRE then returns that key's value exactly (its interpolation parameter is
 0), and OGRE's NodeAnimationTrack::applyToNode applies it with the weight.
 The key lookup of that emulation is the script's, the rest is OGRE's.
 
+After its last key, when that key comes before the clip's length L, an
+OGRE track wraps: AnimationTrack::getKeyFramesAtTime interpolates from the
+last key towards the first key as if it came again at L + first (IM_LINEAR;
+IM_SPLINE returns the last key, and so does the step emulation above).
+That is the "wrap" after-last-key rule of docs/SEMANTICS.md section 5, the
+default of a relative clip, and the script leaves it to OGRE. OGRE has no
+"hold" rule: for an animation with "after_last_key": "hold" (linear or step
+only; spline is refused) the script adds to every track whose last key is
+before L one more TransformKeyFrame at time L with the last key's
+translation, rotation and scale, so OGRE interpolates between two equal keys
+from the last key to L. That extra key is the script's, the rest is OGRE's.
+
 No window, render system or plugin is needed: Ogre::Root is created with no
 plugins file and no config file, and the default scene manager factory is
 built into OgreMain.
@@ -107,7 +119,8 @@ def fail(msg):
 
 
 NODE_KEYS = {"name", "parent", "translation", "rotation", "scale", "inherit_orientation", "inherit_scale"}
-ANIM_KEYS = {"name", "length", "interpolation", "rotation_interpolation", "mode", "tracks"}
+ANIM_KEYS = {"name", "length", "interpolation", "rotation_interpolation", "mode", "after_last_key",
+             "tracks"}
 
 
 def check_keys(obj, allowed, what):
@@ -206,8 +219,19 @@ def main():
             fail("OGRE only has the relative mode, not %r" % mode)
         interp = ad.get("interpolation", "linear")
         rot_interp = ad.get("rotation_interpolation", "linear")
+        if interp not in INTERP:
+            fail("unknown interpolation %r" % interp)
+        if rot_interp not in ROT_INTERP:
+            fail("unknown rotation_interpolation %r" % rot_interp)
+        # the relative mode's default after-last-key rule is OGRE's own: wrap
+        after_last_key = ad.get("after_last_key", "wrap")
+        if after_last_key not in ("wrap", "hold"):
+            fail("unknown after_last_key %r" % after_last_key)
+        if after_last_key == "hold" and interp == "spline":
+            fail("after_last_key \"hold\" is emulated for linear and step clips only, not spline")
         anim_name = "anim%d" % idx
-        anim = sm.createAnimation(anim_name, float(ad["length"]))
+        length = float(ad["length"])
+        anim = sm.createAnimation(anim_name, length)
         anim.setInterpolationMode(INTERP[interp] if interp != "step" else Ogre.Animation.IM_LINEAR)
         anim.setRotationInterpolationMode(ROT_INTERP[rot_interp])
         step_tracks = [] if interp == "step" else None
@@ -217,6 +241,16 @@ def main():
             key_times = []
             for kd in td["keyframes"]:
                 kf = track.createNodeKeyFrame(float(kd["time"]))
+                kf.setTranslate(ogre_vec(kd.get("translation", [0, 0, 0])))
+                kf.setRotation(ogre_quat(kd.get("rotation", [0, 0, 0, 1])))
+                kf.setScale(ogre_vec(kd.get("scale", [1, 1, 1])))
+                key_times.append(kf.getTime())
+            kds = td["keyframes"]
+            if after_last_key == "hold" and kds and max(key_times) < anim.getLength():
+                # hold emulation (see the module docstring): a copy of the
+                # last key at L
+                kd = kds[max(range(len(kds)), key=lambda k: key_times[k])]
+                kf = track.createNodeKeyFrame(length)
                 kf.setTranslate(ogre_vec(kd.get("translation", [0, 0, 0])))
                 kf.setRotation(ogre_quat(kd.get("rotation", [0, 0, 0, 1])))
                 kf.setScale(ogre_vec(kd.get("scale", [1, 1, 1])))

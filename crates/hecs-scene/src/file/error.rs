@@ -1,6 +1,5 @@
 use hecs::Entity;
-use hecs_scene_animation::{ChannelKind, ClipError, ClipId, Interpolation};
-use hecs_scene_graph::HierarchyError;
+use hecs_scene_animation::{ClipError, ClipId};
 use std::fmt;
 
 /// The file name [`save_scene`](super::save_scene) errors carry (saving
@@ -173,9 +172,6 @@ pub enum Problem {
     /// The clip built from an animation was refused (a check this module
     /// does not repeat).
     Clip(Box<ClipError>),
-    /// Linking the spawned nodes failed (cannot happen for a validated
-    /// file; reported rather than ignored).
-    Hierarchy(HierarchyError),
     /// Saving: the entity is dead or not a scene node.
     NotANode(Entity),
     /// Saving: the node has no [`Name`](crate::Name), and a scene file
@@ -185,27 +181,20 @@ pub enum Problem {
     ParentNotSaved(Entity),
     /// Saving: the clip is not in the library.
     UnknownClip(ClipId),
-    /// Saving: the clip uses glTF's cubic interpolation, which a scene file
-    /// cannot express.
-    CubicInterpolation,
-    /// Saving: the clip's channels use different interpolations; a scene
-    /// file has one per animation.
-    MixedInterpolation {
-        /// The interpolation of the first channel.
-        first: Interpolation,
-        /// The other one met.
-        other: Interpolation,
+    /// A fixed yaw axis of zero length.
+    ZeroAxis,
+    /// A track in the keyframes form in a `cubic` animation: cubic keys
+    /// need tangents, which only the channels form has.
+    CubicKeyframes,
+    /// A track with both keyframes and channels.
+    TrackForms,
+    /// A `cubic` channel whose in- and out-tangent lists differ in length.
+    TangentCounts {
+        /// In-tangents given.
+        in_tangents: usize,
+        /// Out-tangents given.
+        out_tangents: usize,
     },
-    /// Saving: the clip's tracks use both nlerp and slerp.
-    MixedRotationModes,
-    /// Saving: this channel's key times differ from those of the track's
-    /// other channels, and a keyframe sets every channel at once.
-    ChannelTimesDiffer(ChannelKind),
-    /// Saving: an absolute-mode track lacks this channel; the file would
-    /// animate it (to the rest value), which changes the meaning.
-    MissingChannel(ChannelKind),
-    /// Saving: the clip has markers, which a scene file cannot hold.
-    Markers(usize),
 }
 
 impl fmt::Display for Problem {
@@ -233,7 +222,7 @@ impl fmt::Display for Problem {
             } => write!(f, "{value:?} is not a finite f32"),
             Self::ZeroRotation => write!(f, "a zero quaternion cannot be normalised"),
             Self::NegativeLength(l) => write!(f, "length {l:?} is negative"),
-            Self::NoKeyframes => write!(f, "the track has no keyframes"),
+            Self::NoKeyframes => write!(f, "the track has no keyframes and no channels"),
             Self::TimeOutOfRange { time, length } => {
                 write!(f, "time {time:?} is outside [0, {length:?}]")
             }
@@ -246,7 +235,6 @@ impl fmt::Display for Problem {
                 write!(f, "track {first} already drives this node")
             }
             Self::Clip(e) => write!(f, "{e}"),
-            Self::Hierarchy(e) => write!(f, "{e}"),
             Self::NotANode(e) => write!(f, "entity {e:?} is dead or not a scene node"),
             Self::Unnamed => write!(
                 f,
@@ -256,28 +244,18 @@ impl fmt::Display for Problem {
                 write!(f, "its parent {p:?} is not among the nodes being saved")
             }
             Self::UnknownClip(id) => write!(f, "clip {id:?} is not in the library"),
-            Self::CubicInterpolation => {
-                write!(f, "cubic interpolation cannot be written to a scene file")
-            }
-            Self::MixedInterpolation { first, other } => write!(
+            Self::ZeroAxis => write!(f, "a zero vector has no direction"),
+            Self::CubicKeyframes => write!(
                 f,
-                "channels use both {first:?} and {other:?} interpolation; a scene file has one per animation"
+                "cubic keys need tangents: give this track as channels (`translation`, `rotation`, `scale`), not keyframes"
             ),
-            Self::MixedRotationModes => write!(
+            Self::TrackForms => write!(f, "a track has keyframes or channels, not both"),
+            Self::TangentCounts {
+                in_tangents,
+                out_tangents,
+            } => write!(
                 f,
-                "tracks use both nlerp and slerp; a scene file has one rotation interpolation per animation"
-            ),
-            Self::ChannelTimesDiffer(c) => write!(
-                f,
-                "the {c} keys are at other times than the track's other channels; a scene-file keyframe sets every channel"
-            ),
-            Self::MissingChannel(c) => write!(
-                f,
-                "the track has no {c} channel; in absolute mode a scene-file track drives all three"
-            ),
-            Self::Markers(n) => write!(
-                f,
-                "the clip has {n} markers, which a scene file cannot hold"
+                "{in_tangents} in-tangents but {out_tangents} out-tangents"
             ),
         }
     }
@@ -362,7 +340,6 @@ impl std::error::Error for SceneFileError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match &self.inner.problem {
             Problem::Clip(e) => Some(&**e),
-            Problem::Hierarchy(e) => Some(e),
             _ => None,
         }
     }

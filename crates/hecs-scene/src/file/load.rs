@@ -1,13 +1,13 @@
 use super::error::{Place, Problem, SceneFileError};
 use super::locate::{fill_names, place_at};
-use super::model::{NodeDesc, SceneFile};
+use super::model::{AnimationDesc, ChannelDesc, NodeDesc, SceneFile, TrackDesc};
 use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene_animation::{
-    ApplyMode, BindError, Binding, Clip, ClipId, ClipLibrary, Interpolation, RawChannel, RawClip,
-    RawTrack, RotationMode, StateId, bind_clip,
+    AfterLastKey, ApplyMode, BindError, Clip, ClipError, ClipErrorKind, ClipId, ClipLibrary,
+    Interpolation, LoadedClip, RawChannel, RawClip, RawTrack, RotationMode, StateId,
 };
-use hecs_scene_graph::{Inherit, InitialTransform, LocalTransform, Name, SceneGraphExt};
+use hecs_scene_graph::{BatchError, Inherit, LocalTransform, NewNode, NodeBatch};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -18,23 +18,9 @@ pub struct LoadedScene {
     pub nodes: Vec<Entity>,
     /// Their names, in file order.
     pub names: Vec<String>,
-    /// The animations, in file order.
-    pub animations: Vec<LoadedAnimation>,
-}
-
-/// One animation of a loaded file: its clip in the library and what it
-/// drives.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LoadedAnimation {
-    /// The clip in the [`ClipLibrary`].
-    pub id: ClipId,
-    /// Its name.
-    pub name: String,
-    /// The mode the file asks it to be played in.
-    pub mode: ApplyMode,
-    /// The node of each of the clip's tracks, in track order (for
-    /// [`Binding::Entities`]).
-    pub targets: Vec<Entity>,
+    /// The animations, in file order, each with the mode the file gives
+    /// and the node of each track.
+    pub animations: Vec<LoadedClip>,
 }
 
 impl LoadedScene {
@@ -49,28 +35,20 @@ impl LoadedScene {
 
     /// The index of the animation named `name_or_index`, or else, if it is
     /// a number below the animation count, that index (a name wins: an
-    /// animation may be called `"1"`).
+    /// animation may be called `"1"`); see [`LoadedClip::find`].
     #[must_use]
     pub fn find_animation(&self, name_or_index: &str) -> Option<usize> {
-        self.animations
-            .iter()
-            .position(|a| a.name == name_or_index)
-            .or_else(|| {
-                name_or_index
-                    .parse::<usize>()
-                    .ok()
-                    .filter(|&i| i < self.animations.len())
-            })
+        LoadedClip::find(&self.animations, name_or_index)
     }
 
-    /// Binds animation `animation` to the player entity `player` with
-    /// [`Binding::Entities`] (the loaded nodes) in the animation's mode; see
-    /// [`bind_clip`].
+    /// Binds animation `animation` to the player entity `player` on the
+    /// loaded nodes in the animation's mode ([`LoadedClip::play`]).
     ///
     /// # Errors
     ///
-    /// As [`bind_clip`] (for example [`BindError::AlreadyAnimated`]); an
-    /// index past the end gives [`BindError::NoSuchClipIndex`].
+    /// As [`bind_clip`](hecs_scene_animation::bind_clip) (for example
+    /// [`BindError::AlreadyAnimated`]); an index past the end gives
+    /// [`BindError::NoSuchClipIndex`].
     pub fn play(
         &self,
         world: &mut World,
@@ -78,21 +56,7 @@ impl LoadedScene {
         player: Entity,
         animation: usize,
     ) -> Result<StateId, BindError> {
-        let a = self
-            .animations
-            .get(animation)
-            .ok_or(BindError::NoSuchClipIndex {
-                index: animation,
-                clips: self.animations.len(),
-            })?;
-        bind_clip(
-            world,
-            player,
-            library,
-            a.id,
-            &Binding::Entities(a.targets.clone()),
-            a.mode,
-        )
+        LoadedClip::at(&self.animations, animation)?.play(world, library, player)
     }
 
     /// Every animation's clip and mode, as [`save_scene`](super::save_scene)
@@ -108,14 +72,16 @@ impl LoadedScene {
 /// `library`. `source` names the text in errors (usually its file name).
 ///
 /// Each node gets [`LocalTransform`] = its TRS in the file (rotation
-/// normalised), [`InitialTransform`] = the same (its initial state),
-/// [`Inherit`] from the two flags, a [`Name`], and its parent; nodes are
-/// spawned parents first, siblings in file order. Each animation becomes a
-/// clip whose tracks each have translation, rotation and scale channels
-/// sharing the keyframe times (OGRE's `TransformKeyFrame`), with the
-/// animation's interpolation and rotation interpolation; a keyframe field
-/// left out is the identity (relative mode) or the node's file value
-/// (absolute mode).
+/// normalised), [`InitialTransform`](crate::InitialTransform) = its
+/// `initial` (left out: the same TRS), [`Inherit`] from the two flags, its
+/// [`FixedYawAxis`](crate::FixedYawAxis) if it has one, a
+/// [`Name`](crate::Name), and its parent; nodes are spawned parents first,
+/// siblings in file order ([`NodeBatch`]). Each animation becomes a clip.
+/// A track in the keyframes form gets translation, rotation and scale
+/// channels sharing the keyframe times (OGRE's `TransformKeyFrame`), with
+/// the animation's interpolation; a keyframe field left out is the identity
+/// (relative mode) or the node's file value (absolute mode). A track in the
+/// channels form gets exactly its channels.
 ///
 /// # Examples
 ///
@@ -212,28 +178,24 @@ pub(super) fn json_error(json: &str, source: &str, e: &serde_json::Error) -> Sce
 
 /// A checked file, ready to spawn: nothing in it can fail.
 pub(super) struct Plan {
-    locals: Vec<LocalTransform>,
-    parents: Vec<Option<usize>>,
-    /// Parents first; siblings in file order.
-    spawn_order: Vec<usize>,
+    nodes: NodeBatch,
     /// Clip, mode and node index per track.
     clips: Vec<(Clip, ApplyMode, Vec<usize>)>,
 }
 
-/// `q` normalised in `f64`, or `None` for a zero quaternion. A quaternion
-/// already of unit length to `f32` rounding is kept bit for bit, so that
-/// load → save → load reproduces it exactly.
-pub(super) fn normalise(q: [f32; 4]) -> Option<Quat> {
-    let len2: f64 = q.iter().map(|&c| f64::from(c) * f64::from(c)).sum();
+/// `v` normalised in `f64`, or `None` for a zero vector. A vector already
+/// of unit length to `f32` rounding is kept bit for bit, so that load →
+/// save → load reproduces it exactly.
+pub(super) fn normalise<const N: usize>(v: [f32; N]) -> Option<[f32; N]> {
+    let len2: f64 = v.iter().map(|&c| f64::from(c) * f64::from(c)).sum();
     if len2 <= 0.0 || !len2.is_finite() {
         return None;
     }
     if (len2 - 1.0).abs() <= 1e-6 {
-        return Some(Quat::from_array(q));
+        return Some(v);
     }
     let len = len2.sqrt();
-    let [x, y, z, w] = q.map(|c| (f64::from(c) / len) as f32);
-    Some(Quat::from_xyzw(x, y, z, w))
+    Some(v.map(|c| (f64::from(c) / len) as f32))
 }
 
 /// The first component that is not finite.
@@ -247,183 +209,115 @@ pub(super) fn non_finite(values: &[f32]) -> Option<Problem> {
         })
 }
 
-/// Checks the whole file and turns it into clips and transforms.
+/// A problem and its place, before the file name is added (boxed, so that
+/// the `Result`s carrying it stay small).
+type Fault = Box<(Place, Problem)>;
+
+fn fault(place: Place, problem: Problem) -> Fault {
+    Box::new((place, problem))
+}
+
+/// A field's error: the field and the problem.
+type FieldError = (&'static str, Problem);
+
+/// Checks the whole file and turns it into a node batch and clips.
 pub(super) fn plan(file: &SceneFile, source: &str) -> Result<Plan, SceneFileError> {
-    let fail = |place: Place, problem: Problem| Err(SceneFileError::new(source, place, problem));
-    let nodes = &file.nodes;
-    let mut index_of: HashMap<&str, usize> = HashMap::with_capacity(nodes.len());
+    let fail = |f: Fault| SceneFileError::new(source, f.0, f.1);
+    let index_of = node_indices(&file.nodes);
+    let nodes = plan_nodes(&file.nodes, &index_of).map_err(fail)?;
+    let mut clips = Vec::with_capacity(file.animations.len());
+    let mut animation_of: HashMap<&str, usize> = HashMap::new();
+    for (a, anim) in file.animations.iter().enumerate() {
+        if let Some(&first) = animation_of.get(anim.name.as_str()) {
+            let place = Place::animation(a, Some(&anim.name)).field("name");
+            return Err(fail(fault(place, Problem::DuplicateAnimation { first })));
+        }
+        animation_of.insert(&anim.name, a);
+        let here = Place::animation(a, Some(&anim.name));
+        clips.push(plan_animation(anim, &here, &nodes, &index_of).map_err(fail)?);
+    }
+    Ok(Plan { nodes, clips })
+}
+
+/// The index of the first node with each name.
+fn node_indices(nodes: &[NodeDesc]) -> HashMap<&str, usize> {
+    let mut index_of = HashMap::with_capacity(nodes.len());
     for (i, n) in nodes.iter().enumerate() {
         index_of.entry(n.name.as_str()).or_insert(i);
     }
+    index_of
+}
 
-    let mut locals = Vec::with_capacity(nodes.len());
-    let mut parents = Vec::with_capacity(nodes.len());
+/// Every node checked, as a batch: unique names, known parents, no parent
+/// loop, finite transforms.
+fn plan_nodes(nodes: &[NodeDesc], index_of: &HashMap<&str, usize>) -> Result<NodeBatch, Fault> {
+    let mut batch = Vec::with_capacity(nodes.len());
     for (i, n) in nodes.iter().enumerate() {
         let here = || Place::node(i, &n.name);
         let first = index_of[n.name.as_str()];
         if first != i {
-            return fail(here().field("name"), Problem::DuplicateName { first });
+            return Err(fault(
+                here().field("name"),
+                Problem::DuplicateName { first },
+            ));
         }
         let parent = match &n.parent {
             None => None,
             Some(p) => match index_of.get(p.as_str()) {
                 Some(&j) => Some(j),
-                None => return fail(here().field("parent"), Problem::UnknownParent(p.clone())),
+                None => {
+                    return Err(fault(
+                        here().field("parent"),
+                        Problem::UnknownParent(p.clone()),
+                    ));
+                }
             },
         };
-        parents.push(parent);
-        locals.push(node_local(n).map_err(|(field, problem)| {
-            SceneFileError::new(source, here().field(field), problem)
-        })?);
+        let node = new_node(n, parent).map_err(|(field, p)| fault(here().field(field), p))?;
+        batch.push(node);
     }
-    if let Some((i, cycle)) = find_cycle(&parents) {
-        let names = cycle.iter().map(|&j| nodes[j].name.clone()).collect();
-        return fail(
-            Place::node(i, &nodes[i].name).field("parent"),
-            Problem::ParentCycle(names),
-        );
-    }
-    let spawn_order = parents_first(&parents);
+    NodeBatch::new(batch).map_err(|e| match e {
+        BatchError::Cycle { nodes: cycle } => {
+            let i = cycle[0];
+            let mut names: Vec<String> = cycle.iter().map(|&j| nodes[j].name.clone()).collect();
+            names.push(nodes[i].name.clone());
+            let place = Place::node(i, &nodes[i].name).field("parent");
+            fault(place, Problem::ParentCycle(names))
+        }
+        // Parents were resolved above; only the size can be off.
+        other => fault(Place::default(), Problem::Schema(other.to_string())),
+    })
+}
 
-    let mut clips = Vec::with_capacity(file.animations.len());
-    let mut animation_of: HashMap<&str, usize> = HashMap::new();
-    for (a, anim) in file.animations.iter().enumerate() {
-        let here = || Place::animation(a, Some(&anim.name));
-        if let Some(&first) = animation_of.get(anim.name.as_str()) {
-            return fail(here().field("name"), Problem::DuplicateAnimation { first });
+/// One node's components, or the field at fault and why.
+fn new_node(n: &NodeDesc, parent: Option<usize>) -> Result<NewNode, FieldError> {
+    let local = trs_local(n.translation, n.rotation, n.scale)?;
+    let initial = match &n.initial {
+        None => local,
+        Some(i) => {
+            trs_local(i.translation, i.rotation, i.scale).map_err(|(_, p)| ("initial", p))?
         }
-        animation_of.insert(&anim.name, a);
-        let length = anim.length;
-        if !length.is_finite() {
-            let problem = Problem::NonFinite {
-                component: None,
-                value: length,
-            };
-            return fail(here().field("length"), problem);
+    };
+    let fixed_yaw_axis = match n.fixed_yaw_axis {
+        None => None,
+        Some(axis) => {
+            if let Some(p) = non_finite(&axis) {
+                return Err(("fixed_yaw_axis", p));
+            }
+            let axis = normalise(axis).ok_or(("fixed_yaw_axis", Problem::ZeroAxis))?;
+            Some(Vec3::from_array(axis))
         }
-        if length < 0.0 {
-            return fail(here().field("length"), Problem::NegativeLength(length));
-        }
-        let mode = ApplyMode::from(anim.mode);
-        let interpolation = Interpolation::from(anim.interpolation);
-        let rotation_mode = RotationMode::from(anim.rotation_interpolation);
-
-        let mut track_of: HashMap<usize, usize> = HashMap::new();
-        let mut raw_tracks = Vec::with_capacity(anim.tracks.len());
-        let mut targets = Vec::with_capacity(anim.tracks.len());
-        for (t, track) in anim.tracks.iter().enumerate() {
-            let here = || here().track(t, &track.node);
-            let Some(&node) = index_of.get(track.node.as_str()) else {
-                return fail(
-                    here().field("node"),
-                    Problem::UnknownNode(track.node.clone()),
-                );
-            };
-            if let Some(&first) = track_of.get(&node) {
-                return fail(here().field("node"), Problem::DuplicateTrack { first });
-            }
-            track_of.insert(node, t);
-            if track.keyframes.is_empty() {
-                return fail(here().field("keyframes"), Problem::NoKeyframes);
-            }
-            let rest = match mode {
-                ApplyMode::Relative => LocalTransform::IDENTITY,
-                ApplyMode::Absolute => locals[node],
-            };
-            let n = track.keyframes.len();
-            let mut times = Vec::with_capacity(n);
-            let mut translations = Vec::with_capacity(n);
-            let mut rotations = Vec::with_capacity(n);
-            let mut scales = Vec::with_capacity(n);
-            for (k, key) in track.keyframes.iter().enumerate() {
-                let here = || here().keyframe(k);
-                let time = key.time;
-                let problem = if !time.is_finite() {
-                    Some(Problem::NonFinite {
-                        component: None,
-                        value: time,
-                    })
-                } else if !(0.0..=length).contains(&time) {
-                    Some(Problem::TimeOutOfRange { time, length })
-                } else {
-                    match times.last() {
-                        Some(&previous) if time == previous => Some(Problem::DuplicateTime(time)),
-                        Some(&previous) if time < previous => {
-                            Some(Problem::UnsortedTimes { previous, time })
-                        }
-                        _ => None,
-                    }
-                };
-                if let Some(problem) = problem {
-                    return fail(here().field("time"), problem);
-                }
-                times.push(time);
-                translations.push(match key.translation {
-                    None => rest.translation,
-                    Some(v) => match non_finite(&v) {
-                        Some(p) => return fail(here().field("translation"), p),
-                        None => Vec3::from_array(v),
-                    },
-                });
-                rotations.push(match key.rotation {
-                    None => rest.rotation,
-                    Some(q) => match check_rotation(q) {
-                        Ok(q) => q,
-                        Err(p) => return fail(here().field("rotation"), p),
-                    },
-                });
-                scales.push(match key.scale {
-                    None => rest.scale,
-                    Some(v) => match non_finite(&v) {
-                        Some(p) => return fail(here().field("scale"), p),
-                        None => Vec3::from_array(v),
-                    },
-                });
-            }
-            let channel = |values| RawChannel {
-                interpolation,
-                times: times.clone(),
-                values,
-                tangents: Vec::new(),
-            };
-            raw_tracks.push(RawTrack {
-                target: track.node.clone(),
-                translation: Some(channel(translations)),
-                rotation: Some(RawChannel {
-                    interpolation,
-                    times: times.clone(),
-                    values: rotations,
-                    tangents: Vec::new(),
-                }),
-                rotation_mode,
-                scale: Some(channel(scales)),
-            });
-            targets.push(node);
-        }
-        let raw = RawClip {
-            name: anim.name.clone(),
-            length,
-            tracks: raw_tracks,
-            markers: Vec::new(),
-        };
-        // Everything Clip::new checks was checked above; should it find
-        // more, its error keeps the place.
-        let clip = Clip::new(raw).map_err(|e| {
-            let mut place = here();
-            if let Some((t, target)) = &e.track {
-                place = place.track(*t, target);
-            }
-            place.keyframe = e.key;
-            place.field = e.channel.map(|c| c.to_string());
-            SceneFileError::new(source, place, Problem::Clip(Box::new(e)))
-        })?;
-        clips.push((clip, mode, targets));
-    }
-    Ok(Plan {
-        locals,
-        parents,
-        spawn_order,
-        clips,
+    };
+    Ok(NewNode {
+        parent,
+        local,
+        initial,
+        inherit: Inherit {
+            orientation: n.inherit_orientation,
+            scale: n.inherit_scale,
+        },
+        fixed_yaw_axis,
+        name: Some(n.name.clone()),
     })
 }
 
@@ -432,148 +326,273 @@ fn check_rotation(q: [f32; 4]) -> Result<Quat, Problem> {
     if let Some(p) = non_finite(&q) {
         return Err(p);
     }
-    normalise(q).ok_or(Problem::ZeroRotation)
+    normalise(q)
+        .map(Quat::from_array)
+        .ok_or(Problem::ZeroRotation)
 }
 
-/// A node's local transform, or the field at fault and why.
-fn node_local(n: &NodeDesc) -> Result<LocalTransform, (&'static str, Problem)> {
-    if let Some(p) = non_finite(&n.translation) {
+/// A local transform from its three fields, or the field at fault and why.
+fn trs_local(
+    translation: [f32; 3],
+    rotation: [f32; 4],
+    scale: [f32; 3],
+) -> Result<LocalTransform, FieldError> {
+    if let Some(p) = non_finite(&translation) {
         return Err(("translation", p));
     }
-    let rotation = check_rotation(n.rotation).map_err(|p| ("rotation", p))?;
-    if let Some(p) = non_finite(&n.scale) {
+    let rotation = check_rotation(rotation).map_err(|p| ("rotation", p))?;
+    if let Some(p) = non_finite(&scale) {
         return Err(("scale", p));
     }
     Ok(LocalTransform::new(
-        Vec3::from_array(n.translation),
+        Vec3::from_array(translation),
         rotation,
-        Vec3::from_array(n.scale),
+        Vec3::from_array(scale),
     ))
 }
 
-/// The first cycle of the parent links, as the node (of the cycle) where
-/// it is reported and the chain from it back to it.
-fn find_cycle(parents: &[Option<usize>]) -> Option<(usize, Vec<usize>)> {
-    // 0: not seen, 1: on the current walk, 2: known to reach a root.
-    let mut state = vec![0u8; parents.len()];
-    for start in 0..parents.len() {
-        let mut walk = Vec::new();
-        let mut current = Some(start);
-        while let Some(i) = current {
-            match state[i] {
-                2 => break,
-                1 => {
-                    let from = walk.iter().position(|&j| j == i).unwrap_or(0);
-                    let mut cycle = walk[from..].to_vec();
-                    // Start the chain at the cycle's first node in file order.
-                    let min = (0..cycle.len()).min_by_key(|&m| cycle[m]).unwrap_or(0);
-                    cycle.rotate_left(min);
-                    cycle.push(cycle[0]);
-                    return Some((cycle[0], cycle));
-                }
-                _ => {
-                    state[i] = 1;
-                    walk.push(i);
-                    current = parents[i];
-                }
-            }
-        }
-        for j in walk {
-            state[j] = 2;
-        }
+/// One animation as a clip, its mode and the node index of each track.
+fn plan_animation(
+    anim: &AnimationDesc,
+    here: &Place,
+    nodes: &NodeBatch,
+    index_of: &HashMap<&str, usize>,
+) -> Result<(Clip, ApplyMode, Vec<usize>), Fault> {
+    let length = anim.length;
+    if !length.is_finite() {
+        let problem = Problem::NonFinite {
+            component: None,
+            value: length,
+        };
+        return Err(fault(here.clone().field("length"), problem));
     }
-    None
+    if length < 0.0 {
+        return Err(fault(
+            here.clone().field("length"),
+            Problem::NegativeLength(length),
+        ));
+    }
+    let mode = ApplyMode::from(anim.mode);
+    let mut track_of: HashMap<usize, usize> = HashMap::new();
+    let mut tracks = Vec::with_capacity(anim.tracks.len());
+    let mut targets = Vec::with_capacity(anim.tracks.len());
+    for (t, track) in anim.tracks.iter().enumerate() {
+        let here = here.clone().track(t, &track.node);
+        let Some(&node) = index_of.get(track.node.as_str()) else {
+            let problem = Problem::UnknownNode(track.node.clone());
+            return Err(fault(here.field("node"), problem));
+        };
+        if let Some(&first) = track_of.get(&node) {
+            return Err(fault(here.field("node"), Problem::DuplicateTrack { first }));
+        }
+        track_of.insert(node, t);
+        // The rest pose a keyframe's missing field takes in absolute mode.
+        let rest = match mode {
+            ApplyMode::Relative => LocalTransform::IDENTITY,
+            ApplyMode::Absolute => nodes.nodes()[node].local,
+        };
+        tracks.push(plan_track(anim, track, rest, &here)?);
+        targets.push(node);
+    }
+    let raw = RawClip {
+        name: anim.name.clone(),
+        length,
+        tracks,
+        markers: anim
+            .markers
+            .iter()
+            .map(|m| (m.name.clone(), m.time))
+            .collect(),
+        after_last_key: anim.after_last_key.map(AfterLastKey::from),
+    };
+    let clip = Clip::new(raw).map_err(|e| clip_error_place(e, here))?;
+    Ok((clip, mode, targets))
 }
 
-/// Node indices with every parent before its children, and children of
-/// one parent in file order (by depth, then index).
-fn parents_first(parents: &[Option<usize>]) -> Vec<usize> {
-    let mut depth: Vec<Option<usize>> = vec![None; parents.len()];
-    for start in 0..parents.len() {
-        let mut chain = Vec::new();
-        let mut current = Some(start);
-        let mut base = 0;
-        while let Some(i) = current {
-            if let Some(d) = depth[i] {
-                base = d + 1;
-                break;
-            }
-            // Cycles were refused before; never loop on one anyway.
-            if chain.len() > parents.len() {
-                break;
-            }
-            chain.push(i);
-            current = parents[i];
-        }
-        for (k, &i) in chain.iter().rev().enumerate() {
-            depth[i] = Some(base + k);
-        }
+/// Where in the animation `here` a [`ClipError`] is, and the error.
+fn clip_error_place(e: ClipError, here: &Place) -> Fault {
+    let mut place = here.clone();
+    if let Some((t, target)) = &e.track {
+        place = place.track(*t, target);
     }
-    let mut order: Vec<usize> = (0..parents.len()).collect();
-    order.sort_by_key(|&i| (depth[i].unwrap_or(0), i));
-    order
+    place.keyframe = e.key;
+    place.field = match (&e.kind, e.channel) {
+        (ClipErrorKind::MarkerOutOfRange { .. }, _) => Some("markers".to_owned()),
+        (_, channel) => channel.map(|c| c.to_string()),
+    };
+    fault(place, Problem::Clip(Box::new(e)))
 }
 
-/// Spawns a checked file: cannot fail but for a broken invariant, which is
-/// rolled back and reported.
+/// One track as a raw track, in whichever form the file gives it.
+fn plan_track(
+    anim: &AnimationDesc,
+    track: &TrackDesc,
+    rest: LocalTransform,
+    here: &Place,
+) -> Result<RawTrack, Fault> {
+    let rotation_mode = RotationMode::from(
+        track
+            .rotation_interpolation
+            .unwrap_or(anim.rotation_interpolation),
+    );
+    let interpolation = Interpolation::from(anim.interpolation);
+    match (track.keyframes.is_empty(), track.has_channels()) {
+        (false, true) => Err(fault(here.clone().field("keyframes"), Problem::TrackForms)),
+        (true, false) => Err(fault(here.clone().field("keyframes"), Problem::NoKeyframes)),
+        (false, false) if interpolation == Interpolation::Cubic => Err(fault(
+            here.clone().field("keyframes"),
+            Problem::CubicKeyframes,
+        )),
+        (false, false) => keyframe_track(track, interpolation, anim.length, rest, here)
+            .map(|t| RawTrack { rotation_mode, ..t }),
+        (true, true) => {
+            channel_track(track, interpolation, here).map(|t| RawTrack { rotation_mode, ..t })
+        }
+    }
+}
+
+/// A track of the channels form; `Clip::new` checks its keys.
+fn channel_track(
+    track: &TrackDesc,
+    interpolation: Interpolation,
+    here: &Place,
+) -> Result<RawTrack, Fault> {
+    fn raw<T: Copy, U>(
+        c: &ChannelDesc<T>,
+        default: Interpolation,
+        field: &str,
+        here: &Place,
+        value: impl Fn(T) -> U,
+    ) -> Result<RawChannel<U>, Fault> {
+        if c.in_tangents.len() != c.out_tangents.len() {
+            let problem = Problem::TangentCounts {
+                in_tangents: c.in_tangents.len(),
+                out_tangents: c.out_tangents.len(),
+            };
+            return Err(fault(here.clone().field(field), problem));
+        }
+        Ok(RawChannel {
+            interpolation: c.interpolation.map_or(default, Interpolation::from),
+            times: c.times.clone(),
+            values: c.values.iter().map(|&v| value(v)).collect(),
+            tangents: (c.in_tangents.iter().zip(&c.out_tangents))
+                .map(|(&a, &b)| (value(a), value(b)))
+                .collect(),
+        })
+    }
+    let vec3 = |c: &ChannelDesc<[f32; 3]>, field| raw(c, interpolation, field, here, Vec3::from);
+    Ok(RawTrack {
+        target: track.node.clone(),
+        translation: track
+            .translation
+            .as_ref()
+            .map(|c| vec3(c, "translation"))
+            .transpose()?,
+        rotation: (track.rotation.as_ref())
+            .map(|c| raw(c, interpolation, "rotation", here, Quat::from_array))
+            .transpose()?,
+        rotation_mode: RotationMode::default(),
+        scale: track.scale.as_ref().map(|c| vec3(c, "scale")).transpose()?,
+    })
+}
+
+/// A track of the keyframes form: three channels sharing the keyframe
+/// times, a field left out taking its value from `rest`.
+fn keyframe_track(
+    track: &TrackDesc,
+    interpolation: Interpolation,
+    length: f32,
+    rest: LocalTransform,
+    here: &Place,
+) -> Result<RawTrack, Fault> {
+    let n = track.keyframes.len();
+    let mut times = Vec::with_capacity(n);
+    let mut translations = Vec::with_capacity(n);
+    let mut rotations = Vec::with_capacity(n);
+    let mut scales = Vec::with_capacity(n);
+    for (k, key) in track.keyframes.iter().enumerate() {
+        let at = |(field, problem)| fault(here.clone().keyframe(k).field(field), problem);
+        check_time(key.time, times.last().copied(), length).map_err(|p| at(("time", p)))?;
+        times.push(key.time);
+        translations
+            .push(vec3_or(key.translation, rest.translation).map_err(|p| at(("translation", p)))?);
+        rotations.push(match key.rotation {
+            None => rest.rotation,
+            Some(q) => check_rotation(q).map_err(|p| at(("rotation", p)))?,
+        });
+        scales.push(vec3_or(key.scale, rest.scale).map_err(|p| at(("scale", p)))?);
+    }
+    let channel = |values| RawChannel {
+        interpolation,
+        times: times.clone(),
+        values,
+        tangents: Vec::new(),
+    };
+    Ok(RawTrack {
+        target: track.node.clone(),
+        translation: Some(channel(translations)),
+        rotation: Some(RawChannel {
+            interpolation,
+            times: times.clone(),
+            values: rotations,
+            tangents: Vec::new(),
+        }),
+        rotation_mode: RotationMode::default(),
+        scale: Some(channel(scales)),
+    })
+}
+
+/// A keyframe time: finite, within the clip, after the previous one.
+fn check_time(time: f32, previous: Option<f32>, length: f32) -> Result<(), Problem> {
+    if !time.is_finite() {
+        return Err(Problem::NonFinite {
+            component: None,
+            value: time,
+        });
+    }
+    if !(0.0..=length).contains(&time) {
+        return Err(Problem::TimeOutOfRange { time, length });
+    }
+    match previous {
+        Some(previous) if time == previous => Err(Problem::DuplicateTime(time)),
+        Some(previous) if time < previous => Err(Problem::UnsortedTimes { previous, time }),
+        _ => Ok(()),
+    }
+}
+
+/// A keyframe's vector field, or `rest` when it is left out.
+fn vec3_or(v: Option<[f32; 3]>, rest: Vec3) -> Result<Vec3, Problem> {
+    match v {
+        None => Ok(rest),
+        Some(v) => match non_finite(&v) {
+            Some(p) => Err(p),
+            None => Ok(Vec3::from_array(v)),
+        },
+    }
+}
+
+/// Spawns a checked file (see [`NodeBatch::spawn`]) and adds its clips.
 pub(super) fn spawn_plan(
     file: &SceneFile,
     plan: Plan,
-    source: &str,
     world: &mut World,
     library: &mut ClipLibrary,
-) -> Result<LoadedScene, SceneFileError> {
-    let n = file.nodes.len();
-    let mut entities: Vec<Option<Entity>> = vec![None; n];
-    let mut spawned = Vec::with_capacity(n);
-    for &i in &plan.spawn_order {
-        let desc = &file.nodes[i];
-        let local = plan.locals[i];
-        // Parents are spawned first; `spawn_child` links in O(1) (a
-        // `set_parent` here walked up to the root and scanned the siblings
-        // for every node).
-        let e = match plan.parents[i].and_then(|p| entities[p]) {
-            Some(parent) => match world.spawn_child(parent, local) {
-                Ok(e) => e,
-                Err(err) => {
-                    for e in spawned {
-                        let _ = world.despawn(e);
-                    }
-                    let place = Place::node(i, &desc.name).field("parent");
-                    return Err(SceneFileError::new(source, place, Problem::Hierarchy(err)));
-                }
-            },
-            None => world.spawn_node(local),
-        };
-        // Replaces the bundle's `Inherit` and `InitialTransform`, adds `Name`.
-        let _ = world.insert(
-            e,
-            (
-                Inherit {
-                    orientation: desc.inherit_orientation,
-                    scale: desc.inherit_scale,
-                },
-                InitialTransform(local),
-                Name(desc.name.clone()),
-            ),
-        );
-        spawned.push(e);
-        entities[i] = Some(e);
-    }
-    let nodes: Vec<Entity> = entities.into_iter().flatten().collect();
+) -> LoadedScene {
+    let nodes = plan.nodes.spawn(world);
     let animations = plan
         .clips
         .into_iter()
-        .map(|(clip, mode, targets)| LoadedAnimation {
+        .map(|(clip, mode, target_nodes)| LoadedClip {
             name: clip.name().to_owned(),
             id: library.add(clip),
             mode,
-            targets: targets.into_iter().map(|t| nodes[t]).collect(),
+            targets: target_nodes.iter().map(|&t| nodes[t]).collect(),
+            target_nodes,
         })
         .collect();
-    Ok(LoadedScene {
+    LoadedScene {
         nodes,
         names: file.nodes.iter().map(|d| d.name.clone()).collect(),
         animations,
-    })
+    }
 }

@@ -17,6 +17,17 @@ enum Ctx {
     Animation,
     Track,
     Keyframe,
+    /// A channel object of a track (`"translation": {...}`).
+    Channel,
+}
+
+/// Whether `key` of an object in `ctx` holds an object of the format (not
+/// an array): a track's channels, a node's initial state.
+fn holds_object(ctx: Ctx, key: &str) -> bool {
+    matches!(
+        (ctx, key),
+        (Ctx::Track, "translation" | "rotation" | "scale") | (Ctx::Node, "initial")
+    )
 }
 
 /// The objects in the list under `key` of an object in `ctx`, if that is
@@ -116,12 +127,24 @@ fn scan(bytes: &[u8]) -> Scan {
                     Some(Frame::Object { ctx, key, .. }) => {
                         let enum_field = matches!(
                             key.as_deref(),
-                            Some("interpolation" | "rotation_interpolation" | "mode")
+                            Some(
+                                "interpolation"
+                                    | "rotation_interpolation"
+                                    | "mode"
+                                    | "after_last_key"
+                            )
                         );
-                        if *ctx == Some(Ctx::Animation) && enum_field {
+                        let in_enum_holder =
+                            matches!(ctx, Some(Ctx::Animation | Ctx::Track | Ctx::Channel));
+                        if in_enum_holder && enum_field {
                             misplaced.get_or_insert((i, "invalid type: object, expected a string"));
                         }
-                        None
+                        match (ctx, key.as_deref()) {
+                            (Some(Ctx::Track), Some("translation" | "rotation" | "scale")) => {
+                                Some(Ctx::Channel)
+                            }
+                            _ => None,
+                        }
                     }
                 };
                 stack.push(Frame::Object {
@@ -142,7 +165,11 @@ fn scan(bytes: &[u8]) -> Scan {
                     }
                     Some(Frame::Array { elements: None, .. }) => None,
                     Some(Frame::Object { ctx, key, .. }) => {
-                        ctx.zip(key.as_deref()).and_then(|(c, k)| child_ctx(c, k))
+                        let pair = ctx.zip(key.as_deref());
+                        if pair.is_some_and(|(c, k)| holds_object(c, k)) {
+                            misplaced.get_or_insert((i, "invalid type: array, expected an object"));
+                        }
+                        pair.and_then(|(c, k)| child_ctx(c, k))
                     }
                 };
                 stack.push(Frame::Array {
@@ -221,7 +248,7 @@ fn place_of(frames: &[Frame]) -> Place {
                     Ctx::Animation => place.animation = Some((*index, label)),
                     Ctx::Track => place.track = Some((*index, label)),
                     Ctx::Keyframe => place.keyframe = Some(*index),
-                    Ctx::Top => {}
+                    Ctx::Top | Ctx::Channel => {}
                 }
             }
             Frame::Object {
@@ -236,8 +263,21 @@ fn place_of(frames: &[Frame]) -> Place {
                         ..
                     })
                 );
+                // A key inside a channel object is named after the channel:
+                // `translation.times`.
+                let inner = match frames.get(k + 1) {
+                    Some(Frame::Object {
+                        ctx: Some(Ctx::Channel),
+                        key: Some(inner),
+                        ..
+                    }) => Some(inner),
+                    _ => None,
+                };
                 if !is_list {
-                    place.field = Some(key.clone());
+                    place.field = Some(match inner {
+                        Some(inner) => format!("{key}.{inner}"),
+                        None => key.clone(),
+                    });
                     break;
                 }
             }

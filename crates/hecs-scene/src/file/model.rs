@@ -2,7 +2,7 @@ use super::error::{Problem, SceneFileError};
 use super::load::{LoadedScene, json_error, plan, spawn_plan};
 use super::locate::misplaced_container;
 use hecs::World;
-use hecs_scene_animation::{ApplyMode, ClipLibrary, Interpolation, RotationMode};
+use hecs_scene_animation::{AfterLastKey, ApplyMode, ClipLibrary, Interpolation, RotationMode};
 use serde::{Deserialize, Serialize};
 
 /// A whole scene file: nodes, then animations. Both lists may be left out
@@ -104,7 +104,7 @@ impl SceneFile {
         library: &mut ClipLibrary,
     ) -> Result<LoadedScene, SceneFileError> {
         let plan = plan(self, source)?;
-        spawn_plan(self, plan, source, world, library)
+        Ok(spawn_plan(self, plan, world, library))
     }
 }
 
@@ -134,6 +134,29 @@ pub struct NodeDesc {
     /// Whether the node inherits its parent's scale; default `true`.
     #[serde(default = "yes")]
     pub inherit_scale: bool,
+    /// The node's initial state (what relative animation starts from and
+    /// `reset_to_initial_state` restores); left out: the node's TRS above.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial: Option<TrsDesc>,
+    /// The fixed yaw axis in parent space (normalised on load); left out:
+    /// none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fixed_yaw_axis: Option<[f32; 3]>,
+}
+
+/// A translation, rotation and scale; every field may be left out.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrsDesc {
+    /// Translation; default `[0, 0, 0]`.
+    #[serde(default = "zero3")]
+    pub translation: [f32; 3],
+    /// Rotation `[x, y, z, w]`, normalised on load; default `[0, 0, 0, 1]`.
+    #[serde(default = "identity4")]
+    pub rotation: [f32; 4],
+    /// Scale; default `[1, 1, 1]`.
+    #[serde(default = "one3")]
+    pub scale: [f32; 3],
 }
 
 impl NodeDesc {
@@ -148,6 +171,8 @@ impl NodeDesc {
             scale: one3(),
             inherit_orientation: true,
             inherit_scale: true,
+            initial: None,
+            fixed_yaw_axis: None,
         }
     }
 }
@@ -170,20 +195,96 @@ pub struct AnimationDesc {
     /// How samples reach the nodes; default `relative`.
     #[serde(default)]
     pub mode: ApplyModeDesc,
+    /// What channels read after their last key (docs/SEMANTICS.md §5);
+    /// left out: `wrap` in relative mode, `hold` in absolute mode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub after_last_key: Option<AfterLastKeyDesc>,
+    /// Named times, reported when playback crosses them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub markers: Vec<MarkerDesc>,
     /// At most one track per node.
     #[serde(default)]
     pub tracks: Vec<TrackDesc>,
 }
 
-/// The keyframes of one node.
+/// A named time of an animation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarkerDesc {
+    /// Its name (several markers may share one).
+    pub name: String,
+    /// Its time in `[0, length]`.
+    pub time: f32,
+}
+
+/// The keys of one node, in one of two forms: `keyframes` (OGRE's
+/// `TransformKeyFrame`: every keyframe sets all three channels, with the
+/// animation's interpolation), or channels (`translation`, `rotation`,
+/// `scale`, each with its own times, values and interpolation, as glTF
+/// has them). A track has one form or the other, not both.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrackDesc {
     /// The name of the node it drives.
     pub node: String,
-    /// At least one keyframe, with strictly increasing times in
-    /// `[0, length]`.
+    /// Keyframes with strictly increasing times in `[0, length]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub keyframes: Vec<KeyframeDesc>,
+    /// How this track's rotations interpolate under `linear` (and are
+    /// weighted in relative mode); left out: the animation's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation_interpolation: Option<RotationInterpolationDesc>,
+    /// Translation channel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub translation: Option<ChannelDesc<[f32; 3]>>,
+    /// Rotation channel, values `[x, y, z, w]` (normalised on load).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation: Option<ChannelDesc<[f32; 4]>>,
+    /// Scale channel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<ChannelDesc<[f32; 3]>>,
+}
+
+impl TrackDesc {
+    /// A track of `node` in the keyframes form.
+    #[must_use]
+    pub fn keyframes(node: impl Into<String>, keyframes: Vec<KeyframeDesc>) -> Self {
+        Self {
+            node: node.into(),
+            keyframes,
+            rotation_interpolation: None,
+            translation: None,
+            rotation: None,
+            scale: None,
+        }
+    }
+
+    /// Whether the track has any channel (the channels form).
+    #[must_use]
+    pub fn has_channels(&self) -> bool {
+        self.translation.is_some() || self.rotation.is_some() || self.scale.is_some()
+    }
+}
+
+/// One channel of a track in the channels form: key times and one value
+/// per time; `cubic` channels also have one in and one out tangent per
+/// key (glTF `CUBICSPLINE`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelDesc<T> {
+    /// How the channel interpolates; left out: the animation's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interpolation: Option<InterpolationDesc>,
+    /// Key times, strictly increasing, in `[0, length]`.
+    pub times: Vec<f32>,
+    /// One value per key.
+    pub values: Vec<T>,
+    /// `cubic` only: one in-tangent per key.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub in_tangents: Vec<T>,
+    /// `cubic` only: one out-tangent per key.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub out_tangents: Vec<T>,
 }
 
 /// One keyframe (OGRE's `TransformKeyFrame`): it sets all three channels
@@ -217,6 +318,9 @@ pub enum InterpolationDesc {
     /// `"spline"`: [`Interpolation::Spline`] (Catmull-Rom, squad for
     /// rotations).
     Spline,
+    /// `"cubic"`: [`Interpolation::Cubic`] (glTF `CUBICSPLINE`; channels
+    /// form only, with tangents).
+    Cubic,
 }
 
 impl From<InterpolationDesc> for Interpolation {
@@ -225,20 +329,46 @@ impl From<InterpolationDesc> for Interpolation {
             InterpolationDesc::Step => Self::Step,
             InterpolationDesc::Linear => Self::Linear,
             InterpolationDesc::Spline => Self::Spline,
+            InterpolationDesc::Cubic => Self::Cubic,
         }
     }
 }
 
-impl TryFrom<Interpolation> for InterpolationDesc {
-    /// [`Interpolation::Cubic`], which a scene file cannot express.
-    type Error = Interpolation;
-
-    fn try_from(i: Interpolation) -> Result<Self, Interpolation> {
+impl From<Interpolation> for InterpolationDesc {
+    fn from(i: Interpolation) -> Self {
         match i {
-            Interpolation::Step => Ok(Self::Step),
-            Interpolation::Linear => Ok(Self::Linear),
-            Interpolation::Spline => Ok(Self::Spline),
-            other => Err(other),
+            Interpolation::Step => Self::Step,
+            Interpolation::Linear => Self::Linear,
+            Interpolation::Spline => Self::Spline,
+            Interpolation::Cubic => Self::Cubic,
+        }
+    }
+}
+
+/// The `after_last_key` of an animation (docs/SEMANTICS.md §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AfterLastKeyDesc {
+    /// `"hold"`: [`AfterLastKey::Hold`].
+    Hold,
+    /// `"wrap"`: [`AfterLastKey::Wrap`].
+    Wrap,
+}
+
+impl From<AfterLastKeyDesc> for AfterLastKey {
+    fn from(a: AfterLastKeyDesc) -> Self {
+        match a {
+            AfterLastKeyDesc::Hold => Self::Hold,
+            AfterLastKeyDesc::Wrap => Self::Wrap,
+        }
+    }
+}
+
+impl From<AfterLastKey> for AfterLastKeyDesc {
+    fn from(a: AfterLastKey) -> Self {
+        match a {
+            AfterLastKey::Hold => Self::Hold,
+            AfterLastKey::Wrap => Self::Wrap,
         }
     }
 }

@@ -1,31 +1,32 @@
 use super::error::{Place, Problem, SAVE_SOURCE, SceneFileError};
 use super::load::{non_finite, normalise};
 use super::model::{
-    AnimationDesc, InterpolationDesc, KeyframeDesc, NodeDesc, RotationInterpolationDesc, SceneFile,
-    TrackDesc,
+    AnimationDesc, ChannelDesc, InterpolationDesc, KeyframeDesc, MarkerDesc, NodeDesc,
+    RotationInterpolationDesc, SceneFile, TrackDesc, TrsDesc,
 };
-use hecs::{Entity, World};
+use hecs::{Entity, EntityRef, World};
 use hecs_scene_animation::{
-    ApplyMode, Channel, ChannelKind, Clip, ClipId, ClipLibrary, Interpolation, RotationMode, Track,
+    ApplyMode, Channel, Clip, ClipId, ClipLibrary, Interpolation, RotationMode, Track,
 };
-use hecs_scene_graph::{Inherit, LocalTransform, Name, WorldTransform, parent_of};
+use hecs_scene_graph::{
+    FixedYawAxis, Inherit, InitialTransform, LocalTransform, Name, WorldTransform, parent_of,
+};
 use std::collections::HashMap;
 
 /// Describes `nodes` (in this order) and the clips `animations` (each with
 /// the mode to write) as a [`SceneFile`]; [`SceneFile::to_json_pretty`]
 /// then gives the text.
 ///
-/// Each node is written with its **current** [`LocalTransform`] (not its
-/// [`InitialTransform`](crate::InitialTransform)), which becomes its
-/// initial state when the file is loaded again; save before animation has
-/// moved the nodes (or after resetting them to their initial state) to
-/// keep the rest pose. Its [`Name`], parent and [`Inherit`] flags are
-/// written too. Each track is written as one keyframe per key time, with
-/// the fields of the channels it has.
+/// Each node is written with its current [`LocalTransform`], its
+/// [`InitialTransform`] (as `initial`, when it differs from the local
+/// transform), its [`Name`], parent, [`Inherit`] flags and
+/// [`FixedYawAxis`]. Each clip is written with its length, markers and
+/// after-last-key rule; a track whose three channels share their key times
+/// and the animation's interpolation (what the keyframes form loads) is
+/// written as keyframes, any other track as channels, with cubic tangents.
 ///
-/// Load → save → load gives the same nodes and the same clips (every
-/// sampled value equal at every key time, up to the rounding of
-/// re-normalising a rotation).
+/// Load → save → load gives the same world (the same components, bit for
+/// bit) and the same clips, so the same samples bit for bit.
 ///
 /// # Examples
 ///
@@ -54,12 +55,9 @@ use std::collections::HashMap;
 /// gives the index in `nodes` or `animations`, for what a scene file cannot
 /// hold or could not load back: a dead entity or a non-node, a node
 /// without a [`Name`], two nodes with one name, a parent that is not among
-/// `nodes`, non-finite values or a zero rotation, a clip not in the
-/// library, two clips with one name, a track whose node is not among
-/// `nodes`, and clips the format cannot express ([`Problem::CubicInterpolation`],
-/// [`Problem::MixedInterpolation`], [`Problem::MixedRotationModes`],
-/// [`Problem::ChannelTimesDiffer`], [`Problem::MissingChannel`] in absolute
-/// mode, [`Problem::Markers`]).
+/// `nodes`, non-finite values or a zero rotation or axis, a clip not in
+/// the library, two clips with one name, a track whose node is not among
+/// `nodes`.
 pub fn save_scene(
     world: &World,
     nodes: &[Entity],
@@ -110,32 +108,12 @@ pub fn save_scene(
                 None => return fail(here().field("parent"), Problem::ParentNotSaved(p)),
             },
         };
-        let local = locals[i];
-        let translation = local.translation.to_array();
-        let rotation = local.rotation.to_array();
-        let scale = local.scale.to_array();
-        for (field, values) in [
-            ("translation", &translation[..]),
-            ("rotation", &rotation[..]),
-            ("scale", &scale[..]),
-        ] {
-            if let Some(p) = non_finite(values) {
-                return fail(here().field(field), p);
-            }
-        }
-        if normalise(rotation).is_none() {
-            return fail(here().field("rotation"), Problem::ZeroRotation);
-        }
-        let inherit = world.get::<&Inherit>(e).map(|i| *i).unwrap_or_default();
-        file.nodes.push(NodeDesc {
-            name: names[i].clone(),
-            parent,
-            translation,
-            rotation,
-            scale,
-            inherit_orientation: inherit.orientation,
-            inherit_scale: inherit.scale,
-        });
+        let Ok(r) = world.entity(e) else {
+            return fail(unnamed(i), Problem::NotANode(e));
+        };
+        let desc = describe_node(names[i].clone(), parent, locals[i], r)
+            .map_err(|(field, p)| SceneFileError::new(SAVE_SOURCE, here().field(field), p))?;
+        file.nodes.push(desc);
     }
 
     let mut animation_index: HashMap<&str, usize> = HashMap::new();
@@ -154,117 +132,188 @@ pub fn save_scene(
     Ok(file)
 }
 
-/// A channel's kind, and its interpolation and key times if the track has it.
-type ChannelInfo<'a> = (ChannelKind, Option<(Interpolation, &'a [f32])>);
-
-/// The three channels of a track.
-fn channels(track: &Track) -> [ChannelInfo<'_>; 3] {
-    fn of<T: Copy>(c: Option<&Channel<T>>) -> Option<(Interpolation, &[f32])> {
-        c.map(|c| (c.interpolation(), c.times()))
-    }
-    [
-        (ChannelKind::Translation, of(track.translation())),
-        (ChannelKind::Rotation, of(track.rotation())),
-        (ChannelKind::Scale, of(track.scale())),
-    ]
+/// One node as a [`NodeDesc`], or the field at fault and why.
+fn describe_node(
+    name: String,
+    parent: Option<String>,
+    local: LocalTransform,
+    r: EntityRef<'_>,
+) -> Result<NodeDesc, (&'static str, Problem)> {
+    let trs = trs_desc(local)?;
+    let initial = r
+        .get::<&InitialTransform>()
+        .map_or(LocalTransform::IDENTITY, |i| i.0);
+    let initial = match same_bits(initial, local) {
+        true => None,
+        false => Some(trs_desc(initial).map_err(|(_, p)| ("initial", p))?),
+    };
+    let fixed_yaw_axis = match r.get::<&FixedYawAxis>() {
+        None => None,
+        Some(axis) => {
+            let axis = axis.0.to_array();
+            if let Some(p) = non_finite(&axis) {
+                return Err(("fixed_yaw_axis", p));
+            }
+            normalise(axis).ok_or(("fixed_yaw_axis", Problem::ZeroAxis))?;
+            Some(axis)
+        }
+    };
+    let inherit = r.get::<&Inherit>().map(|i| *i).unwrap_or_default();
+    Ok(NodeDesc {
+        name,
+        parent,
+        translation: trs.translation,
+        rotation: trs.rotation,
+        scale: trs.scale,
+        inherit_orientation: inherit.orientation,
+        inherit_scale: inherit.scale,
+        initial,
+        fixed_yaw_axis,
+    })
 }
 
-/// One clip as an [`AnimationDesc`], or an error at `base` (the
-/// animation) naming the track and channel the format cannot express.
+/// A local transform's fields, checked as loading will check them.
+fn trs_desc(local: LocalTransform) -> Result<TrsDesc, (&'static str, Problem)> {
+    let desc = TrsDesc {
+        translation: local.translation.to_array(),
+        rotation: local.rotation.to_array(),
+        scale: local.scale.to_array(),
+    };
+    for (field, values) in [
+        ("translation", &desc.translation[..]),
+        ("rotation", &desc.rotation[..]),
+        ("scale", &desc.scale[..]),
+    ] {
+        if let Some(p) = non_finite(values) {
+            return Err((field, p));
+        }
+    }
+    if normalise(desc.rotation).is_none() {
+        return Err(("rotation", Problem::ZeroRotation));
+    }
+    Ok(desc)
+}
+
+/// Whether two transforms are equal bit for bit (`-0.0` is not `0.0`).
+fn same_bits(a: LocalTransform, b: LocalTransform) -> bool {
+    let bits = |l: LocalTransform| {
+        let [t, r, s] = [
+            l.translation.to_array().to_vec(),
+            l.rotation.to_array().to_vec(),
+            l.scale.to_array().to_vec(),
+        ];
+        [t, r, s]
+            .concat()
+            .into_iter()
+            .map(f32::to_bits)
+            .collect::<Vec<_>>()
+    };
+    bits(a) == bits(b)
+}
+
+/// One clip as an [`AnimationDesc`]; the track targets must be among the
+/// saved names, else an error at `base` (the animation) names the track.
 fn describe_clip(
     clip: &Clip,
     mode: ApplyMode,
     name_index: &HashMap<String, usize>,
     base: &Place,
 ) -> Result<AnimationDesc, SceneFileError> {
-    let fail =
-        |place: Place, problem: Problem| Err(SceneFileError::new(SAVE_SOURCE, place, problem));
-    if !clip.markers().is_empty() {
-        return fail(base.clone(), Problem::Markers(clip.markers().len()));
-    }
-    let at = |t: usize, track: &Track, kind: Option<ChannelKind>| {
-        let place = base.clone().track(t, track.target());
-        match kind {
-            Some(kind) => place.field(&kind.to_string()),
-            None => place,
-        }
-    };
-    let mut interpolation: Option<Interpolation> = None;
-    let mut rotation_mode: Option<RotationMode> = None;
+    // The animation's defaults: the first channel's interpolation, the
+    // first rotation channel's mode.
+    let interpolation = clip
+        .tracks()
+        .iter()
+        .flat_map(interpolations)
+        .next()
+        .unwrap_or_default();
+    let rotation_mode = (clip.tracks().iter())
+        .find(|t| t.rotation().is_some())
+        .map_or(RotationMode::default(), Track::rotation_mode);
     let mut tracks = Vec::with_capacity(clip.tracks().len());
     for (t, track) in clip.tracks().iter().enumerate() {
         if !name_index.contains_key(track.target()) {
-            return fail(
-                at(t, track, None).field("node"),
-                Problem::UnknownNode(track.target().to_owned()),
-            );
+            let place = base.clone().track(t, track.target()).field("node");
+            let problem = Problem::UnknownNode(track.target().to_owned());
+            return Err(SceneFileError::new(SAVE_SOURCE, place, problem));
         }
-        let present = channels(track);
-        let mut times: Option<&[f32]> = None;
-        for (kind, channel) in present {
-            let Some((interp, channel_times)) = channel else {
-                if mode == ApplyMode::Absolute {
-                    return fail(at(t, track, Some(kind)), Problem::MissingChannel(kind));
-                }
-                continue;
-            };
-            if interp == Interpolation::Cubic {
-                return fail(at(t, track, Some(kind)), Problem::CubicInterpolation);
-            }
-            match interpolation {
-                Some(first) if first != interp => {
-                    let problem = Problem::MixedInterpolation {
-                        first,
-                        other: interp,
-                    };
-                    return fail(at(t, track, Some(kind)), problem);
-                }
-                _ => interpolation = Some(interp),
-            }
-            match times {
-                Some(times) if times != channel_times => {
-                    return fail(at(t, track, Some(kind)), Problem::ChannelTimesDiffer(kind));
-                }
-                _ => times = Some(channel_times),
-            }
+        let mut desc = match keyframes(track, interpolation) {
+            Some(keyframes) => TrackDesc::keyframes(track.target(), keyframes),
+            None => channels(track, interpolation),
+        };
+        if track.rotation().is_some() && track.rotation_mode() != rotation_mode {
+            desc.rotation_interpolation = Some(track.rotation_mode().into());
         }
-        if track.rotation().is_some() {
-            match rotation_mode {
-                Some(first) if first != track.rotation_mode() => {
-                    return fail(
-                        at(t, track, Some(ChannelKind::Rotation)),
-                        Problem::MixedRotationModes,
-                    );
-                }
-                _ => rotation_mode = Some(track.rotation_mode()),
-            }
-        }
-        let times = times.unwrap_or_default();
-        let keyframes = times
-            .iter()
-            .enumerate()
-            .map(|(k, &time)| KeyframeDesc {
-                time,
-                translation: track.translation().map(|c| c.values()[k].to_array()),
-                rotation: track.rotation().map(|c| c.values()[k].to_array()),
-                scale: track.scale().map(|c| c.values()[k].to_array()),
-            })
-            .collect();
-        tracks.push(TrackDesc {
-            node: track.target().to_owned(),
-            keyframes,
-        });
+        tracks.push(desc);
     }
-    let interpolation = interpolation.unwrap_or_default();
     Ok(AnimationDesc {
         name: clip.name().to_owned(),
         length: clip.length(),
-        interpolation: match InterpolationDesc::try_from(interpolation) {
-            Ok(i) => i,
-            Err(_) => return fail(base.clone(), Problem::CubicInterpolation),
-        },
-        rotation_interpolation: RotationInterpolationDesc::from(rotation_mode.unwrap_or_default()),
+        interpolation: interpolation.into(),
+        rotation_interpolation: RotationInterpolationDesc::from(rotation_mode),
         mode: mode.into(),
+        after_last_key: clip.after_last_key().map(Into::into),
+        markers: (clip.markers().iter())
+            .map(|m| MarkerDesc {
+                name: m.name.clone(),
+                time: m.time,
+            })
+            .collect(),
         tracks,
     })
+}
+
+/// The interpolations of a track's channels, in channel order.
+fn interpolations(track: &Track) -> impl Iterator<Item = Interpolation> + '_ {
+    let t = track.translation().map(Channel::interpolation);
+    let r = track.rotation().map(Channel::interpolation);
+    let s = track.scale().map(Channel::interpolation);
+    [t, r, s].into_iter().flatten()
+}
+
+/// The track as keyframes, if that form loads back to the same channels:
+/// all three channels, the same key times bit for bit, the animation's
+/// interpolation, not cubic.
+fn keyframes(track: &Track, interpolation: Interpolation) -> Option<Vec<KeyframeDesc>> {
+    let (t, r, s) = (track.translation()?, track.rotation()?, track.scale()?);
+    let bits = |c: &[f32]| c.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let same_times = bits(t.times()) == bits(r.times()) && bits(t.times()) == bits(s.times());
+    let same_interpolation = interpolations(track).all(|i| i == interpolation);
+    if !same_times || !same_interpolation || interpolation == Interpolation::Cubic {
+        return None;
+    }
+    let keys = (t.times().iter().enumerate()).map(|(k, &time)| KeyframeDesc {
+        time,
+        translation: Some(t.values()[k].to_array()),
+        rotation: Some(r.values()[k].to_array()),
+        scale: Some(s.values()[k].to_array()),
+    });
+    Some(keys.collect())
+}
+
+/// The track as channels.
+fn channels(track: &Track, interpolation: Interpolation) -> TrackDesc {
+    fn channel<T: Copy, U>(
+        c: &Channel<T>,
+        default: Interpolation,
+        value: impl Fn(T) -> U,
+    ) -> ChannelDesc<U> {
+        let (in_tangents, out_tangents) = c
+            .cubic_tangents()
+            .map(|(a, b)| (value(a), value(b)))
+            .unzip();
+        ChannelDesc {
+            interpolation: (c.interpolation() != default)
+                .then(|| InterpolationDesc::from(c.interpolation())),
+            times: c.times().to_vec(),
+            values: c.values().iter().map(|&v| value(v)).collect(),
+            in_tangents,
+            out_tangents,
+        }
+    }
+    let mut desc = TrackDesc::keyframes(track.target(), Vec::new());
+    desc.translation = (track.translation()).map(|c| channel(c, interpolation, |v| v.to_array()));
+    desc.rotation = (track.rotation()).map(|c| channel(c, interpolation, |q| q.to_array()));
+    desc.scale = (track.scale()).map(|c| channel(c, interpolation, |v| v.to_array()));
+    desc
 }
