@@ -1,4 +1,4 @@
-//! `propagate_transforms` on the standard scenes (`shared/bench/SCENES.md`).
+//! `propagate_transforms` on the standard scenes (`docs/SCENES.md`).
 //!
 //! Ids are `scene/workload/threads` in the group `propagate`, each run on a
 //! rayon pool of that many threads (1 and 2). For

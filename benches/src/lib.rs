@@ -1,7 +1,7 @@
 //! Shared helpers of the hecs-scene criterion benches.
 //!
 //! The benches time the real systems on the standard scenes of
-//! `shared/bench/SCENES.md` ([`StandardScene`]) and, beside them, a
+//! `docs/SCENES.md` ([`StandardScene`]) and, beside them, a
 //! plain-array [`Baseline`] that does the same maths with no ECS, so every
 //! figure comes with the floor it is measured against.
 //!

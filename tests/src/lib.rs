@@ -2,7 +2,7 @@
 //! `hecs-scene`.
 //!
 //! The centre piece is [`reference_world_transform`]: a plain, recursive
-//! evaluation of SEMANTICS §2 that walks from a node up to its root through
+//! evaluation of docs/SEMANTICS.md §2 that walks from a node up to its root through
 //! the [`Parent`] components and recomputes every derived transform from the
 //! [`LocalTransform`] and [`Inherit`] components. It shares no code with the
 //! library's propagation (it never calls `WorldTransform::compose`), so the
@@ -48,7 +48,7 @@ pub fn raw_children(world: &World, entity: Entity) -> Vec<Entity> {
         .unwrap_or_default()
 }
 
-/// The parent of `entity` as SEMANTICS §2 sees it: the entity its `Parent`
+/// The parent of `entity` as docs/SEMANTICS.md §2 sees it: the entity its `Parent`
 /// names, if that is a live node (a dead or non-node parent makes an orphan,
 /// which is treated as a root).
 #[must_use]
@@ -77,7 +77,7 @@ pub fn hamilton(a: Quat, b: Quat) -> Quat {
     )
 }
 
-/// The derived (world) transform of `entity` per SEMANTICS §2, evaluated
+/// The derived (world) transform of `entity` per docs/SEMANTICS.md §2, evaluated
 /// recursively from its local transform and its ancestors':
 ///
 /// - root (no parent, or a parent that is dead or not a node): `D = local`;

@@ -1,4 +1,4 @@
-//! Behaviour tests of clip validation (SEMANTICS §5, "Clip"): a clip is
+//! Behaviour tests of clip validation (docs/SEMANTICS.md §5, "Clip"): a clip is
 //! validated once, when it is built, and every problem is a `ClipError`
 //! naming clip, track, channel and key.
 //!

@@ -1,4 +1,4 @@
-//! Behaviour tests of `Playback` (SEMANTICS §5, "Playback state"): time,
+//! Behaviour tests of `Playback` (docs/SEMANTICS.md §5, "Playback state"): time,
 //! loop modes, speed, `has_ended`, and the markers `advance` reports.
 //!
 //! First what a new state holds and the edges of its inputs, then

@@ -1,4 +1,4 @@
-//! Behaviour tests of animation players (SEMANTICS §5, "Applying to a node",
+//! Behaviour tests of animation players (docs/SEMANTICS.md §5, "Applying to a node",
 //! "Exclusivity", "Frame order"): binding and its errors, `AnimatedBy`
 //! claims and their release, relative and absolute application, blending,
 //! cross-fades, what sampling does with vanished nodes and clips, and the
@@ -2448,7 +2448,7 @@ fn a_player_replaced_in_place_does_not_keep_its_old_claims() {
 }
 
 /// A state at weight 0 blends its channels fully to the rest pose
-/// (SEMANTICS §5: `Σ wᵢ vᵢ + (1 − Σ wᵢ) · rest`), whether it is the
+/// (docs/SEMANTICS.md §5: `Σ wᵢ vᵢ + (1 − Σ wᵢ) · rest`), whether it is the
 /// player's only enabled state or one of several (found in review: with
 /// several, a channel whose weights summed to 0 kept its last pose).
 mod weight_zero {

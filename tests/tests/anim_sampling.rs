@@ -1,4 +1,4 @@
-//! Behaviour tests of the sampling kernels (SEMANTICS §5, "Key lookup" and
+//! Behaviour tests of the sampling kernels (docs/SEMANTICS.md §5, "Key lookup" and
 //! "Interpolation"): `locate`, `sample_vec3`, `sample_quat`, `sample_track`
 //! and the OGRE quaternion helpers.
 //!

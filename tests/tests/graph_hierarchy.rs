@@ -1,5 +1,5 @@
 //! Behaviour tests of the hierarchy API (`SceneGraphExt`) and of `validate`
-//! (SEMANTICS §4).
+//! (docs/SEMANTICS.md §4).
 //!
 //! First every invalid input and its error (each refused edit must change
 //! nothing), then the happy paths, then the hand-made inconsistencies that

@@ -1,7 +1,7 @@
 //! Model test (slotmap's `qc_slotmap_equiv_hashmap` idea): random
 //! hierarchies under random sequences of edits, checked step by step
 //! against a plain model of the hierarchy and the naive recursive reference
-//! of SEMANTICS §2.
+//! of docs/SEMANTICS.md §2.
 //!
 //! The model mirrors the raw `Parent` / `Children` components (including
 //! what a despawn behind the API's back leaves dangling) and predicts every

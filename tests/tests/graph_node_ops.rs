@@ -1,4 +1,4 @@
-//! Behaviour tests of the node operations (`NodeMut`, SEMANTICS §3) in all
+//! Behaviour tests of the node operations (`NodeMut`, docs/SEMANTICS.md §3) in all
 //! three spaces, checked against the formulas with the parent's and the
 //! node's derived values taken from the recursive reference.
 //!
@@ -831,7 +831,7 @@ fn set_direction_with_turns_the_given_local_axis() {
     );
 }
 
-/// The fixed-yaw basis of SEMANTICS §3: `X = normalise(y × t)`,
+/// The fixed-yaw basis of docs/SEMANTICS.md §3: `X = normalise(y × t)`,
 /// `Y = t × X`, `Z = t`.
 fn yaw_basis(yaw: Vec3, t: Vec3) -> Quat {
     let x = yaw.cross(t).normalize();

@@ -4,7 +4,7 @@ use crate::sample::ClipEnd;
 use glam::{Quat, Vec3};
 use std::fmt;
 
-/// How a channel interpolates between keys (SEMANTICS §5).
+/// How a channel interpolates between keys (docs/SEMANTICS.md §5).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Interpolation {
     /// The value of the last key at or before the time.

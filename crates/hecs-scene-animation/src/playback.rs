@@ -41,7 +41,7 @@ pub struct Advance {
 }
 
 /// The playback state of one clip instance (OGRE's `AnimationState`):
-/// time, length, loop mode, weight, speed (SEMANTICS §5). The enabled flag
+/// time, length, loop mode, weight, speed (docs/SEMANTICS.md §5). The enabled flag
 /// of a played clip lives in its [`ClipState`](crate::ClipState) and is set
 /// with [`AnimationPlayer::set_enabled`](crate::AnimationPlayer::set_enabled),
 /// which also records the enable order.

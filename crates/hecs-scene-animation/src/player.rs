@@ -22,7 +22,7 @@ impl AnimatedBy {
     }
 }
 
-/// How a clip state's samples reach the node (SEMANTICS §5).
+/// How a clip state's samples reach the node (docs/SEMANTICS.md §5).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum ApplyMode {
     /// OGRE's model: the node is reset to its initial state, then each

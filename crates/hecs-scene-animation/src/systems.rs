@@ -316,7 +316,7 @@ fn align(q: Vec4, reference: Vec4) -> Vec4 {
 
 /// Samples every enabled clip state of every [`AnimationPlayer`] at its
 /// current time and writes the bound nodes' [`LocalTransform`]s
-/// (SEMANTICS §5):
+/// (docs/SEMANTICS.md §5):
 ///
 /// - `Absolute` states blend, per channel present, `Σ wᵢ vᵢ + (1 − Σ wᵢ) · rest`
 ///   (rotations: the same sum over sign-aligned quaternions, normalised —

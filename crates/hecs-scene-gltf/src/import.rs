@@ -73,7 +73,7 @@ pub fn import_file(
 /// The nodes of the scene chosen by `options` are spawned depth-first,
 /// parents before children, children in glTF order, each with its glTF
 /// transform as both [`LocalTransform`] and initial state (the rest pose
-/// that absolute-mode blending starts from) and its glTF name as [`Name`].
+/// that absolute-mode blending starts from) and its glTF name as [`Name`](hecs_scene_graph::Name).
 /// A node `matrix` (other than the identity) is decomposed into translation,
 /// rotation and scale and wins over `translation`/`rotation`/`scale`;
 /// rotations are normalised.

@@ -9,12 +9,12 @@
 //! name, children in glTF order — and adds one [`Clip`] per glTF animation
 //! to a [`ClipLibrary`]: one track per animated node, `STEP`/`LINEAR`/
 //! `CUBICSPLINE` as [`Interpolation::Step`]/[`Linear`]/[`Cubic`], rotations
-//! by slerp (SEMANTICS §6). The returned [`GltfScene`] maps glTF node
+//! by slerp (docs/SEMANTICS.md §6). The returned [`GltfScene`] maps glTF node
 //! indices to entities, lists each clip with the node of each of its tracks
 //! (so [`GltfScene::play`] binds it in [`ApplyMode::Absolute`], glTF's
 //! model), and reports what was not imported ([`NotImported`]: skins,
 //! morph-weight channels, channels outside the scene, matrices with shear)
-//! and the nodes where the no-shear rule of SEMANTICS §2 differs from a
+//! and the nodes where the no-shear rule of docs/SEMANTICS.md §2 differs from a
 //! matrix-product viewer ([`GltfScene::non_uniform_scale_parents`]).
 //!
 //! Malformed files give a [`GltfError`] naming the file and the problem;

@@ -39,7 +39,7 @@ pub struct GltfScene {
     /// non-uniform — in the rest pose (including what they inherit) or in a
     /// scale key of theirs or an ancestor's — and that have a child that is
     /// rotated in the rest pose or by a rotation key. Under such nodes the
-    /// derived transform (SEMANTICS §2: no shear) differs from the matrix
+    /// derived transform (docs/SEMANTICS.md §2: no shear) differs from the matrix
     /// product that glTF viewers compute.
     pub non_uniform_scale_parents: Vec<usize>,
 }
@@ -59,7 +59,7 @@ impl GltfScene {
     }
 
     /// Binds clip `clip_index` to the imported nodes on the player entity
-    /// `player`, in [`ApplyMode::Absolute`] (glTF's model: sampled values
+    /// `player`, in [`ApplyMode::Absolute`](hecs_scene_animation::ApplyMode::Absolute) (glTF's model: sampled values
     /// replace the local TRS, blended from the rest pose below weight 1).
     /// The state starts enabled and looping, at time 0.
     ///
@@ -84,7 +84,7 @@ impl GltfScene {
     ///
     /// # Errors
     ///
-    /// The [`BindError`]s of [`bind_clip`]: in particular
+    /// The [`BindError`]s of [`bind_clip`](hecs_scene_animation::bind_clip): in particular
     /// [`BindError::AlreadyAnimated`] when another player drives one of the
     /// nodes, [`BindError::NotANode`] when a node was despawned,
     /// [`BindError::UnknownClip`] when the clip was removed from the

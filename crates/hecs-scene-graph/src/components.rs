@@ -2,7 +2,7 @@ use glam::{Affine3A, Mat4, Quat, Vec3, Vec3A};
 use hecs::Entity;
 use smallvec::SmallVec;
 
-/// The local transform of a node, relative to its parent (SEMANTICS §1).
+/// The local transform of a node, relative to its parent (docs/SEMANTICS.md §1).
 ///
 /// This is the component users and animation write. Writing it through any
 /// path — a [`NodeMut`](crate::NodeMut) operation, a plain `hecs` query, a
@@ -98,7 +98,7 @@ impl Default for LocalTransform {
     }
 }
 
-/// The derived (world) transform of a node (SEMANTICS §2).
+/// The derived (world) transform of a node (docs/SEMANTICS.md §2).
 ///
 /// Written by [`propagate_transforms`](crate::propagate_transforms); read it,
 /// do not write it: a hand-written value is replaced by the next pass. For a
@@ -126,7 +126,7 @@ impl WorldTransform {
     };
 
     /// The derived transform of a child with local transform `local` under a
-    /// parent whose derived transform is `self` (SEMANTICS §2):
+    /// parent whose derived transform is `self` (docs/SEMANTICS.md §2):
     ///
     /// - rotation `Pq * q` when orientation is inherited, else `q`;
     /// - scale `Ps ∘ s` when scale is inherited, else `s`;
@@ -352,7 +352,7 @@ impl WorldTransformA {
         scale: Vec3A::ONE,
     };
 
-    /// The derived transform of a child (SEMANTICS §2); see
+    /// The derived transform of a child (docs/SEMANTICS.md §2); see
     /// [`WorldTransform::compose`]. This is the one implementation of the
     /// rule.
     #[must_use]

@@ -8,7 +8,7 @@
 //! child has [`Parent`], a parent has [`Children`] (in insertion order).
 //! [`Inherit`] switches off inheriting the parent's orientation or scale,
 //! [`InitialTransform`] holds OGRE's initial state and [`FixedYawAxis`]
-//! OGRE's fixed yaw axis. The derived transform follows SEMANTICS §2:
+//! OGRE's fixed yaw axis. The derived transform follows docs/SEMANTICS.md §2:
 //! no shear ever appears under non-uniformly scaled parents.
 //!
 //! [`NodeMut`] gives OGRE's node operations (translate / rotate / scale in

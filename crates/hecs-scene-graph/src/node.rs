@@ -272,7 +272,7 @@ impl<'w> NodeRef<'w> {
     node_reads!();
 }
 
-/// A handle to edit one scene node with OGRE's operations (SEMANTICS §3).
+/// A handle to edit one scene node with OGRE's operations (docs/SEMANTICS.md §3).
 ///
 /// Made by [`SceneGraphExt::node_mut`](crate::SceneGraphExt::node_mut). It
 /// has every read of [`NodeRef`]; every edit writes the node's
@@ -436,7 +436,7 @@ impl<'w> NodeMut<'w> {
         Ok(())
     }
 
-    /// Moves the node by `d` given in `space` (SEMANTICS §3):
+    /// Moves the node by `d` given in `space` (docs/SEMANTICS.md §3):
     /// `Local`: `p += q * d`; `Parent`: `p += d`; `World`:
     /// `p += (Pq⁻¹ * d) ⊘ Ps` (a root: `p += d`), which moves the derived
     /// position by exactly `d`.
@@ -469,7 +469,7 @@ impl<'w> NodeMut<'w> {
         Ok(())
     }
 
-    /// Rotates the node by `r` given in `space` (SEMANTICS §3), then
+    /// Rotates the node by `r` given in `space` (docs/SEMANTICS.md §3), then
     /// normalises: `Local`: `q = q * r`; `Parent`: `q = r * q`; `World`:
     /// `q = q * Dq⁻¹ * r * Dq`.
     ///
@@ -577,7 +577,7 @@ impl<'w> NodeMut<'w> {
     }
 
     /// Turns the node so that its `local_dir` axis points along `v` given in
-    /// `space` (SEMANTICS §3, OGRE's `SceneNode::setDirection`). A zero `v`
+    /// `space` (docs/SEMANTICS.md §3, OGRE's `SceneNode::setDirection`). A zero `v`
     /// does nothing.
     ///
     /// Without a fixed yaw axis the shortest arc is used, which keeps the

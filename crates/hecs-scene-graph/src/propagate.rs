@@ -256,7 +256,7 @@ impl std::error::Error for LengthMismatch {}
 ///
 /// Walks `topology.order()` and, for every node that is `dirty` or whose
 /// parent changed in this pass, sets `worlds[i]` to its derived transform
-/// (SEMANTICS §2) and `changed[i] = true`; every other node gets
+/// (docs/SEMANTICS.md §2) and `changed[i] = true`; every other node gets
 /// `changed[i] = false` and keeps its world transform. Returns the number
 /// of nodes recomputed. With every node dirty this is the plain full pass.
 ///

@@ -24,22 +24,29 @@
 //!   (no parent, translation 0, rotation identity, scale 1, both inherit
 //!   flags true). Rotations are `[x, y, z, w]` and are normalised on load.
 //!   `parent` names another node, which may come later in the file. Names
-//!   are unique. A node's initial state ([`InitialTransform`]) is its TRS
-//!   in the file.
+//!   are unique. A node's initial state ([`InitialTransform`]) is `initial`
+//!   ([`TrsDesc`]), or its TRS when that is left out; `fixed_yaw_axis` is
+//!   its [`FixedYawAxis`].
 //! - **Animations** ([`AnimationDesc`]): `interpolation` is `"step"`,
-//!   `"linear"` (default) or `"spline"` (Catmull-Rom, squad for rotations);
+//!   `"linear"` (default), `"spline"` (Catmull-Rom, squad for rotations)
+//!   or `"cubic"` (glTF `CUBICSPLINE`, channels form only);
 //!   `rotation_interpolation` is `"linear"` (nlerp, default) or
 //!   `"spherical"` (slerp); `mode` is `"relative"` (default, OGRE) or
-//!   `"absolute"` (SEMANTICS §5). Each track ([`TrackDesc`]) drives one
-//!   node, at most one track per node. Like OGRE's `TransformKeyFrame`,
-//!   every keyframe ([`KeyframeDesc`]) sets all three channels: a field it
-//!   leaves out is the identity (relative mode) or the node's value in the
-//!   file (absolute mode). So each track becomes translation, rotation and
-//!   scale channels sharing the keyframe times.
+//!   `"absolute"` (docs/SEMANTICS.md §5); `after_last_key` is `"hold"` or
+//!   `"wrap"` (left out: the mode's default); `markers` are named times
+//!   ([`MarkerDesc`]). Each track ([`TrackDesc`]) drives one node, at most
+//!   one track per node, in one of two forms. **Keyframes**
+//!   ([`KeyframeDesc`]), like OGRE's `TransformKeyFrame`: every keyframe
+//!   sets all three channels, a field it leaves out being the identity
+//!   (relative mode) or the node's value in the file (absolute mode).
+//!   **Channels** ([`ChannelDesc`]): `translation`, `rotation` and `scale`
+//!   each with its own times, values, interpolation and, for cubic, in and
+//!   out tangents, as glTF has them.
 //! - Unknown fields are errors (typos are caught), and so are wrong types,
 //!   truncated text, duplicate names, unknown or cyclic parents, non-finite
-//!   numbers, zero quaternions, negative lengths and key times that are
-//!   unsorted, duplicated or outside `[0, length]`.
+//!   numbers, zero quaternions and axes, negative lengths, key times that
+//!   are unsorted, duplicated or outside `[0, length]`, and tracks with
+//!   both forms or neither.
 //!
 //! # Loading and saving
 //!
@@ -50,9 +57,10 @@
 //! keyframe and field (and serde's line and column for parse errors).
 //! [`LoadedScene::play`] binds an animation to a player.
 //!
-//! [`save_scene`] writes nodes and clips back; it writes each node's
-//! *current* [`LocalTransform`], which becomes the initial state when the
-//! file is loaded again. Load → save → load gives the same nodes and clips.
+//! [`save_scene`] writes nodes and clips back: each node's current
+//! [`LocalTransform`], its initial state, flags, axis and name, and every
+//! clip the library can hold. Load → save → load gives the same world and
+//! the same clips bit for bit, so the same samples.
 //!
 //! # Examples
 //!
@@ -92,6 +100,7 @@
 //! ```
 //!
 //! [`InitialTransform`]: crate::InitialTransform
+//! [`FixedYawAxis`]: crate::FixedYawAxis
 //! [`LocalTransform`]: crate::LocalTransform
 
 mod error;

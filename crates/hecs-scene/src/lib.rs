@@ -32,8 +32,8 @@ pub use scene::{FrameReport, Scene};
 pub mod prelude {
     pub use crate::{FrameReport, Scene};
     pub use hecs_scene_animation::{
-        AnimatedBy, AnimationPlayer, ApplyMode, Binding, BlendMode, Clip, ClipId, ClipLibrary,
-        Interpolation, LoopMode, RotationMode, StateId, bind_clip, unbind_clip,
+        AfterLastKey, AnimatedBy, AnimationPlayer, ApplyMode, Binding, BlendMode, Clip, ClipId,
+        ClipLibrary, Interpolation, LoopMode, RotationMode, StateId, bind_clip, unbind_clip,
     };
     pub use hecs_scene_graph::{
         Children, Inherit, InitialTransform, LocalTransform, Name, NodeMut, NodeRef, Parent,

@@ -1,7 +1,7 @@
 //! The standard benchmark scenes and workloads.
 //!
 //! Every performance figure of the project is measured on these scenes
-//! (the text they follow is kept in `docs/PERFORMANCE.md`), so that the
+//! (`docs/SCENES.md` defines them), so that the
 //! criterion benches, the CLI's `bench` and outside comparisons describe
 //! the same work. A [`ScenePlan`] is the scene as plain arrays (parent
 //! index and local transform per node, nodes in spawn order, each parent
@@ -19,7 +19,7 @@ use std::str::FromStr;
 
 /// The 68-joint humanoid skeleton of the `humanoids` scene: joint name and
 /// parent joint index (`-1` for the rig's root). Copied from the project's
-/// `shared/bench/humanoid68.json`.
+/// `assets/bench/humanoid68.json`.
 pub const HUMANOID68: [(&str, i32); 68] = [
     ("root", -1),
     ("hips", 0),
@@ -236,7 +236,7 @@ pub fn humanoid_parents(rigs: usize) -> Vec<u32> {
     parents
 }
 
-/// The xorshift64 generator of SCENES.md.
+/// The xorshift64 generator of docs/SCENES.md.
 #[derive(Clone, Debug)]
 pub struct XorShift64(u64);
 
@@ -336,7 +336,7 @@ impl ScenePlan {
     }
 }
 
-/// What changes before each measured frame (SCENES.md, "Workloads").
+/// What changes before each measured frame (docs/SCENES.md, "Workloads").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Workload {
     /// Every node's local translation.x += 0.0001.

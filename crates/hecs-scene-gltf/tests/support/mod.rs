@@ -190,7 +190,7 @@ pub(crate) fn read_accessor(json: &Value, buffers: &[Vec<u8>], index: usize) -> 
         .collect()
 }
 
-/// Reference key lookup (SEMANTICS §5): `(k, u)` with `u = 0` at or
+/// Reference key lookup (docs/SEMANTICS.md §5): `(k, u)` with `u = 0` at or
 /// outside the ends.
 pub(crate) fn locate_ref(times: &[f32], t: f32) -> (usize, f64) {
     if t <= times[0] {

@@ -289,7 +289,7 @@ pub struct ChannelDesc<T> {
 
 /// One keyframe (OGRE's `TransformKeyFrame`): it sets all three channels
 /// at its time. A field left out (or `null`) is the identity in relative
-/// mode and the node's value in the file in absolute mode (SEMANTICS §5).
+/// mode and the node's value in the file in absolute mode (docs/SEMANTICS.md §5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct KeyframeDesc {
