@@ -56,14 +56,39 @@ impl ClipEnd {
 #[must_use]
 #[inline(always)]
 pub fn locate(times: &[f32], t: f32, end: ClipEnd, cursor: &mut u32) -> (usize, f32) {
+    let s = segment(times, t, end, cursor);
+    (s.k, s.u)
+}
+
+/// What [`locate`] finds, with the index of the key `u` goes towards:
+/// `k + 1`, or the first key after the last one under wrap (so linear
+/// sampling needs no test of its own for the wrap).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Segment {
+    pub(crate) k: usize,
+    pub(crate) next: usize,
+    pub(crate) u: f32,
+}
+
+impl Segment {
+    const FIRST: Self = Self {
+        k: 0,
+        next: 0,
+        u: 0.0,
+    };
+}
+
+/// [`locate`], with the next key's index.
+#[inline(always)]
+pub(crate) fn segment(times: &[f32], t: f32, end: ClipEnd, cursor: &mut u32) -> Segment {
     let n = times.len();
     let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
-        return (0, 0.0);
+        return Segment::FIRST;
     };
     if t <= first || t.is_nan() {
         // A NaN time reads the first key.
         *cursor = 0;
-        return (0, 0.0);
+        return Segment::FIRST;
     }
     if t >= last {
         *cursor = (n - 1) as u32;
@@ -72,7 +97,11 @@ pub fn locate(times: &[f32], t: f32, end: ClipEnd, cursor: &mut u32) -> (usize, 
         } else {
             0.0
         };
-        return (n - 1, u);
+        return Segment {
+            k: n - 1,
+            next: 0,
+            u,
+        };
     }
     // Here n ≥ 2 and times[0] < t < times[n-1].
     let mut k = (*cursor as usize).min(n - 2);
@@ -91,7 +120,11 @@ pub fn locate(times: &[f32], t: f32, end: ClipEnd, cursor: &mut u32) -> (usize, 
     }
     *cursor = k as u32;
     let (t1, t2) = (times[k], times[k + 1]);
-    (k, (t - t1) / (t2 - t1))
+    Segment {
+        k,
+        next: k + 1,
+        u: (t - t1) / (t2 - t1),
+    }
 }
 
 /// The fraction past the last key (`t ≥ last`, `first < t`): 0 under hold
@@ -123,29 +156,24 @@ fn hermite(u: f32) -> (f32, f32, f32, f32) {
 #[must_use]
 #[inline(always)]
 pub fn sample_vec3(channel: &Channel<Vec3>, t: f32, end: ClipEnd, cursor: &mut u32) -> Vec3 {
-    let (k, u) = locate(&channel.times, t, end, cursor);
-    sample_vec3_at(channel, k, u)
+    sample_vec3_at(channel, segment(&channel.times, t, end, cursor))
 }
 
-/// Samples a translation or scale channel in segment `k` at fraction `u`
-/// (as [`locate`] returns them for this channel's times).
+/// Samples a translation or scale channel in a segment of its times.
 #[must_use]
 #[inline(always)]
-pub(crate) fn sample_vec3_at(channel: &Channel<Vec3>, k: usize, u: f32) -> Vec3 {
+pub(crate) fn sample_vec3_at(channel: &Channel<Vec3>, s: Segment) -> Vec3 {
+    let Segment { k, next, u } = s;
     let v = &channel.values;
     if u == 0.0 {
         return v[k];
     }
-    if k + 1 == v.len() {
-        // After the last key under wrap.
-        return match channel.interpolation {
-            Interpolation::Linear => v[k].lerp(v[0], u),
-            _ => v[k],
-        };
-    }
     match channel.interpolation {
         Interpolation::Step => v[k],
-        Interpolation::Linear => v[k].lerp(v[k + 1], u),
+        // After the last key under wrap, `next` is the first key.
+        Interpolation::Linear => v[k].lerp(v[next], u),
+        // Curves hold after their last key.
+        Interpolation::Spline | Interpolation::Cubic if next != k + 1 => v[k],
         Interpolation::Spline => {
             let tg = &channel.tangents;
             let (h00, h10, h01, h11) = hermite(u);
@@ -171,33 +199,24 @@ pub fn sample_quat(
     end: ClipEnd,
     cursor: &mut u32,
 ) -> Quat {
-    let (k, u) = locate(&channel.times, t, end, cursor);
-    sample_quat_at(channel, mode, k, u)
+    sample_quat_at(channel, mode, segment(&channel.times, t, end, cursor))
 }
 
-/// Samples a rotation channel in segment `k` at fraction `u`.
+/// Samples a rotation channel in a segment of its times.
 #[must_use]
 #[inline(always)]
-pub(crate) fn sample_quat_at(
-    channel: &Channel<Quat>,
-    mode: RotationMode,
-    k: usize,
-    u: f32,
-) -> Quat {
+pub(crate) fn sample_quat_at(channel: &Channel<Quat>, mode: RotationMode, s: Segment) -> Quat {
+    let Segment { k, next, u } = s;
     let v = &channel.values;
     if u == 0.0 {
         return v[k];
     }
-    if k + 1 == v.len() {
-        // After the last key under wrap.
-        return match channel.interpolation {
-            Interpolation::Linear => linear_quat(mode, u, v[k], v[0]),
-            _ => v[k],
-        };
-    }
     match channel.interpolation {
         Interpolation::Step => v[k],
-        Interpolation::Linear => linear_quat(mode, u, v[k], v[k + 1]),
+        // After the last key under wrap, `next` is the first key.
+        Interpolation::Linear => linear_quat(mode, u, v[k], v[next]),
+        // Curves hold after their last key.
+        Interpolation::Spline | Interpolation::Cubic if next != k + 1 => v[k],
         Interpolation::Spline => {
             let tg = &channel.tangents;
             // OGRE's squad drifts from unit length by ~1e-4 near opposite
@@ -257,18 +276,18 @@ pub fn sample_track(track: &Track, t: f32, end: ClipEnd, cursors: &mut [u32; 3])
     }
 }
 
-/// Samples every channel of `track` in segment `k` at fraction `u` of key
-/// times shared by all its channels ([`Clip::shared_times`](crate::Clip::shared_times)).
+/// Samples every channel of `track` in a segment of key times shared by
+/// all its channels ([`Clip::shared_times`](crate::Clip::shared_times)).
 #[must_use]
 #[inline(always)]
-pub(crate) fn sample_track_at(track: &Track, k: usize, u: f32) -> TrackSample {
+pub(crate) fn sample_track_at(track: &Track, s: Segment) -> TrackSample {
     TrackSample {
-        translation: track.translation.as_ref().map(|c| sample_vec3_at(c, k, u)),
+        translation: track.translation.as_ref().map(|c| sample_vec3_at(c, s)),
         rotation: track
             .rotation
             .as_ref()
-            .map(|c| sample_quat_at(c, track.rotation_mode, k, u)),
-        scale: track.scale.as_ref().map(|c| sample_vec3_at(c, k, u)),
+            .map(|c| sample_quat_at(c, track.rotation_mode, s)),
+        scale: track.scale.as_ref().map(|c| sample_vec3_at(c, s)),
     }
 }
 

@@ -5,7 +5,7 @@ use crate::player::{
     AnimationPlayer, ApplyMode, BlendMode, NO_SLOT, StateId, release_claim, unbind_clip,
 };
 use crate::quat::weighted;
-use crate::sample::{ClipEnd, TrackSample, locate, sample_track, sample_track_at};
+use crate::sample::{ClipEnd, Segment, TrackSample, sample_track, sample_track_at, segment};
 use glam::{Quat, Vec3, Vec4};
 use hecs::{Entity, World};
 use hecs_scene_graph::{InitialTransform, LocalTransform};
@@ -299,15 +299,10 @@ fn add_delta(local: &mut LocalTransform, sample: &TrackSample, w: [f32; 3], sphe
 /// `t`, found once with the state's first cursor (the other cursors are
 /// then unused).
 #[inline]
-fn shared_segment(
-    clip: &Clip,
-    t: f32,
-    end: ClipEnd,
-    cursors: &mut [[u32; 3]],
-) -> Option<(usize, f32)> {
+fn shared_segment(clip: &Clip, t: f32, end: ClipEnd, cursors: &mut [[u32; 3]]) -> Option<Segment> {
     let times = clip.shared_times()?;
     let cursor = cursors.first_mut()?;
-    Some(locate(times, t, end, &mut cursor[0]))
+    Some(segment(times, t, end, &mut cursor[0]))
 }
 
 fn align(q: Vec4, reference: Vec4) -> Vec4 {
@@ -461,7 +456,7 @@ pub(crate) fn sample_player<A: NodeAccess>(
         {
             let Some(node) = *target else { continue };
             let sample = match shared {
-                Some((k, u)) => sample_track_at(track, k, u),
+                Some(seg) => sample_track_at(track, seg),
                 None => sample_track(track, t, end, cursors),
             };
             counts.tracks += 1;
@@ -567,7 +562,7 @@ pub(crate) fn sample_player<A: NodeAccess>(
                 continue;
             };
             let sample = match shared {
-                Some((k, u)) => sample_track_at(track, k, u),
+                Some(seg) => sample_track_at(track, seg),
                 None => sample_track(track, t, end, cursors),
             };
             counts.tracks += 1;
