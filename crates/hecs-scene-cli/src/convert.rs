@@ -57,15 +57,25 @@ pub(crate) fn run(input: &Path, output: &Path) -> Result<(), Failure> {
 }
 
 /// Gives a clip whose name an earlier clip has (glTF allows that, a scene
-/// file does not) the name `NAME (animation I)`, and says so on stderr.
+/// file does not) the name `NAME (animation I)` (with `(2)`, `(3)`, … added
+/// while that is taken too), and says so on stderr.
 fn rename_repeated_clips(loaded: &mut Loaded, input: &Path) {
+    let mut taken: std::collections::HashSet<String> =
+        loaded.animations.iter().map(|a| a.name.clone()).collect();
     let mut seen = std::collections::HashSet::new();
     for i in 0..loaded.animations.len() {
         let a = &mut loaded.animations[i];
         if seen.insert(a.name.clone()) {
             continue;
         }
-        let name = format!("{} (animation {i})", a.name);
+        let base = format!("{} (animation {i})", a.name);
+        let name = (1..)
+            .map(|k| match k {
+                1 => base.clone(),
+                k => format!("{base} ({k})"),
+            })
+            .find(|n| !taken.contains(n))
+            .unwrap_or(base);
         let Some(clip) = loaded.library.remove(a.id) else {
             continue;
         };
@@ -75,6 +85,7 @@ fn rename_repeated_clips(loaded: &mut Loaded, input: &Path) {
             a.name
         );
         a.id = loaded.library.add(clip.renamed(name.clone()));
+        taken.insert(name.clone());
         seen.insert(name.clone());
         a.name = name;
     }
