@@ -484,7 +484,7 @@ impl Clip {
                 .as_ref()
                 .map(|c| {
                     check_channel(c, length, |q| q.is_finite(), |q| unit(*q).is_some())
-                        .map(|()| build_quat(c))
+                        .and_then(|()| build_quat(c))
                         .map_err(|(key, e)| err(here(), Some(ChannelKind::Rotation), key, e))
                 })
                 .transpose()?;
@@ -716,7 +716,10 @@ pub(crate) fn unit(q: Quat) -> Option<Quat> {
     n.is_finite().then_some(n)
 }
 
-fn build_quat(c: &RawChannel<Quat>) -> Channel<Quat> {
+/// A checked rotation channel, built: keys normalised, tangents made. A
+/// cubic key's tangents are scaled with it to unit length, which can
+/// overflow: that is refused at the key.
+fn build_quat(c: &RawChannel<Quat>) -> Result<Channel<Quat>, (Option<usize>, ClipErrorKind)> {
     let values: Vec<Quat> = c
         .values
         .iter()
@@ -726,28 +729,32 @@ fn build_quat(c: &RawChannel<Quat>) -> Channel<Quat> {
         Interpolation::Spline => squad_tangents(&values).into(),
         // A key is scaled to unit length; its tangents get the same factor,
         // so the Hermite curve keeps its shape (only its scale changes).
-        Interpolation::Cubic => c
-            .values
-            .iter()
-            .zip(&values)
-            .zip(&c.tangents)
-            .flat_map(|((raw, unit), &(a, b))| {
+        Interpolation::Cubic => {
+            let mut tangents = Vec::with_capacity(2 * values.len());
+            for (k, ((raw, unit), &(a, b))) in
+                c.values.iter().zip(&values).zip(&c.tangents).enumerate()
+            {
                 let f = if raw == unit {
                     1.0
                 } else {
                     (f64::from(unit.length()) / f64::from(raw.length())) as f32
                 };
-                [a * f, b * f]
-            })
-            .collect(),
+                let (a, b) = (a * f, b * f);
+                if !(a.is_finite() && b.is_finite()) {
+                    return Err((Some(k), ClipErrorKind::NonFiniteValue));
+                }
+                tangents.extend([a, b]);
+            }
+            tangents.into()
+        }
         _ => Box::default(),
     };
-    Channel {
+    Ok(Channel {
         interpolation: c.interpolation,
         times: c.times.clone().into(),
         values: values.into(),
         tangents,
-    }
+    })
 }
 
 /// OGRE's `SimpleSpline::recalcTangents`: `Tᵢ = ½(pᵢ₊₁ − pᵢ₋₁)`, ends

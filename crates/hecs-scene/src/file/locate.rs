@@ -19,6 +19,8 @@ enum Ctx {
     Keyframe,
     /// A channel object of a track (`"translation": {...}`).
     Channel,
+    /// A marker object of an animation.
+    Marker,
 }
 
 /// Whether `key` of an object in `ctx` holds an object of the format (not
@@ -38,6 +40,7 @@ fn child_ctx(ctx: Ctx, key: &str) -> Option<Ctx> {
         (Ctx::Top, "animations") => Some(Ctx::Animation),
         (Ctx::Animation, "tracks") => Some(Ctx::Track),
         (Ctx::Track, "keyframes") => Some(Ctx::Keyframe),
+        (Ctx::Animation, "markers") => Some(Ctx::Marker),
         _ => None,
     }
 }
@@ -248,6 +251,11 @@ fn place_of(frames: &[Frame]) -> Place {
                     Ctx::Animation => place.animation = Some((*index, label)),
                     Ctx::Track => place.track = Some((*index, label)),
                     Ctx::Keyframe => place.keyframe = Some(*index),
+                    // `Place` has no marker part: name the list.
+                    Ctx::Marker => {
+                        place.field = Some("markers".to_owned());
+                        break;
+                    }
                     Ctx::Top | Ctx::Channel => {}
                 }
             }

@@ -51,16 +51,21 @@ impl SceneFile {
     /// names; both carry serde's line and column and, where it can be told,
     /// the node, animation, track, keyframe and field.
     pub fn from_json(json: &str, source: &str) -> Result<Self, SceneFileError> {
-        let file = serde_json::from_str(json).map_err(|e| json_error(json, source, &e))?;
         // serde also reads a struct from an array of its fields in order,
         // and an enum name from a one-key object; the format has neither.
-        match misplaced_container(json) {
-            None => Ok(file),
-            Some((place, message)) => Err(SceneFileError::new(
-                source,
-                place,
-                Problem::Schema(message.to_owned()),
-            )),
+        // Such a container is the error whenever it comes first, also when
+        // serde then fails on what it read from it.
+        let misplaced = misplaced_container(json).map(|(place, message)| {
+            SceneFileError::new(source, place, Problem::Schema(message.to_owned()))
+        });
+        match serde_json::from_str(json) {
+            Ok(file) => misplaced.map_or(Ok(file), Err),
+            Err(e) => {
+                let first = misplaced.filter(|m| {
+                    m.place().line_column <= Some((e.line(), e.column())) || e.line() == 0
+                });
+                Err(first.unwrap_or_else(|| json_error(json, source, &e)))
+            }
         }
     }
 

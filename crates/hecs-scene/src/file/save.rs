@@ -220,7 +220,7 @@ fn describe_clip(
     base: &Place,
 ) -> Result<AnimationDesc, SceneFileError> {
     // The animation's defaults: the first channel's interpolation, the
-    // first rotation channel's mode.
+    // first rotation channel's mode (else the first track's).
     let interpolation = clip
         .tracks()
         .iter()
@@ -229,6 +229,7 @@ fn describe_clip(
         .unwrap_or_default();
     let rotation_mode = (clip.tracks().iter())
         .find(|t| t.rotation().is_some())
+        .or(clip.tracks().first())
         .map_or(RotationMode::default(), Track::rotation_mode);
     let mut tracks = Vec::with_capacity(clip.tracks().len());
     for (t, track) in clip.tracks().iter().enumerate() {
@@ -241,7 +242,9 @@ fn describe_clip(
             Some(keyframes) => TrackDesc::keyframes(track.target(), keyframes),
             None => channels(track, interpolation),
         };
-        if track.rotation().is_some() && track.rotation_mode() != rotation_mode {
+        // Written for tracks without rotations too: the mode also weights
+        // relative rotations, and the clip must load back equal.
+        if track.rotation_mode() != rotation_mode {
             desc.rotation_interpolation = Some(track.rotation_mode().into());
         }
         tracks.push(desc);
