@@ -13,7 +13,7 @@ use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene::{
     BatchError, Children, FixedYawAxis, Inconsistency, Inherit, InitialTransform, LocalTransform,
-    NO_PARENT, Name, NewNode, NodeBatch, Parent, SceneGraphExt, Topology, TransformCache,
+    NO_PARENT, Name, NewNode, NodeBatch, Objects, Parent, SceneGraphExt, Topology, TransformCache,
     WorldTransform, propagate_transforms, validate,
 };
 use hecs_scene_tests::{
@@ -290,6 +290,7 @@ fn spawn_gives_each_node_exactly_its_components() {
             TypeId::of::<Inherit>(),
             TypeId::of::<InitialTransform>(),
             TypeId::of::<Children>(),
+            TypeId::of::<Objects>(),
         ]
         .into_iter()
         .collect();

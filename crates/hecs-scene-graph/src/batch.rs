@@ -4,7 +4,7 @@
 use crate::hierarchy::link_child;
 use crate::{
     BatchError, Children, FixedYawAxis, Inherit, InitialTransform, LocalTransform, NO_PARENT, Name,
-    Parent, Topology, WorldTransform,
+    Objects, Parent, Topology, WorldTransform,
 };
 use glam::Vec3;
 use hecs::{Entity, EntityBuilder, World};
@@ -135,6 +135,7 @@ impl NodeBatch {
                 node.inherit,
                 InitialTransform(node.initial),
                 Children::default(),
+                Objects::default(),
             ));
             if let Some(axis) = node.fixed_yaw_axis {
                 builder.add(FixedYawAxis(axis));

@@ -26,6 +26,17 @@ pub enum HierarchyError {
         /// The node whose ancestor chain loops.
         node: Entity,
     },
+    /// The entity to attach as an object is a node (nodes hang from nodes
+    /// as children, not as objects).
+    ObjectIsANode(Entity),
+    /// The object is already attached to another node (OGRE: "already
+    /// attached").
+    AlreadyAttached {
+        /// The object.
+        object: Entity,
+        /// The node it is attached to.
+        node: Entity,
+    },
     /// Keeping the world transform needs dividing by a derived scale that
     /// has a zero component.
     SingularScale {
@@ -59,6 +70,13 @@ impl fmt::Display for HierarchyError {
                 f,
                 "cannot keep the world transform of {child:?} under {parent:?}: the derived scale of {parent:?} has a zero component"
             ),
+            Self::ObjectIsANode(e) => write!(
+                f,
+                "entity {e:?} is a scene node: attach it as a child, not as an object"
+            ),
+            Self::AlreadyAttached { object, node } => {
+                write!(f, "object {object:?} is already attached to node {node:?}")
+            }
         }
     }
 }
@@ -89,6 +107,8 @@ pub enum NodeError {
         /// Which argument.
         argument: &'static str,
     },
+    /// A node cannot auto-track itself.
+    TracksItself(Entity),
     /// The operation divides by a derived scale that has a zero component
     /// (a world-space translation or position under a zero-scaled parent).
     SingularScale {
@@ -118,6 +138,7 @@ impl fmt::Display for NodeError {
                 f,
                 "node {node:?}: the derived scale of its parent {parent:?} has a zero component, so a world-space position cannot be expressed locally"
             ),
+            Self::TracksItself(node) => write!(f, "node {node:?} cannot auto-track itself"),
         }
     }
 }

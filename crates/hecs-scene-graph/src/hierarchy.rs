@@ -1,7 +1,8 @@
 use crate::node::{derived, is_node, live_parent};
+use crate::objects::{list_object, objects_of, unlist_object};
 use crate::{
-    Children, HierarchyError, Inherit, InitialTransform, LocalTransform, NodeError, NodeMut,
-    NodeRef, Parent, WorldTransform,
+    AttachedTo, Children, HierarchyError, Inherit, InitialTransform, LocalTransform, NodeError,
+    NodeMut, NodeRef, Objects, Parent, QueryMask, Visible, WorldTransform,
 };
 use glam::Vec3;
 use hecs::{Entity, World};
@@ -10,12 +11,13 @@ use std::collections::HashSet;
 
 /// The components every node is spawned with: its local transform, a
 /// world transform (equal to it until the first propagation), both inherit
-/// flags on, an identity initial state and an empty [`Children`] list.
+/// flags on, an identity initial state and empty [`Children`] and
+/// [`Objects`] lists.
 ///
-/// Every node carries `Children`, even an empty one, so that gaining or
-/// losing children never moves an entity between archetypes: nodes spawned
-/// parents-first then stay parents-first in storage and propagation walks
-/// them in storage order.
+/// Every node carries `Children` and `Objects`, even empty ones, so that
+/// gaining or losing children or objects never moves an entity between
+/// archetypes: nodes spawned parents-first then stay parents-first in
+/// storage and propagation walks them in storage order.
 ///
 /// Use it to spawn a node with components of your own, then link it with
 /// [`SceneGraphExt::set_parent`]:
@@ -41,6 +43,7 @@ pub fn node_bundle(
     Inherit,
     InitialTransform,
     Children,
+    Objects,
 ) {
     (
         local,
@@ -48,6 +51,7 @@ pub fn node_bundle(
         Inherit::ALL,
         InitialTransform::default(),
         Children::default(),
+        Objects::default(),
     )
 }
 
@@ -228,7 +232,8 @@ pub trait SceneGraphExt {
     fn detach_keep_world(&mut self, child: Entity) -> Result<(), HierarchyError>;
 
     /// Despawns `node`; its children become roots keeping their local
-    /// transforms (OGRE's behaviour when a parent is destroyed).
+    /// transforms (OGRE's behaviour when a parent is destroyed) and its
+    /// objects are detached (OGRE's `destroySceneNode`).
     ///
     /// # Errors
     ///
@@ -236,12 +241,89 @@ pub trait SceneGraphExt {
     fn despawn_node(&mut self, node: Entity) -> Result<(), HierarchyError>;
 
     /// Despawns `node` and all its descendants; returns how many entities
-    /// were despawned.
+    /// were despawned. Their objects are detached, not despawned (see
+    /// [`despawn_recursive_with_objects`](Self::despawn_recursive_with_objects)).
     ///
     /// # Errors
     ///
     /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
     fn despawn_recursive(&mut self, node: Entity) -> Result<usize, HierarchyError>;
+
+    /// Despawns `node`, all its descendants and every object attached to
+    /// them; returns how many entities were despawned.
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    fn despawn_recursive_with_objects(&mut self, node: Entity) -> Result<usize, HierarchyError>;
+
+    /// Attaches `object` (any entity that is not a node) to `node`, after
+    /// its other objects (OGRE's `SceneNode::attachObject`;
+    /// docs/SEMANTICS.md §7). Attaching it again to the same node does
+    /// nothing. The object gets a [`Visible`] and a [`QueryMask`] with their
+    /// defaults if it has none.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{attached_node, HierarchyError, LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let (a, b) = (world.spawn_node(LocalTransform::IDENTITY), world.spawn_node(LocalTransform::IDENTITY));
+    /// let lamp = world.spawn(());
+    /// world.attach_object(a, lamp)?;
+    /// assert_eq!(attached_node(&world, lamp), Some(a));
+    /// assert_eq!(world.node(a)?.objects(), vec![lamp]);
+    /// // One node at a time, as in OGRE.
+    /// assert_eq!(world.attach_object(b, lamp), Err(HierarchyError::AlreadyAttached { object: lamp, node: a }));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`] for
+    /// `node`; [`HierarchyError::NoSuchEntity`] for `object`;
+    /// [`HierarchyError::ObjectIsANode`] when `object` is a node;
+    /// [`HierarchyError::AlreadyAttached`] when it is attached to another
+    /// node. Nothing changes then.
+    fn attach_object(&mut self, node: Entity, object: Entity) -> Result<(), HierarchyError>;
+
+    /// Detaches `object` from its node; returns that node (`None`: it was
+    /// not attached).
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::NoSuchEntity`] for `object`.
+    fn detach_object(&mut self, object: Entity) -> Result<Option<Entity>, HierarchyError>;
+
+    /// Detaches every object of `node`; returns how many there were.
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    fn detach_all_objects(&mut self, node: Entity) -> Result<usize, HierarchyError>;
+
+    /// Sets the [`Visible`] flag of every object of `node` and, with
+    /// `cascade`, of every object below it (OGRE's `SceneNode::setVisible`).
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    fn set_visible(
+        &mut self,
+        node: Entity,
+        visible: bool,
+        cascade: bool,
+    ) -> Result<(), HierarchyError>;
+
+    /// Inverts the [`Visible`] flag of every object of `node` and, with
+    /// `cascade`, of every object below it (OGRE's
+    /// `SceneNode::flipVisibility`).
+    ///
+    /// # Errors
+    ///
+    /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    fn flip_visibility(&mut self, node: Entity, cascade: bool) -> Result<(), HierarchyError>;
 
     /// A read handle to a node.
     ///
@@ -328,6 +410,7 @@ impl SceneGraphExt for World {
                 let _ = self.remove_one::<Parent>(child);
             }
         }
+        release_objects(self, node);
         unparent(self, node);
         let _ = self.despawn(node);
         Ok(())
@@ -335,27 +418,94 @@ impl SceneGraphExt for World {
 
     fn despawn_recursive(&mut self, node: Entity) -> Result<usize, HierarchyError> {
         check_node(self, node)?;
-        let mut seen = HashSet::from([node]);
-        let mut doomed = vec![node];
-        let mut next = 0;
-        while let Some(&e) = doomed.get(next) {
-            next += 1;
-            if let Ok(children) = self.get::<&Children>(e) {
-                for &c in children.iter() {
-                    // Only follow links that both sides agree on, so a
-                    // hand-edited `Children` list cannot take strangers.
-                    let ours = self.get::<&Parent>(c).is_ok_and(|p| p.0 == e);
-                    if ours && seen.insert(c) {
-                        doomed.push(c);
-                    }
-                }
-            }
+        let doomed = subtree(self, node);
+        for &e in &doomed {
+            release_objects(self, e);
         }
         unparent(self, node);
         for e in &doomed {
             let _ = self.despawn(*e);
         }
         Ok(doomed.len())
+    }
+
+    fn despawn_recursive_with_objects(&mut self, node: Entity) -> Result<usize, HierarchyError> {
+        check_node(self, node)?;
+        let mut doomed = subtree(self, node);
+        let nodes = doomed.len();
+        for k in 0..nodes {
+            let n = doomed[k];
+            // Only objects that name this node (a hand edit may differ).
+            let objects = objects_of(self, n)
+                .into_iter()
+                .filter(|&o| self.get::<&AttachedTo>(o).is_ok_and(|a| a.0 == n));
+            doomed.extend(objects.collect::<Vec<_>>());
+        }
+        unparent(self, node);
+        let mut count = 0;
+        for e in doomed {
+            count += usize::from(self.despawn(e).is_ok());
+        }
+        Ok(count)
+    }
+
+    fn attach_object(&mut self, node: Entity, object: Entity) -> Result<(), HierarchyError> {
+        check_node(self, node)?;
+        let o = self
+            .entity(object)
+            .map_err(|_| HierarchyError::NoSuchEntity(object))?;
+        if o.has::<LocalTransform>() && o.has::<WorldTransform>() {
+            return Err(HierarchyError::ObjectIsANode(object));
+        }
+        let current = o.get::<&AttachedTo>().map(|a| a.0);
+        let (visible, mask) = (o.has::<Visible>(), o.has::<QueryMask>());
+        match current {
+            Some(n) if n == node => return Ok(()),
+            Some(n) if self.contains(n) => {
+                return Err(HierarchyError::AlreadyAttached { object, node: n });
+            }
+            // A dead node's claim is stale: the object is free.
+            Some(n) => unlist_object(self, n, object),
+            None => {}
+        }
+        let _ = self.insert_one(object, AttachedTo(node));
+        match (visible, mask) {
+            (false, false) => drop(self.insert(object, (Visible::default(), QueryMask::default()))),
+            (false, true) => drop(self.insert_one(object, Visible::default())),
+            (true, false) => drop(self.insert_one(object, QueryMask::default())),
+            (true, true) => {}
+        }
+        list_object(self, node, object);
+        Ok(())
+    }
+
+    fn detach_object(&mut self, object: Entity) -> Result<Option<Entity>, HierarchyError> {
+        if !self.contains(object) {
+            return Err(HierarchyError::NoSuchEntity(object));
+        }
+        let Ok(AttachedTo(node)) = self.remove_one::<AttachedTo>(object) else {
+            return Ok(None);
+        };
+        unlist_object(self, node, object);
+        Ok(Some(node))
+    }
+
+    fn detach_all_objects(&mut self, node: Entity) -> Result<usize, HierarchyError> {
+        check_node(self, node)?;
+        Ok(release_objects(self, node))
+    }
+
+    fn set_visible(
+        &mut self,
+        node: Entity,
+        visible: bool,
+        cascade: bool,
+    ) -> Result<(), HierarchyError> {
+        edit_visibility(self, node, cascade, |_| visible)
+    }
+
+    fn flip_visibility(&mut self, node: Entity, cascade: bool) -> Result<(), HierarchyError> {
+        edit_visibility(self, node, cascade, |v| !v)
     }
 
     fn node(&self, node: Entity) -> Result<NodeRef<'_>, NodeError> {
@@ -365,6 +515,71 @@ impl SceneGraphExt for World {
     fn node_mut(&mut self, node: Entity) -> Result<NodeMut<'_>, NodeError> {
         NodeMut::new(self, node)
     }
+}
+
+/// `node` and its descendants, breadth first. Only links that both sides
+/// agree on are followed, so a hand-edited `Children` list cannot take
+/// strangers, and each node is listed once.
+fn subtree(world: &World, node: Entity) -> Vec<Entity> {
+    let mut seen = HashSet::from([node]);
+    let mut nodes = vec![node];
+    let mut next = 0;
+    while let Some(&e) = nodes.get(next) {
+        next += 1;
+        if let Ok(children) = world.get::<&Children>(e) {
+            for &c in children.iter() {
+                let ours = world.get::<&Parent>(c).is_ok_and(|p| p.0 == e);
+                if ours && seen.insert(c) {
+                    nodes.push(c);
+                }
+            }
+        }
+    }
+    nodes
+}
+
+/// Detaches every object of `node` that names it; returns how many.
+fn release_objects(world: &mut World, node: Entity) -> usize {
+    let objects = objects_of(world, node);
+    let mut count = 0;
+    for o in objects {
+        if world.get::<&AttachedTo>(o).is_ok_and(|a| a.0 == node) {
+            let _ = world.remove_one::<AttachedTo>(o);
+            count += 1;
+        }
+    }
+    if let Ok(mut list) = world.get::<&mut Objects>(node) {
+        list.0.clear();
+    }
+    count
+}
+
+/// Sets the [`Visible`] flag of the objects of `node` (and below it, with
+/// `cascade`) to `f(current)`.
+fn edit_visibility(
+    world: &mut World,
+    node: Entity,
+    cascade: bool,
+    f: impl Fn(bool) -> bool,
+) -> Result<(), HierarchyError> {
+    check_node(world, node)?;
+    let nodes = if cascade {
+        subtree(world, node)
+    } else {
+        vec![node]
+    };
+    for n in nodes {
+        for o in objects_of(world, n) {
+            let current = world.get::<&Visible>(o).map_or(true, |v| v.0);
+            let new = Visible(f(current));
+            if let Ok(mut v) = world.get::<&mut Visible>(o) {
+                *v = new;
+            } else if world.contains(o) {
+                let _ = world.insert_one(o, new);
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Links `child` under `parent`; the checks are done.

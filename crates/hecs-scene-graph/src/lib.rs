@@ -40,24 +40,36 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod aabb;
 mod batch;
+mod bounds;
 mod components;
 mod error;
+mod frustum;
 mod hierarchy;
 mod node;
+mod objects;
 mod propagate;
+mod query;
+mod track;
 mod validate;
 
+pub use aabb::{Aabb, AabbError, LocalBounds};
 pub use batch::{NewNode, NodeBatch};
+pub use bounds::{BoundsCache, BoundsStats, update_bounds};
 pub use components::{
     Children, FixedYawAxis, Inherit, InitialTransform, LocalTransform, Name, Parent,
     TransformSpace, WorldTransform, WorldTransformA,
 };
 pub use error::{BatchError, HierarchyError, NodeError};
+pub use frustum::{DepthRange, Frustum, FrustumError};
 pub use hierarchy::{SceneGraphExt, node_bundle, parent_of};
 pub use node::{NodeMut, NodeRef, rotation_arc};
+pub use objects::{AttachedTo, Objects, QueryMask, Visible, attached_node};
 pub use propagate::{
     DEFAULT_MIN_PARALLEL_NODES, LengthMismatch, NO_PARENT, PropagationStats, Topology,
     TransformCache, propagate_slices, propagate_transforms,
 };
+pub use query::{QueryError, QueryFilter, QueryHit, RayHit, RenderItem};
+pub use track::{AutoTrack, TrackingReport, track_targets};
 pub use validate::{Inconsistency, validate};

@@ -151,6 +151,23 @@ macro_rules! node_reads {
                 .unwrap_or_default()
         }
 
+        /// The attached objects in attach order (docs/SEMANTICS.md §7).
+        #[must_use]
+        pub fn objects(&self) -> Vec<Entity> {
+            crate::objects::objects_of(self.world, self.entity).to_vec()
+        }
+
+        /// The first attached object whose [`Name`](crate::Name) is `name`
+        /// (OGRE's `SceneNode::getAttachedObject(name)`).
+        #[must_use]
+        pub fn object_named(&self, name: &str) -> Option<Entity> {
+            let objects = self.world.get::<&crate::Objects>(self.entity).ok()?;
+            objects
+                .iter()
+                .copied()
+                .find(|&o| self.world.get::<&crate::Name>(o).is_ok_and(|n| n.0 == name))
+        }
+
         /// The derived transform, current even if the node or an ancestor
         /// changed since the last propagation (it walks up the ancestors).
         #[must_use]
@@ -748,6 +765,62 @@ impl<'w> NodeMut<'w> {
             }
             None => {
                 let _ = self.world.remove_one::<FixedYawAxis>(self.entity);
+            }
+        }
+        Ok(())
+    }
+
+    /// Makes the node face `target` every frame (OGRE's
+    /// `SceneNode::setAutoTracking`; docs/SEMANTICS.md §7): after
+    /// propagation, [`track_targets`](crate::track_targets) turns
+    /// `local_direction` (normalised; OGRE's default is `−Z`) towards the
+    /// target's derived position plus `offset` (world space). `None`
+    /// switches tracking off.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::*;
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// let camera = world.spawn_node(LocalTransform::IDENTITY);
+    /// let ship = world.spawn_node(LocalTransform::from_translation(Vec3::new(10.0, 0.0, 0.0)));
+    /// world.node_mut(camera)?.set_auto_tracking(Some(ship), Vec3::NEG_Z, Vec3::ZERO)?;
+    ///
+    /// propagate_transforms(&mut world, &mut cache);
+    /// track_targets(&mut world, &mut cache);
+    /// let forward = world.get::<&WorldTransform>(camera)?.rotation * Vec3::NEG_Z;
+    /// assert!(forward.abs_diff_eq(Vec3::X, 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`NodeError::NoSuchEntity`] or [`NodeError::NotANode`] for the
+    /// target; [`NodeError::TracksItself`]; [`NodeError::NonFinite`] or
+    /// [`NodeError::ZeroLength`] for `local_direction`, `NonFinite` for
+    /// `offset`.
+    pub fn set_auto_tracking(
+        &mut self,
+        target: Option<Entity>,
+        local_direction: Vec3,
+        offset: Vec3,
+    ) -> Result<(), NodeError> {
+        match target {
+            Some(target) => {
+                let track = crate::track::checked(
+                    self.world,
+                    self.entity,
+                    target,
+                    local_direction,
+                    offset,
+                )?;
+                let _ = self.world.insert_one(self.entity, track);
+            }
+            None => {
+                let _ = self.world.remove_one::<crate::AutoTrack>(self.entity);
             }
         }
         Ok(())

@@ -1,4 +1,5 @@
-use crate::{Inherit, LocalTransform, Parent, WorldTransform, WorldTransformA};
+use crate::node::{derived, live_parent};
+use crate::{Children, Inherit, LocalTransform, Parent, WorldTransform, WorldTransformA};
 use hecs::{ArchetypeColumnMut, Entity, With, World};
 use smallvec::SmallVec;
 
@@ -423,18 +424,18 @@ pub struct PropagationStats {
 /// column.
 #[derive(Debug, Default)]
 pub struct TransformCache {
-    entities: Vec<Entity>,
+    pub(crate) entities: Vec<Entity>,
     parent_entities: Vec<Option<Entity>>,
     locals: Vec<LocalTransform>,
     inherit: Vec<Inherit>,
     dirty: Vec<bool>,
-    changed: Vec<bool>,
+    pub(crate) changed: Vec<bool>,
     /// (node archetype number, row) of each node.
     location: Vec<(u32, u32)>,
     /// The world transform of each node as of the last pass, in the
     /// kernel's layout; parents are read from here.
-    worlds: Vec<WorldTransformA>,
-    topology: Topology,
+    pub(crate) worlds: Vec<WorldTransformA>,
+    pub(crate) topology: Topology,
     orphans: usize,
     /// Entity id → query position, reused across rebuilds.
     slot_of_id: Vec<u32>,
@@ -462,7 +463,7 @@ pub struct TransformCache {
     /// Nodes made roots to cut a loop, around a relink, reused.
     cuts: Vec<u32>,
     /// Rebuilds so far (the parallel plan is made for one of them).
-    rebuilds: u64,
+    pub(crate) rebuilds: u64,
     /// The last pass did not rebuild.
     stable: bool,
     /// Tasks the last pass was split into (1: it ran on the calling thread).
@@ -472,6 +473,11 @@ pub struct TransformCache {
     /// How the parallel pass deals out the trees.
     #[cfg(feature = "parallel")]
     par: parallel::ParPlan,
+    /// The trackers of the last `track_targets` pass, by depth, reused.
+    pub(crate) trackers: Vec<(u32, Entity, crate::AutoTrack)>,
+    /// Passes so far: the bounds pass tells from it whether it saw every
+    /// pass's `changed`.
+    pub(crate) passes: u64,
 }
 
 /// The fused walk applies while at most one node in this many has to be
@@ -795,6 +801,53 @@ impl TransformCache {
             .count();
     }
 
+    /// Recomputes the world transform of `root` and of its descendants
+    /// from `root`'s parent (as the pass would, with the same per-node
+    /// step), writes them to the `World` and to the cache's copies, and
+    /// marks them recomputed; returns how many. For edits made after a
+    /// pass that must show in the same frame (auto-tracking).
+    pub(crate) fn refresh_subtree(&mut self, world: &mut World, root: Entity) -> usize {
+        let parent = live_parent(world, root).map(|p| match self.slot(p) {
+            Some(k) => self.worlds[k],
+            None => WorldTransformA::from(derived(world, p)),
+        });
+        let mut stack = vec![(root, parent)];
+        let mut count = 0;
+        while let Some((e, parent)) = stack.pop() {
+            let Ok(r) = world.entity(e) else { continue };
+            let (Some(local), Some(mut out)) =
+                (r.get::<&LocalTransform>(), r.get::<&mut WorldTransform>())
+            else {
+                continue;
+            };
+            let inherit = r.get::<&Inherit>().map(|i| *i).unwrap_or_default();
+            let w = match parent {
+                None => WorldTransformA::from(*local),
+                Some(pw) => pw.compose(&local, inherit),
+            };
+            *out = w.into();
+            if let Some(k) = self.slot(e) {
+                self.worlds[k] = w;
+                self.locals[k] = *local;
+                self.inherit[k] = inherit;
+                self.changed[k] = true;
+            }
+            count += 1;
+            if let Some(children) = r.get::<&Children>() {
+                // Only links both sides agree on.
+                let ours = |c: &&Entity| world.get::<&Parent>(**c).is_ok_and(|p| p.0 == e);
+                stack.extend(children.iter().filter(ours).map(|&c| (c, Some(w))));
+            }
+        }
+        count
+    }
+
+    /// The cache position of node `e`, if the last pass saw it.
+    fn slot(&self, e: Entity) -> Option<usize> {
+        let k = self.index_of(Some(e));
+        (k != NO_PARENT).then_some(k as usize)
+    }
+
     /// The position of node `parent` ([`NO_PARENT`] for none, a dead
     /// entity or a non-node).
     fn index_of(&self, parent: Option<Entity>) -> u32 {
@@ -1013,8 +1066,9 @@ impl TransformCache {
 
     fn run(&mut self, world: &World) -> usize {
         if !self.any_dirty {
-            // Nothing to do. `changed` keeps stale entries, which is fine:
-            // the kernel writes each entry before any child reads it.
+            // Nothing to do, so nothing was recomputed (the bounds pass
+            // reads `changed` after the pass).
+            self.changed.fill(false);
             return 0;
         }
         let mut guards: SmallVec<[ArchetypeColumnMut<'_, WorldTransform>; 8]> = world
@@ -1108,6 +1162,7 @@ impl TransformCache {
 /// ```
 pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> PropagationStats {
     cache.tasks = 1;
+    cache.passes += 1;
     #[cfg(feature = "parallel")]
     let fused = match cache.fused_parallel(world) {
         Some(fused) => fused,

@@ -1,5 +1,7 @@
 use crate::node::is_node;
-use crate::{Children, LocalTransform, NO_PARENT, Parent, Topology, WorldTransform};
+use crate::{
+    AttachedTo, Children, LocalTransform, NO_PARENT, Objects, Parent, Topology, WorldTransform,
+};
 use hecs::{Entity, World};
 use std::collections::{HashMap, HashSet};
 use std::fmt;
@@ -50,6 +52,28 @@ pub enum Inconsistency {
         /// The entity.
         entity: Entity,
     },
+    /// `object`'s `AttachedTo` names an entity that is dead or not a node.
+    DanglingAttachment {
+        /// The object.
+        object: Entity,
+        /// What its `AttachedTo` names.
+        node: Entity,
+    },
+    /// `object` is attached to `node` but missing from its `Objects`.
+    UnlistedObject {
+        /// The node.
+        node: Entity,
+        /// The object.
+        object: Entity,
+    },
+    /// `node`'s `Objects` lists `object`, which is dead or attached
+    /// elsewhere (or not at all), or lists it more than once.
+    StrayObject {
+        /// The node.
+        node: Entity,
+        /// The listed entity.
+        object: Entity,
+    },
 }
 
 impl fmt::Display for Inconsistency {
@@ -75,13 +99,25 @@ impl fmt::Display for Inconsistency {
                 f,
                 "entity {entity:?} has Parent or Children but no LocalTransform/WorldTransform"
             ),
+            Self::DanglingAttachment { object, node } => write!(
+                f,
+                "object {object:?} is attached to {node:?}, which is dead or not a node"
+            ),
+            Self::UnlistedObject { node, object } => write!(
+                f,
+                "object {object:?} is attached to {node:?} but missing from its Objects"
+            ),
+            Self::StrayObject { node, object } => write!(
+                f,
+                "Objects of {node:?} lists {object:?}, which is not attached to it (or is listed twice)"
+            ),
         }
     }
 }
 
 /// Lists every inconsistency in the hierarchy of `world`: Parent/Children
-/// disagreements, dangling references, duplicates, parent loops and
-/// hierarchy components on non-nodes. An empty list means the hierarchy is
+/// and AttachedTo/Objects disagreements, dangling references, duplicates,
+/// parent loops and hierarchy components on non-nodes. An empty list means the hierarchy is
 /// what the API would have built. It changes nothing.
 ///
 /// # Examples
@@ -152,6 +188,33 @@ pub fn validate(world: &World) -> Vec<Inconsistency> {
         }
     }
     found.extend(parent_loops(world, &parent_of));
+    found.extend(attachments(world));
+    found
+}
+
+/// Disagreements between `AttachedTo` and `Objects`.
+fn attachments(world: &World) -> Vec<Inconsistency> {
+    let mut found = Vec::new();
+    for (object, a) in world.query::<(Entity, &AttachedTo)>().iter() {
+        let node = a.0;
+        if is_node(world, node).is_err() {
+            found.push(Inconsistency::DanglingAttachment { object, node });
+        } else if !world
+            .get::<&Objects>(node)
+            .is_ok_and(|o| o.contains(&object))
+        {
+            found.push(Inconsistency::UnlistedObject { node, object });
+        }
+    }
+    for (node, objects) in world.query::<(Entity, &Objects)>().iter() {
+        let mut seen = HashSet::new();
+        for &object in objects.iter() {
+            let ours = world.get::<&AttachedTo>(object).is_ok_and(|a| a.0 == node);
+            if !seen.insert(object) || !ours {
+                found.push(Inconsistency::StrayObject { node, object });
+            }
+        }
+    }
     found
 }
 

@@ -26,7 +26,7 @@ pub use hecs_scene_graph::*;
 /// [`Scene::update`]).
 #[cfg(feature = "parallel")]
 pub use rayon;
-pub use scene::{FrameReport, Scene};
+pub use scene::{FrameReport, PhaseTimes, Scene};
 
 /// The names a game needs, in one `use`.
 pub mod prelude {
@@ -36,7 +36,9 @@ pub mod prelude {
         ClipLibrary, Interpolation, LoopMode, RotationMode, StateId, bind_clip, unbind_clip,
     };
     pub use hecs_scene_graph::{
-        Children, Inherit, InitialTransform, LocalTransform, Name, NodeMut, NodeRef, Parent,
-        SceneGraphExt, TransformCache, TransformSpace, WorldTransform, propagate_transforms,
+        Aabb, AttachedTo, AutoTrack, BoundsCache, Children, Frustum, Inherit, InitialTransform,
+        LocalBounds, LocalTransform, Name, NodeMut, NodeRef, Objects, Parent, QueryFilter,
+        QueryMask, SceneGraphExt, TransformCache, TransformSpace, Visible, WorldTransform,
+        propagate_transforms,
     };
 }

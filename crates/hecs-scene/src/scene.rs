@@ -3,11 +3,15 @@ use hecs_scene_animation::{
     AnimationEvent, AnimationPlayer, ClipLibrary, SampleReport, SampleScratch, advance_players,
     release_stale_claims, sample_animations,
 };
-use hecs_scene_graph::{PropagationStats, TransformCache, propagate_transforms};
+use hecs_scene_graph::{
+    BoundsCache, BoundsStats, PropagationStats, TrackingReport, TransformCache,
+    propagate_transforms, track_targets, update_bounds,
+};
+use std::time::{Duration, Instant};
 
 /// Everything the per-frame systems keep across frames for one `World`:
-/// the clip library, the propagation cache, sampling buffers and the
-/// events of the last frame.
+/// the clip library, the propagation cache, the world bounds (which the
+/// queries read), sampling buffers and the events of the last frame.
 ///
 /// # Examples
 ///
@@ -33,7 +37,7 @@ use hecs_scene_graph::{PropagationStats, TransformCache, propagate_transforms};
 ///
 /// for _frame in 0..3 {
 ///     player_input(&mut world);          // your systems: write LocalTransform, edit players
-///     scene.update(&mut world, 1.0 / 60.0); // advance → sample → propagate
+///     scene.update(&mut world, 1.0 / 60.0); // advance → sample → propagate → track → bounds
 ///     render(&world);                    // read WorldTransform
 /// }
 /// let y = world.get::<&WorldTransform>(hips)?.translation.y;
@@ -45,6 +49,7 @@ pub struct Scene {
     /// The clips every player plays.
     pub clips: ClipLibrary,
     cache: TransformCache,
+    bounds: BoundsCache,
     scratch: SampleScratch,
     events: Vec<AnimationEvent>,
     players: Vec<Entity>,
@@ -60,6 +65,35 @@ pub struct FrameReport {
     pub propagation: PropagationStats,
     /// Claims of despawned players released this frame.
     pub stale_claims_released: usize,
+    /// The auto-tracking pass, with the nodes that lost their target.
+    pub tracking: TrackingReport,
+    /// The bounds pass.
+    pub bounds: BoundsStats,
+    /// How long each phase took.
+    pub times: PhaseTimes,
+}
+
+/// The wall-clock time of each phase of one [`Scene::update`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct PhaseTimes {
+    /// The stale-claim sweep and [`advance_players`].
+    pub advance: Duration,
+    /// [`sample_animations`].
+    pub sample: Duration,
+    /// [`propagate_transforms`].
+    pub propagate: Duration,
+    /// [`track_targets`].
+    pub track: Duration,
+    /// [`update_bounds`].
+    pub bounds: Duration,
+}
+
+/// Runs `f` and returns its result and how long it took.
+fn timed<T>(f: impl FnOnce() -> T) -> (T, Duration) {
+    let start = Instant::now();
+    let out = f();
+    (out, start.elapsed())
 }
 
 impl Scene {
@@ -76,10 +110,14 @@ impl Scene {
     /// 2. [`advance_players`] by `dt` (markers and ends go to
     ///    [`events`](Self::events));
     /// 3. [`sample_animations`] into `LocalTransform`;
-    /// 4. [`propagate_transforms`] into `WorldTransform`.
+    /// 4. [`propagate_transforms`] into `WorldTransform`;
+    /// 5. [`track_targets`]: auto-tracking nodes turn to their targets, and
+    ///    their subtrees are brought up to date;
+    /// 6. [`update_bounds`]: the world boxes of nodes and objects, which
+    ///    [`bounds`](Self::bounds) answers queries from.
     ///
-    /// After it, the world transforms of animated nodes are those of this
-    /// frame.
+    /// After it, world transforms and world bounds are those of this frame
+    /// (docs/SEMANTICS.md §5, §7).
     ///
     /// # Ordering
     ///
@@ -98,14 +136,42 @@ impl Scene {
     /// of threads. Run it inside a one-thread pool (or build without the
     /// feature) to keep everything on the calling thread.
     pub fn update(&mut self, world: &mut World, dt: f32) -> FrameReport {
-        let stale_claims_released = self.advance(world, dt);
-        let sampling = self.sample(world);
-        let propagation = self.propagate(world);
+        let (stale_claims_released, advance) = timed(|| self.advance(world, dt));
+        let (sampling, sample) = timed(|| self.sample(world));
+        let (propagation, propagate) = timed(|| self.propagate(world));
+        let (tracking, track) = timed(|| self.track(world));
+        let (bounds, bounds_time) = timed(|| self.update_bounds(world));
         FrameReport {
             sampling,
             propagation,
             stale_claims_released,
+            tracking,
+            bounds,
+            times: PhaseTimes {
+                advance,
+                sample,
+                propagate,
+                track,
+                bounds: bounds_time,
+            },
         }
+    }
+
+    /// Step 5 of [`update`](Self::update): [`track_targets`].
+    pub fn track(&mut self, world: &mut World) -> TrackingReport {
+        track_targets(world, &mut self.cache)
+    }
+
+    /// Step 6 of [`update`](Self::update): [`update_bounds`].
+    pub fn update_bounds(&mut self, world: &World) -> BoundsStats {
+        update_bounds(world, &self.cache, &mut self.bounds)
+    }
+
+    /// The world bounds of the last frame, and the queries over them (box,
+    /// sphere, ray, frustum).
+    #[must_use]
+    pub fn bounds(&self) -> &BoundsCache {
+        &self.bounds
     }
 
     /// Sets how many nodes sampling (bound nodes) and propagation (all

@@ -1,0 +1,384 @@
+//! World bounds of nodes and objects (OGRE's `SceneNode::_updateBounds`),
+//! kept in a flat depth-first order that the queries walk
+//! (docs/SEMANTICS.md §7).
+
+use crate::aabb::Bounds;
+use crate::{
+    Aabb, AttachedTo, Children, LocalBounds, NO_PARENT, Objects, QueryMask, TransformCache,
+    Visible, WorldTransform, WorldTransformA,
+};
+use hecs::{Entity, World};
+
+/// Which nodes a bounds pass takes as moved.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Moved {
+    All,
+    /// Those the propagation pass recomputed.
+    Changed,
+    None,
+}
+
+/// What one [`update_bounds`] pass did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct BoundsStats {
+    /// Nodes in the depth-first order.
+    pub nodes: usize,
+    /// Attached objects (with or without a box).
+    pub objects: usize,
+    /// Object world boxes recomputed.
+    pub objects_updated: usize,
+    /// Node world boxes recomputed.
+    pub nodes_updated: usize,
+    /// Whether the depth-first order was rebuilt (first pass, or the
+    /// hierarchy or the attachments changed).
+    pub rebuilt: bool,
+}
+
+/// The world boxes of every node and attached object, and the flat
+/// depth-first order of the hierarchy that queries walk. Kept across frames
+/// by [`update_bounds`]; read with [`node_bounds`](Self::node_bounds),
+/// [`object_bounds`](Self::object_bounds) and the query methods.
+///
+/// Nodes are kept in depth-first pre-order: roots in the order of their
+/// entity ids (spawn order in a world where nothing was despawned), then
+/// each node's children in [`Children`] order; each node's objects in
+/// [`Objects`] order. `skip[i]` is the position after node `i`'s subtree,
+/// so a query that finds a node's box out of reach jumps over its whole
+/// subtree.
+#[derive(Debug, Default)]
+pub struct BoundsCache {
+    // Per node, in pre-order.
+    pub(crate) slot: Vec<u32>,
+    pub(crate) entity: Vec<Entity>,
+    pub(crate) skip: Vec<u32>,
+    parent_pos: Vec<u32>,
+    /// Objects of node `i`: `first_object[i] .. first_object[i + 1]`.
+    pub(crate) first_object: Vec<u32>,
+    pub(crate) node_box: Vec<Bounds>,
+    pub(crate) node_world: Vec<WorldTransformA>,
+    /// A child's box changed this pass.
+    child_changed: Vec<bool>,
+    // Per object, in pre-order.
+    pub(crate) object: Vec<Entity>,
+    pub(crate) object_node: Vec<u32>,
+    local: Vec<Bounds>,
+    pub(crate) object_box: Vec<Bounds>,
+    pub(crate) visible: Vec<bool>,
+    pub(crate) mask: Vec<u32>,
+    local_changed: Vec<bool>,
+    /// `(object, its node)` in `hecs` storage order, with its pre-order
+    /// index (`NO_PARENT`: attached to a node the order does not have).
+    stored: Vec<(Entity, Entity, u32)>,
+    /// Entity id → pre-order position of the node / index of the object.
+    pos_of_id: Vec<u32>,
+    object_of_id: Vec<u32>,
+    /// The propagation rebuild and pass the order and boxes are for.
+    built_for: Option<u64>,
+    pass_seen: Option<u64>,
+}
+
+/// Computes the world box of every attached object (its [`LocalBounds`]
+/// transformed by its node's world matrix) and of every node (the union of
+/// its objects' and its children's boxes; OGRE's `_updateBounds`, which
+/// ignores visibility), children before parents, recomputing only what
+/// changed: a node whose world transform changed in the last propagation
+/// (or auto-tracking), whose objects or their local boxes changed, or one
+/// of whose children's box changed. A node with neither objects with boxes
+/// nor such children has no box (docs/SEMANTICS.md §7).
+///
+/// Reads the objects' [`AttachedTo`], [`LocalBounds`], [`Visible`] and
+/// [`QueryMask`], the nodes' [`Children`] and [`Objects`], and what the last
+/// pass of `transforms` computed; writes only `bounds`.
+///
+/// # Ordering
+///
+/// After [`propagate_transforms`](crate::propagate_transforms) and
+/// [`track_targets`](crate::track_targets) with the same `transforms`, once
+/// per pass: it reads which nodes that pass recomputed (if a pass was
+/// missed, every node is checked instead).
+pub fn update_bounds(
+    world: &World,
+    transforms: &TransformCache,
+    bounds: &mut BoundsCache,
+) -> BoundsStats {
+    let rebuilt = bounds.built_for != Some(transforms.rebuilds) || !bounds.same_objects(world);
+    if rebuilt {
+        bounds.rebuild(world, transforms);
+    }
+    // Which nodes moved: those the pass after the last one seen recomputed;
+    // none for the same pass again; every node when a pass was missed.
+    let moved = match bounds.pass_seen {
+        _ if rebuilt => Moved::All,
+        Some(p) if p == transforms.passes => Moved::None,
+        Some(p) if p + 1 == transforms.passes => Moved::Changed,
+        _ => Moved::All,
+    };
+    bounds.pass_seen = Some(transforms.passes);
+    let (objects_updated, nodes_updated) = bounds.recompute(transforms, moved);
+    BoundsStats {
+        nodes: bounds.entity.len(),
+        objects: bounds.object.len(),
+        objects_updated,
+        nodes_updated,
+        rebuilt,
+    }
+}
+
+impl BoundsCache {
+    /// An empty cache: the first [`update_bounds`] builds everything.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The world box of `node` after the last [`update_bounds`] (`None`:
+    /// no box, or not a node the pass saw).
+    #[must_use]
+    pub fn node_bounds(&self, node: Entity) -> Option<Aabb> {
+        let i = *self.pos_of_id.get(node.id() as usize)? as usize;
+        (self.entity.get(i) == Some(&node))
+            .then(|| self.node_box[i].get())
+            .flatten()
+    }
+
+    /// The world box of the attached `object` after the last
+    /// [`update_bounds`] (`None`: no [`LocalBounds`], or not attached to a
+    /// node the pass saw).
+    #[must_use]
+    pub fn object_bounds(&self, object: Entity) -> Option<Aabb> {
+        let j = *self.object_of_id.get(object.id() as usize)? as usize;
+        (self.object.get(j) == Some(&object))
+            .then(|| self.object_box[j].get())
+            .flatten()
+    }
+
+    /// The nodes in the order queries report them: depth-first, roots by
+    /// entity id, children in [`Children`] order.
+    #[must_use]
+    pub fn nodes(&self) -> &[Entity] {
+        &self.entity
+    }
+
+    /// Walks the objects' rows in storage order: whether they are the
+    /// objects (and nodes) of the order; updates their local boxes, flags
+    /// and masks on the way, marking changed boxes.
+    fn same_objects(&mut self, world: &World) -> bool {
+        let mut query = world.query::<(
+            Entity,
+            &AttachedTo,
+            Option<&LocalBounds>,
+            Option<&Visible>,
+            Option<&QueryMask>,
+        )>();
+        let mut k = 0;
+        for (e, at, local, visible, mask) in query.iter() {
+            let Some(&(seen, node, j)) = self.stored.get(k) else {
+                return false;
+            };
+            if seen != e || node != at.0 {
+                return false;
+            }
+            k += 1;
+            if j != NO_PARENT {
+                self.take_object(j as usize, local, visible, mask);
+            }
+        }
+        k == self.stored.len()
+    }
+
+    /// Records object `j`'s current values.
+    fn take_object(
+        &mut self,
+        j: usize,
+        local: Option<&LocalBounds>,
+        visible: Option<&Visible>,
+        mask: Option<&QueryMask>,
+    ) {
+        let local = Bounds::of(local.map(|l| &l.0));
+        if !local.same(&self.local[j]) {
+            self.local[j] = local;
+            self.local_changed[j] = true;
+        }
+        self.visible[j] = visible.is_none_or(|v| v.0);
+        self.mask[j] = mask.map_or(u32::MAX, |m| m.0);
+    }
+
+    /// Recomputes object and node boxes, children before parents (reverse
+    /// pre-order), for the nodes taken as `moved` and what depends on them.
+    fn recompute(&mut self, transforms: &TransformCache, moved: Moved) -> (usize, usize) {
+        let (mut objects, mut nodes) = (0, 0);
+        for i in (0..self.entity.len()).rev() {
+            let slot = self.slot[i] as usize;
+            let moved = match moved {
+                Moved::All => true,
+                Moved::Changed => transforms.changed[slot],
+                Moved::None => false,
+            };
+            if moved {
+                self.node_world[i] = transforms.worlds[slot];
+            }
+            let mut dirty = std::mem::take(&mut self.child_changed[i]) || moved;
+            let world = WorldTransform::from(self.node_world[i]);
+            let range = self.first_object[i] as usize..self.first_object[i + 1] as usize;
+            for j in range.clone() {
+                if std::mem::take(&mut self.local_changed[j]) || moved {
+                    self.object_box[j] = self.local[j].transformed(&world);
+                    objects += 1;
+                    dirty = true;
+                }
+            }
+            if !dirty {
+                continue;
+            }
+            nodes += 1;
+            let mut b = self.object_box[range]
+                .iter()
+                .fold(Bounds::NULL, |b, o| b.union(o));
+            let mut c = i + 1;
+            while c < self.skip[i] as usize {
+                b = b.union(&self.node_box[c]);
+                c = self.skip[c] as usize;
+            }
+            if !b.same(&self.node_box[i]) {
+                self.node_box[i] = b;
+                if let Some(p) = self.parent_pos.get(i).filter(|&&p| p != NO_PARENT) {
+                    self.child_changed[*p as usize] = true;
+                }
+            }
+        }
+        (objects, nodes)
+    }
+
+    /// Builds the depth-first order and the object lists afresh.
+    fn rebuild(&mut self, world: &World, transforms: &TransformCache) {
+        self.built_for = Some(transforms.rebuilds);
+        self.order_nodes(world, transforms);
+        self.list_objects(world);
+        let (n, m) = (self.entity.len(), self.object.len());
+        refill(&mut self.node_box, n, Bounds::NULL);
+        refill(&mut self.node_world, n, WorldTransformA::IDENTITY);
+        refill(&mut self.child_changed, n, false);
+        refill(&mut self.local, m, Bounds::NULL);
+        refill(&mut self.object_box, m, Bounds::NULL);
+        refill(&mut self.visible, m, true);
+        refill(&mut self.mask, m, u32::MAX);
+        refill(&mut self.local_changed, m, true);
+        self.store_objects(world);
+    }
+
+    /// The nodes in pre-order from `transforms`' view of the hierarchy
+    /// (its parents, loops cut and orphans as roots), children in
+    /// [`Children`] order where listed.
+    fn order_nodes(&mut self, world: &World, transforms: &TransformCache) {
+        let parents = transforms.topology.parents();
+        let entities = &transforms.entities;
+        let n = entities.len();
+        // Children per slot, in slot order, then in `Children` order.
+        let mut kids: Vec<Vec<u32>> = vec![Vec::new(); n];
+        let mut roots = Vec::new();
+        for (k, &p) in parents.iter().enumerate() {
+            match p {
+                NO_PARENT => roots.push(k as u32),
+                p => kids[p as usize].push(k as u32),
+            }
+        }
+        for (k, list) in kids.iter_mut().enumerate().filter(|(_, l)| l.len() > 1) {
+            if let Ok(children) = world.get::<&Children>(entities[k]) {
+                let rank = |s: &u32| {
+                    let e = entities[*s as usize];
+                    children.iter().position(|&c| c == e).unwrap_or(usize::MAX)
+                };
+                list.sort_by_key(rank);
+            }
+        }
+        roots.sort_by_key(|&k| entities[k as usize].id());
+        self.slot.clear();
+        self.parent_pos.clear();
+        let mut stack: Vec<(u32, u32)> = roots.iter().rev().map(|&r| (r, NO_PARENT)).collect();
+        while let Some((k, parent)) = stack.pop() {
+            self.slot.push(k);
+            self.parent_pos.push(parent);
+            let here = (self.slot.len() - 1) as u32;
+            stack.extend(kids[k as usize].iter().rev().map(|&c| (c, here)));
+        }
+        self.entity.clear();
+        self.entity
+            .extend(self.slot.iter().map(|&k| entities[k as usize]));
+        // Subtree sizes, children (later in pre-order) before parents.
+        let len = self.slot.len();
+        refill(&mut self.skip, len, 1);
+        for i in (0..len).rev() {
+            if let Some(&p) = self.parent_pos.get(i).filter(|&&p| p != NO_PARENT) {
+                self.skip[p as usize] += self.skip[i];
+            }
+        }
+        for (i, s) in self.skip.iter_mut().enumerate() {
+            *s += i as u32;
+        }
+        index_by_id(&mut self.pos_of_id, &self.entity);
+    }
+
+    /// Each node's objects that name it back, in [`Objects`] order.
+    fn list_objects(&mut self, world: &World) {
+        self.object.clear();
+        self.object_node.clear();
+        self.first_object.clear();
+        for (i, &node) in self.entity.iter().enumerate() {
+            self.first_object.push(self.object.len() as u32);
+            let Ok(objects) = world.get::<&Objects>(node) else {
+                continue;
+            };
+            // An object names one node, and the API never lists it twice.
+            for &o in objects.iter() {
+                let ours = world.get::<&AttachedTo>(o).is_ok_and(|a| a.0 == node);
+                if ours {
+                    self.object.push(o);
+                    self.object_node.push(i as u32);
+                }
+            }
+        }
+        self.first_object.push(self.object.len() as u32);
+        index_by_id(&mut self.object_of_id, &self.object);
+    }
+
+    /// The objects' rows in storage order, and their values.
+    fn store_objects(&mut self, world: &World) {
+        self.stored.clear();
+        let mut query = world.query::<(
+            Entity,
+            &AttachedTo,
+            Option<&LocalBounds>,
+            Option<&Visible>,
+            Option<&QueryMask>,
+        )>();
+        for (e, at, local, visible, mask) in query.iter() {
+            let j = match self.object_of_id.get(e.id() as usize) {
+                Some(&j) if self.object.get(j as usize) == Some(&e) => j,
+                _ => NO_PARENT,
+            };
+            self.stored.push((e, at.0, j));
+            if j != NO_PARENT {
+                self.take_object(j as usize, local, visible, mask);
+            }
+        }
+    }
+}
+
+/// Sets `v` to `n` copies of `value`, keeping its allocation.
+fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
+    v.clear();
+    v.resize(n, value);
+}
+
+/// `index[e.id()] = i` for every `(i, e)`; [`NO_PARENT`] elsewhere.
+fn index_by_id(index: &mut Vec<u32>, entities: &[Entity]) {
+    index.clear();
+    for (i, e) in entities.iter().enumerate() {
+        let id = e.id() as usize;
+        if id >= index.len() {
+            index.resize(id + 1, NO_PARENT);
+        }
+        index[id] = i as u32;
+    }
+}

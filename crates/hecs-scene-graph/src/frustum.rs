@@ -1,0 +1,111 @@
+//! A view frustum made from a camera's view-projection matrix, for the
+//! render-list query (docs/SEMANTICS.md §7).
+
+use crate::Aabb;
+use glam::{Mat4, Vec3, Vec4};
+use std::fmt;
+
+/// The depth range a projection maps the near and far planes to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum DepthRange {
+    /// `0 .. 1` (Direct3D, Vulkan, wgpu, Metal; glam's
+    /// `camera::rh::proj::directx::perspective`).
+    #[default]
+    ZeroToOne,
+    /// `−1 .. 1` (OpenGL; glam's `camera::rh::proj::opengl::perspective`).
+    MinusOneToOne,
+}
+
+/// Why a frustum was refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum FrustumError {
+    /// The matrix has a NaN or infinite element.
+    NonFinite,
+}
+
+impl fmt::Display for FrustumError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonFinite => write!(f, "the view-projection matrix is not finite"),
+        }
+    }
+}
+
+impl std::error::Error for FrustumError {}
+
+/// The six planes of a view frustum (left, right, bottom, top, near, far),
+/// each `(a, b, c, d)` with the inside where `a·x + b·y + c·z + d ≥ 0`,
+/// taken from the rows of a view-projection matrix (Gribb and Hartmann).
+///
+/// # Examples
+///
+/// ```
+/// use glam::camera::rh::{proj::directx::perspective, view::look_at_mat4};
+/// use glam::Vec3;
+/// use hecs_scene_graph::{Aabb, Frustum};
+///
+/// let view = look_at_mat4(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y);
+/// let proj = perspective(60f32.to_radians(), 1.0, 0.1, 100.0);
+/// let frustum = Frustum::from_view_projection(proj * view)?;
+/// assert!(frustum.intersects(&Aabb::new(Vec3::splat(-1.0), Vec3::ONE)?));
+/// assert!(!frustum.intersects(&Aabb::new(Vec3::new(0.0, 0.0, 20.0), Vec3::new(1.0, 1.0, 21.0))?));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frustum {
+    planes: [Vec4; 6],
+}
+
+impl Frustum {
+    /// The frustum of `view_projection` (projection × view), depth `0 .. 1`.
+    ///
+    /// # Errors
+    ///
+    /// [`FrustumError::NonFinite`].
+    pub fn from_view_projection(view_projection: Mat4) -> Result<Self, FrustumError> {
+        Self::new(view_projection, DepthRange::ZeroToOne)
+    }
+
+    /// The frustum of `view_projection` with the given depth range.
+    ///
+    /// # Errors
+    ///
+    /// [`FrustumError::NonFinite`].
+    pub fn new(view_projection: Mat4, depth: DepthRange) -> Result<Self, FrustumError> {
+        if !view_projection.is_finite() {
+            return Err(FrustumError::NonFinite);
+        }
+        let m = view_projection;
+        let (r0, r1, r2, r3) = (m.row(0), m.row(1), m.row(2), m.row(3));
+        let near = match depth {
+            DepthRange::ZeroToOne => r2,
+            DepthRange::MinusOneToOne => r3 + r2,
+        };
+        Ok(Self {
+            planes: [r3 + r0, r3 - r0, r3 + r1, r3 - r1, near, r3 - r2],
+        })
+    }
+
+    /// The planes: left, right, bottom, top, near, far.
+    #[must_use]
+    pub fn planes(&self) -> &[Vec4; 6] {
+        &self.planes
+    }
+
+    /// Whether `b` is not entirely outside any plane (conservative, as
+    /// OGRE's `Frustum::isVisible(AxisAlignedBox)`: a box is out when its
+    /// centre is farther behind a plane than the box reaches towards it).
+    #[must_use]
+    pub fn intersects(&self, b: &Aabb) -> bool {
+        self.intersects_box(b.center(), b.half_extents())
+    }
+
+    #[inline]
+    pub(crate) fn intersects_box(&self, center: Vec3, half: Vec3) -> bool {
+        self.planes.iter().all(|p| {
+            let n = p.truncate();
+            n.dot(center) + p.w >= -n.abs().dot(half)
+        })
+    }
+}

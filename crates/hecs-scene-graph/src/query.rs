@@ -1,0 +1,245 @@
+//! Box, sphere, ray and frustum queries over the world bounds
+//! (docs/SEMANTICS.md §7): one depth-first walk that skips every subtree
+//! whose node box is out of reach.
+
+use crate::aabb::Bounds;
+use crate::{Aabb, BoundsCache, Frustum, WorldTransform};
+use glam::{Affine3A, Vec3};
+use hecs::Entity;
+use std::fmt;
+
+/// Which objects a query keeps: those whose query mask shares a bit with
+/// `mask`, and, with `visible_only`, only visible ones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct QueryFilter {
+    /// Kept: objects with `query_mask & mask != 0`.
+    pub mask: u32,
+    /// Keep only visible objects (the frustum query always does).
+    pub visible_only: bool,
+}
+
+impl QueryFilter {
+    /// Every object, hidden ones included (OGRE's scene queries' default).
+    pub const ALL: Self = Self {
+        mask: u32::MAX,
+        visible_only: false,
+    };
+
+    /// Objects whose query mask shares a bit with `mask`.
+    #[must_use]
+    pub fn with_mask(mask: u32) -> Self {
+        Self { mask, ..Self::ALL }
+    }
+}
+
+impl Default for QueryFilter {
+    fn default() -> Self {
+        Self::ALL
+    }
+}
+
+/// An object a box or sphere query found, and its node.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct QueryHit {
+    /// The object.
+    pub object: Entity,
+    /// The node it is attached to.
+    pub node: Entity,
+}
+
+/// An object a ray query found: where the ray enters its world box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayHit {
+    /// The object.
+    pub object: Entity,
+    /// The node it is attached to.
+    pub node: Entity,
+    /// Distance along the normalised direction (0 when the origin is in
+    /// the box).
+    pub distance: f32,
+    /// Position in the depth-first order, to break ties.
+    order: u32,
+}
+
+/// One entry of the render list: a visible object and its world matrix
+/// (its node's, OGRE's `_getParentNodeFullTransform`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderItem {
+    /// The object.
+    pub object: Entity,
+    /// The node it is attached to.
+    pub node: Entity,
+    /// `T(Dp) · R(Dq) · S(Ds)` of the node.
+    pub world: Affine3A,
+}
+
+/// Why a query was refused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum QueryError {
+    /// An argument has a NaN or infinite component.
+    NonFinite(&'static str),
+    /// A sphere's radius is negative.
+    NegativeRadius(f32),
+    /// A ray's direction has zero length.
+    ZeroDirection,
+}
+
+impl fmt::Display for QueryError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NonFinite(what) => write!(f, "the query's {what} is not finite"),
+            Self::NegativeRadius(r) => write!(f, "the sphere's radius {r} is negative"),
+            Self::ZeroDirection => write!(f, "the ray's direction has zero length"),
+        }
+    }
+}
+
+impl std::error::Error for QueryError {}
+
+impl BoundsCache {
+    /// The objects whose world box intersects `b` (touching counts), in
+    /// depth-first order; `out` is cleared first.
+    pub fn query_box(&self, b: &Aabb, filter: QueryFilter, out: &mut Vec<QueryHit>) {
+        let b = Bounds::of(Some(b));
+        let reach = |x: &Bounds| x.min.cmple(b.max).all() && b.min.cmple(x.max).all();
+        out.clear();
+        self.walk(reach, filter, |j| out.push(self.hit(j)));
+    }
+
+    /// The objects whose world box is within `radius` of `center`
+    /// (closest-point distance), in depth-first order; `out` is cleared
+    /// first.
+    ///
+    /// # Errors
+    ///
+    /// [`QueryError::NonFinite`] or [`QueryError::NegativeRadius`]; `out`
+    /// is left empty.
+    pub fn query_sphere(
+        &self,
+        center: Vec3,
+        radius: f32,
+        filter: QueryFilter,
+        out: &mut Vec<QueryHit>,
+    ) -> Result<(), QueryError> {
+        out.clear();
+        finite(center.is_finite() && radius.is_finite(), "sphere")?;
+        if radius < 0.0 {
+            return Err(QueryError::NegativeRadius(radius));
+        }
+        let r2 = radius * radius;
+        let reach = |x: &Bounds| (center.clamp(x.min, x.max) - center).length_squared() <= r2;
+        self.walk(reach, filter, |j| out.push(self.hit(j)));
+        Ok(())
+    }
+
+    /// The objects whose world box the ray from `origin` along `direction`
+    /// enters, sorted by the distance along the normalised direction (0
+    /// when the origin is inside), ties in depth-first order; `out` is
+    /// cleared first.
+    ///
+    /// # Errors
+    ///
+    /// [`QueryError::NonFinite`] or [`QueryError::ZeroDirection`]; `out` is
+    /// left empty.
+    pub fn query_ray(
+        &self,
+        origin: Vec3,
+        direction: Vec3,
+        filter: QueryFilter,
+        out: &mut Vec<RayHit>,
+    ) -> Result<(), QueryError> {
+        out.clear();
+        finite(origin.is_finite() && direction.is_finite(), "ray")?;
+        let dir = direction.try_normalize().ok_or(QueryError::ZeroDirection)?;
+        let entry = |x: &Bounds| x.get().and_then(|b| b.ray_entry(origin, dir));
+        self.walk(
+            |x| entry(x).is_some(),
+            filter,
+            |j| {
+                if let Some(distance) = entry(&self.object_box[j]) {
+                    let QueryHit { object, node } = self.hit(j);
+                    let order = j as u32;
+                    out.push(RayHit {
+                        object,
+                        node,
+                        distance,
+                        order,
+                    });
+                }
+            },
+        );
+        out.sort_unstable_by(|a, b| {
+            a.distance
+                .total_cmp(&b.distance)
+                .then(a.order.cmp(&b.order))
+        });
+        Ok(())
+    }
+
+    /// The render list: the visible objects whose world box is not
+    /// entirely outside a plane of `frustum`, with their world matrices, in
+    /// depth-first order; a node whose box is outside cuts its whole
+    /// subtree. `out` is cleared first.
+    pub fn query_frustum(&self, frustum: &Frustum, mask: u32, out: &mut Vec<RenderItem>) {
+        let reach =
+            |x: &Bounds| frustum.intersects_box((x.min + x.max) * 0.5, (x.max - x.min) * 0.5);
+        let filter = QueryFilter {
+            mask,
+            visible_only: true,
+        };
+        out.clear();
+        self.walk(reach, filter, |j| {
+            let i = self.object_node[j] as usize;
+            let QueryHit { object, node } = self.hit(j);
+            out.push(RenderItem {
+                object,
+                node,
+                world: WorldTransform::from(self.node_world[i]).matrix(),
+            });
+        });
+    }
+
+    /// The depth-first walk every query makes: a node whose box is null or
+    /// out of `reach` is skipped with its subtree; each kept object (a box
+    /// in reach, passing `filter`) goes to `visit`.
+    fn walk(
+        &self,
+        reach: impl Fn(&Bounds) -> bool,
+        filter: QueryFilter,
+        mut visit: impl FnMut(usize),
+    ) {
+        let mut i = 0;
+        while i < self.entity.len() {
+            let b = &self.node_box[i];
+            if b.is_null() || !reach(b) {
+                i = self.skip[i] as usize;
+                continue;
+            }
+            for j in self.first_object[i] as usize..self.first_object[i + 1] as usize {
+                let kept =
+                    self.mask[j] & filter.mask != 0 && (!filter.visible_only || self.visible[j]);
+                let o = &self.object_box[j];
+                if kept && !o.is_null() && reach(o) {
+                    visit(j);
+                }
+            }
+            i += 1;
+        }
+    }
+
+    fn hit(&self, j: usize) -> QueryHit {
+        QueryHit {
+            object: self.object[j],
+            node: self.entity[self.object_node[j] as usize],
+        }
+    }
+}
+
+fn finite(ok: bool, what: &'static str) -> Result<(), QueryError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(QueryError::NonFinite(what))
+    }
+}

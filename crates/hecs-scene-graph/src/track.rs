@@ -1,0 +1,160 @@
+//! Auto-tracking (OGRE's `SceneNode::setAutoTracking`): nodes that turn to
+//! face a target node every frame, after propagation (docs/SEMANTICS.md §7).
+
+use crate::node::{derived, is_node};
+use crate::{NodeError, Parent, SceneGraphExt, TransformCache, TransformSpace};
+use glam::Vec3;
+use hecs::{Entity, World};
+
+/// Makes a node face a target node every frame: after propagation,
+/// [`track_targets`] turns the node's `local_direction` towards the
+/// target's derived position plus `offset` (a world-space offset, as OGRE's
+/// code does), as [`NodeMut::look_at_with`](crate::NodeMut::look_at_with)
+/// in world space, respecting the node's fixed yaw axis.
+///
+/// Set with [`NodeMut::set_auto_tracking`](crate::NodeMut::set_auto_tracking),
+/// which checks the target; the fields are read-only.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AutoTrack {
+    pub(crate) target: Entity,
+    pub(crate) local_direction: Vec3,
+    pub(crate) offset: Vec3,
+}
+
+impl AutoTrack {
+    /// The tracked node.
+    #[must_use]
+    pub fn target(&self) -> Entity {
+        self.target
+    }
+
+    /// The node's direction that is turned towards the target (unit;
+    /// OGRE's default is `−Z`).
+    #[must_use]
+    pub fn local_direction(&self) -> Vec3 {
+        self.local_direction
+    }
+
+    /// Added to the target's derived position (world space).
+    #[must_use]
+    pub fn offset(&self) -> Vec3 {
+        self.offset
+    }
+}
+
+/// What one [`track_targets`] pass did.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct TrackingReport {
+    /// Nodes that turned towards their target.
+    pub tracked: usize,
+    /// Nodes whose world transform was rewritten (trackers and their
+    /// descendants).
+    pub updated: usize,
+    /// `(node, target)` for each node whose target was gone (despawned, or
+    /// no longer a node, or the node itself): its tracking was switched
+    /// off.
+    pub lost: Vec<(Entity, Entity)>,
+}
+
+/// Turns every tracking node towards its target and rewrites the world
+/// transforms of it and its descendants, so that they belong to this frame
+/// (OGRE's `SceneNode::_autoTrack`; docs/SEMANTICS.md §7).
+///
+/// Reads [`AutoTrack`], the hierarchy and the local transforms; writes the
+/// trackers' `LocalTransform` rotation and the `WorldTransform` of each
+/// tracker's subtree, and keeps `cache` in step with what it wrote (so the
+/// next propagation does not recompute them, and the bounds pass sees them
+/// as moved). Trackers run parents first (by depth), so a tracker under
+/// another follows its ancestor's new orientation. A tracker whose target
+/// is gone loses its [`AutoTrack`] and is listed in
+/// [`TrackingReport::lost`]. Without a fixed yaw axis a tracker keeps its
+/// roll from its previous orientation (shortest arc).
+///
+/// # Ordering
+///
+/// After [`propagate_transforms`](crate::propagate_transforms) with the same
+/// `cache`, before the bounds pass.
+pub fn track_targets(world: &mut World, cache: &mut TransformCache) -> TrackingReport {
+    let mut report = TrackingReport::default();
+    let mut trackers = std::mem::take(&mut cache.trackers);
+    trackers.clear();
+    trackers.extend(
+        world
+            .query_mut::<(Entity, &AutoTrack)>()
+            .into_iter()
+            .map(|(e, t)| (0, e, *t)),
+    );
+    if trackers.is_empty() {
+        cache.trackers = trackers;
+        return report;
+    }
+    for t in &mut trackers {
+        t.0 = depth(world, t.1);
+    }
+    trackers.sort_by_key(|t| t.0);
+    for &(_, node, track) in &trackers {
+        if track.target == node || is_node(world, track.target).is_err() {
+            let _ = world.remove_one::<AutoTrack>(node);
+            report.lost.push((node, track.target));
+            continue;
+        }
+        let aim = derived(world, track.target).translation + track.offset;
+        let turned = world
+            .node_mut(node)
+            .and_then(|mut n| n.look_at_with(aim, TransformSpace::World, track.local_direction));
+        if turned.is_ok() {
+            report.tracked += 1;
+            report.updated += cache.refresh_subtree(world, node);
+        }
+    }
+    cache.trackers = trackers;
+    report
+}
+
+/// The number of ancestors of `node` (bounded, so a hand-made loop ends).
+fn depth(world: &World, node: Entity) -> u32 {
+    let limit = world.len();
+    let mut depth = 0;
+    let mut current = node;
+    while let Ok(p) = world.get::<&Parent>(current) {
+        current = p.0;
+        depth += 1;
+        if depth > limit {
+            break;
+        }
+    }
+    depth
+}
+
+/// Checks an [`AutoTrack`] for `node` before it is set.
+pub(crate) fn checked(
+    world: &World,
+    node: Entity,
+    target: Entity,
+    local_direction: Vec3,
+    offset: Vec3,
+) -> Result<AutoTrack, NodeError> {
+    is_node(world, target)?;
+    if target == node {
+        return Err(NodeError::TracksItself(node));
+    }
+    let finite = |v: Vec3, argument| {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(NodeError::NonFinite { node, argument })
+        }
+    };
+    let local_direction = finite(local_direction, "local_direction")?
+        .try_normalize()
+        .ok_or(NodeError::ZeroLength {
+            node,
+            argument: "local_direction",
+        })?;
+    Ok(AutoTrack {
+        target,
+        local_direction,
+        offset: finite(offset, "offset")?,
+    })
+}
