@@ -8,10 +8,11 @@
 //! [`EcsScene`] is a scene spawned in a `World` with a warm
 //! [`TransformCache`]; [`Baseline`] is the same scene as three vectors.
 
+use glam::{Mat3A, Vec3A};
 use hecs::{Entity, World};
 use hecs_scene::scenes::{ScenePlan, StandardScene, Workload};
 use hecs_scene::{
-    Inherit, LocalTransform, NO_PARENT, PropagationStats, TransformCache, WorldTransform,
+    Frustum, Inherit, LocalTransform, NO_PARENT, PropagationStats, TransformCache, WorldTransform,
     WorldTransformA, propagate_transforms,
 };
 use std::fmt;
@@ -360,5 +361,110 @@ impl AnimatedBaseline {
                 }
             });
         self.baseline.propagate_parallel();
+    }
+}
+
+/// A box as the bounds floor keeps it (lane-aligned, like the real pass).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlatBox {
+    /// Minimum corner (`+∞` for no box).
+    pub min: Vec3A,
+    /// Maximum corner (`−∞` for no box).
+    pub max: Vec3A,
+}
+
+impl FlatBox {
+    /// No box.
+    pub const NULL: Self = Self {
+        min: Vec3A::INFINITY,
+        max: Vec3A::NEG_INFINITY,
+    };
+}
+
+/// The plain-array floor for the bounds pass: one box object per node (the
+/// crowd's), world transforms from the propagation floor, nodes in index
+/// order (parents first), and one loop from the last node to the first
+/// that transforms each node's box (centre by `T·R·S`, half-extents by
+/// `|R·S|`) and unions it into its parent's. No ECS, no change detection,
+/// no depth-first order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BoundsBaseline {
+    /// Parent of each node.
+    pub parents: Vec<u32>,
+    /// Each node's object box, local.
+    pub local: Vec<FlatBox>,
+    /// Each node's world box (its object's and its children's), written by
+    /// [`pass`](Self::pass).
+    pub node_box: Vec<FlatBox>,
+    /// Each object's world box.
+    pub object_box: Vec<FlatBox>,
+}
+
+impl BoundsBaseline {
+    /// The floor for `parents` with the same local box `half` on every
+    /// node, boxes computed once from `worlds`.
+    #[must_use]
+    pub fn new(parents: &[u32], half: f32, worlds: &[WorldTransformA]) -> Self {
+        let h = Vec3A::splat(half);
+        let n = parents.len();
+        let mut b = Self {
+            parents: parents.to_vec(),
+            local: vec![FlatBox { min: -h, max: h }; n],
+            node_box: vec![FlatBox::NULL; n],
+            object_box: vec![FlatBox::NULL; n],
+        };
+        b.pass(worlds);
+        b
+    }
+
+    /// One full pass over `worlds`.
+    pub fn pass(&mut self, worlds: &[WorldTransformA]) {
+        self.node_box.fill(FlatBox::NULL);
+        for i in (0..self.parents.len()).rev() {
+            let w = &worlds[i];
+            let r = Mat3A::from_quat(w.rotation);
+            let (x, y, z) = (
+                r.x_axis * w.scale.x,
+                r.y_axis * w.scale.y,
+                r.z_axis * w.scale.z,
+            );
+            let l = &self.local[i];
+            let (c, h) = ((l.min + l.max) * 0.5, (l.max - l.min) * 0.5);
+            let center = w.translation + x * c.x + y * c.y + z * c.z;
+            let half = x.abs() * h.x + y.abs() * h.y + z.abs() * h.z;
+            let o = FlatBox {
+                min: center - half,
+                max: center + half,
+            };
+            self.object_box[i] = o;
+            let b = FlatBox {
+                min: self.node_box[i].min.min(o.min),
+                max: self.node_box[i].max.max(o.max),
+            };
+            self.node_box[i] = b;
+            let p = self.parents[i];
+            if p != NO_PARENT {
+                let q = &mut self.node_box[p as usize];
+                q.min = q.min.min(b.min);
+                q.max = q.max.max(b.max);
+            }
+        }
+    }
+
+    /// The naive render list: every object box tested against `frustum`
+    /// (no hierarchy), returning how many are in.
+    #[must_use]
+    pub fn cull_flat(&self, frustum: &Frustum) -> usize {
+        let planes = frustum.planes();
+        self.object_box
+            .iter()
+            .filter(|b| {
+                let (c, h) = ((b.min + b.max) * 0.5, (b.max - b.min) * 0.5);
+                planes.iter().all(|p| {
+                    let n = Vec3A::from_vec4(*p);
+                    n.dot(c) + p.w >= -n.abs().dot(h)
+                })
+            })
+            .count()
     }
 }

@@ -203,7 +203,7 @@ fn every_invalid_file_is_refused_with_its_place_and_nothing_changes() {
     assert!(matches!(e.problem(), Problem::Schema(_)));
     assert_eq!(
         e.to_string(),
-        "bad.json: node \"hips\", field \"tranlation\" (line 1, column 43): unknown field `tranlation`, expected one of `name`, `parent`, `translation`, `rotation`, `scale`, `inherit_orientation`, `inherit_scale`, `initial`, `fixed_yaw_axis`"
+        "bad.json: node \"hips\", field \"tranlation\" (line 1, column 43): unknown field `tranlation`, expected one of `name`, `parent`, `translation`, `rotation`, `scale`, `inherit_orientation`, `inherit_scale`, `initial`, `fixed_yaw_axis`, `objects`, `auto_track`"
     );
     let e = reject(r#"{ "node": [] }"#);
     assert_eq!(

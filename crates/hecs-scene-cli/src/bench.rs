@@ -3,7 +3,7 @@
 use crate::{Failure, Timing};
 use hecs::World;
 use hecs_scene::Scene;
-use hecs_scene::scenes::{StandardScene, Workload, setup_animated};
+use hecs_scene::scenes::{StandardScene, Workload, crowd_frustum, setup_animated, setup_crowd};
 use std::time::{Duration, Instant};
 
 pub(crate) struct BenchArgs {
@@ -14,26 +14,50 @@ pub(crate) struct BenchArgs {
     pub(crate) json: bool,
 }
 
+/// What a bench run measures each frame.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Measure {
+    /// The propagation pass after the workload's edit (`reparent`: the
+    /// edits too).
+    Propagate(Workload),
+    /// A whole `Scene::update` of the animated crowd.
+    Animated,
+    /// The bounds pass of the crowd after the edit and a propagation.
+    Bounds(Workload),
+    /// The render-list query of the crowd camera.
+    Cull,
+}
+
+const WORKLOADS: &str =
+    "dynamic, sparse, static, reparent, animated, bounds, bounds-sparse or cull";
+
+fn measure(scene: StandardScene, workload: &str) -> Result<Measure, Failure> {
+    let m = match workload {
+        "animated" => Measure::Animated,
+        "bounds" => Measure::Bounds(Workload::Dynamic),
+        "bounds-sparse" => Measure::Bounds(Workload::Sparse),
+        "cull" => Measure::Cull,
+        w => Measure::Propagate(w.parse().map_err(|_| {
+            Failure::usage(format!(
+                "--workload: unknown name `{w}` (expected one of: {WORKLOADS})"
+            ))
+        })?),
+    };
+    let humanoids_only = !matches!(m, Measure::Propagate(_));
+    if humanoids_only && scene != StandardScene::Humanoids {
+        return Err(Failure::usage(format!(
+            "--workload {workload} runs on --scene humanoids only"
+        )));
+    }
+    Ok(m)
+}
+
 pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
     let scene: StandardScene = args
         .scene
         .parse()
         .map_err(|e| Failure::usage(format!("--scene: {e}")))?;
-    let animated = args.workload == "animated";
-    let workload: Option<Workload> = if animated {
-        if scene != StandardScene::Humanoids {
-            return Err(Failure::usage(
-                "--workload animated runs on --scene humanoids only",
-            ));
-        }
-        None
-    } else {
-        Some(
-            args.workload
-                .parse()
-                .map_err(|e| Failure::usage(format!("--workload: {e} or animated")))?,
-        )
-    };
+    let measure = measure(scene, &args.workload)?;
     if !(1..=crate::MAX_FRAMES).contains(&args.frames) {
         return Err(Failure::usage(format!(
             "--frames must be 1 to {}",
@@ -44,32 +68,54 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
     let mut world = World::new();
     let entities = plan.spawn(&mut world);
     let mut state = Scene::new();
-    if animated {
-        setup_animated(&mut world, &mut state.clips, &entities)
-            .map_err(|e| Failure::input(format!("bench scene: {e}")))?;
+    match measure {
+        Measure::Animated => {
+            setup_animated(&mut world, &mut state.clips, &entities)
+                .map_err(|e| Failure::input(format!("bench scene: {e}")))?;
+        }
+        Measure::Bounds(_) | Measure::Cull => {
+            setup_crowd(&mut world, &entities, &mut plan);
+        }
+        Measure::Propagate(_) => {}
     }
     state.update(&mut world, 0.0);
+    let frustum = crowd_frustum();
+    let mut render_list = Vec::new();
     let n = entities.len();
     let warm_up = 5.min(args.frames);
     let mut frame_times: Vec<Duration> = Vec::with_capacity(args.frames);
     let mut timing = Timing::new(&["frame"]);
     for frame in 0..warm_up + args.frames {
-        let elapsed = match workload {
-            None => {
+        let elapsed = match measure {
+            Measure::Animated => {
                 let t = Instant::now();
                 state.update(&mut world, 1.0 / 60.0);
                 t.elapsed()
             }
-            Some(Workload::Reparent) => {
+            Measure::Propagate(Workload::Reparent) => {
                 let t = Instant::now();
                 Workload::Reparent.apply(&mut world, &entities, &mut plan, frame + 1);
                 state.propagate(&mut world);
                 t.elapsed()
             }
-            Some(w) => {
+            Measure::Propagate(w) => {
                 w.apply(&mut world, &entities, &mut plan, frame + 1);
                 let t = Instant::now();
                 state.propagate(&mut world);
+                t.elapsed()
+            }
+            Measure::Bounds(w) => {
+                w.apply(&mut world, &entities, &mut plan, frame + 1);
+                state.propagate(&mut world);
+                let t = Instant::now();
+                state.update_bounds(&world);
+                t.elapsed()
+            }
+            Measure::Cull => {
+                let t = Instant::now();
+                state
+                    .bounds()
+                    .query_frustum(&frustum, u32::MAX, &mut render_list);
                 t.elapsed()
             }
         };
@@ -90,6 +136,9 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
             "{scene}/{} — {n} nodes, {} thread, {} measured frames after {warm_up} warm-up (release build)",
             args.workload, args.threads, args.frames
         );
+        if measure == Measure::Cull {
+            println!("render list: {} of {n} objects", render_list.len());
+        }
         timing.print(n);
     }
     Ok(())

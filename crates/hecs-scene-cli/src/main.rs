@@ -100,7 +100,8 @@ enum Command {
         /// forest, humanoids, wide, chain or random.
         #[arg(long)]
         scene: String,
-        /// dynamic, sparse, static, reparent, or animated (humanoids only).
+        /// dynamic, sparse, static, reparent; or, on humanoids only: animated, bounds,
+        /// bounds-sparse (the bounds pass of the crowd), cull (its render-list query).
         #[arg(long)]
         workload: String,
         /// Worker threads sampling and propagation split their work over (1 by default, so

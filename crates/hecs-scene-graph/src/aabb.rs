@@ -1,8 +1,8 @@
 //! Axis-aligned boxes (OGRE's `AxisAlignedBox`, finite boxes only) and an
 //! object's local box.
 
-use crate::WorldTransform;
-use glam::{Mat3, Vec3};
+use crate::{WorldTransform, WorldTransformA};
+use glam::{Mat3A, Vec3, Vec3A};
 use std::fmt;
 
 /// An axis-aligned box `{min, max}` with `min ≤ max` on every axis (a point
@@ -158,16 +158,17 @@ impl Aabb {
     /// The box around the 8 corners of this box transformed by the world
     /// matrix `T(Dp) · R(Dq) · S(Ds)` of `world` (OGRE's
     /// `AxisAlignedBox::transform`: centre transformed, half-extents by
-    /// the absolute values of the matrix).
+    /// the absolute values of the matrix). The same arithmetic as the
+    /// bounds pass, so the same bits.
     #[must_use]
     pub fn transformed(&self, world: &WorldTransform) -> Self {
-        let m = Mat3::from_quat(world.rotation) * Mat3::from_diagonal(world.scale);
-        let center = world.translation + m * self.center();
-        let abs = Mat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
-        let half = abs * self.half_extents();
-        Self {
-            min: center - half,
-            max: center + half,
+        match Bounds::of(Some(self))
+            .transformed(&WorldTransformA::from(*world))
+            .get()
+        {
+            Some(b) => b,
+            // A finite box stays a box; `Aabb`'s corners are finite.
+            None => *self,
         }
     }
 }
@@ -184,39 +185,43 @@ impl fmt::Display for Aabb {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LocalBounds(pub Aabb);
 
-/// A possibly empty box as the bounds pass keeps it: `min > max` (the
-/// empty box) unions as nothing.
+/// A possibly empty box as the bounds pass keeps it, in lane-aligned
+/// vectors (the pass reads back what it just wrote; `Vec3` fields would
+/// straddle lanes and stall on store forwarding, as in propagation):
+/// `min > max` (the empty box) unions as nothing.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Bounds {
-    pub(crate) min: Vec3,
-    pub(crate) max: Vec3,
+    pub(crate) min: Vec3A,
+    pub(crate) max: Vec3A,
 }
 
 impl Bounds {
     /// No box (OGRE's null box).
     pub(crate) const NULL: Self = Self {
-        min: Vec3::INFINITY,
-        max: Vec3::NEG_INFINITY,
+        min: Vec3A::INFINITY,
+        max: Vec3A::NEG_INFINITY,
     };
 
     pub(crate) fn of(b: Option<&Aabb>) -> Self {
         b.map_or(Self::NULL, |b| Self {
-            min: b.min,
-            max: b.max,
+            min: b.min.into(),
+            max: b.max.into(),
         })
     }
 
+    #[inline(always)]
     pub(crate) fn is_null(&self) -> bool {
         self.min.x > self.max.x
     }
 
     pub(crate) fn get(&self) -> Option<Aabb> {
         (!self.is_null()).then_some(Aabb {
-            min: self.min,
-            max: self.max,
+            min: self.min.into(),
+            max: self.max.into(),
         })
     }
 
+    #[inline(always)]
     pub(crate) fn union(&self, other: &Self) -> Self {
         Self {
             min: self.min.min(other.min),
@@ -224,18 +229,35 @@ impl Bounds {
         }
     }
 
-    /// [`Aabb::transformed`]; the null box stays null.
-    pub(crate) fn transformed(&self, world: &WorldTransform) -> Self {
-        match self.get() {
-            None => Self::NULL,
-            Some(b) => Self::of(Some(&b.transformed(world))),
+    /// [`Aabb::transformed`] by a node's world transform: the centre
+    /// transformed, the half-extents by the absolute values of `R · S`; the
+    /// null box stays null.
+    #[inline(always)]
+    pub(crate) fn transformed(&self, world: &WorldTransformA) -> Self {
+        if self.is_null() {
+            return Self::NULL;
+        }
+        let r = Mat3A::from_quat(world.rotation);
+        let (x, y, z) = (
+            r.x_axis * world.scale.x,
+            r.y_axis * world.scale.y,
+            r.z_axis * world.scale.z,
+        );
+        let c = (self.min + self.max) * 0.5;
+        let h = (self.max - self.min) * 0.5;
+        let center = world.translation + x * c.x + y * c.y + z * c.z;
+        let half = x.abs() * h.x + y.abs() * h.y + z.abs() * h.z;
+        Self {
+            min: center - half,
+            max: center + half,
         }
     }
 
     /// Same bits (so `-0.0` differs from `0.0`, and the comparison is
     /// cheap and exact).
+    #[inline(always)]
     pub(crate) fn same(&self, other: &Self) -> bool {
-        let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+        let bits = |v: Vec3A| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
         bits(self.min) == bits(other.min) && bits(self.max) == bits(other.max)
     }
 }

@@ -3,9 +3,10 @@
 //! (docs/SEMANTICS.md §7).
 
 use crate::aabb::Bounds;
+use crate::objects::attach_edits;
 use crate::{
     Aabb, AttachedTo, Children, LocalBounds, NO_PARENT, Objects, QueryMask, TransformCache,
-    Visible, WorldTransform, WorldTransformA,
+    Visible, WorldTransformA,
 };
 use hecs::{Entity, World};
 
@@ -63,13 +64,24 @@ pub struct BoundsCache {
     pub(crate) object: Vec<Entity>,
     pub(crate) object_node: Vec<u32>,
     local: Vec<Bounds>,
+    /// The `LocalBounds` last read (compared as given, converted to
+    /// `local` only when it changed).
+    local_read: Vec<Option<Aabb>>,
+    /// Some `local_changed` is set.
+    any_local_changed: bool,
     pub(crate) object_box: Vec<Bounds>,
     pub(crate) visible: Vec<bool>,
     pub(crate) mask: Vec<u32>,
     local_changed: Vec<bool>,
-    /// `(object, its node)` in `hecs` storage order, with its pre-order
-    /// index (`NO_PARENT`: attached to a node the order does not have).
-    stored: Vec<(Entity, Entity, u32)>,
+    /// The objects' rows in `hecs` storage order: entity, id, node and
+    /// pre-order index (`NO_PARENT`: attached to a node the order does not
+    /// have).
+    stored_entity: Vec<Entity>,
+    stored_id: Vec<u32>,
+    stored_node: Vec<Entity>,
+    stored_j: Vec<u32>,
+    /// The attachment edits as of the last row-by-row check.
+    edits_seen: Option<u64>,
     /// Entity id → pre-order position of the node / index of the object.
     pos_of_id: Vec<u32>,
     object_of_id: Vec<u32>,
@@ -162,8 +174,48 @@ impl BoundsCache {
 
     /// Walks the objects' rows in storage order: whether they are the
     /// objects (and nodes) of the order; updates their local boxes, flags
-    /// and masks on the way, marking changed boxes.
+    /// and masks on the way, marking changed boxes. While no attachment was
+    /// edited through the API since the last check, the entity ids and
+    /// nodes of each row are compared column by column; otherwise each
+    /// row's whole entity (generation included) is.
     fn same_objects(&mut self, world: &World) -> bool {
+        let edits = attach_edits();
+        if self.edits_seen != Some(edits) {
+            self.edits_seen = Some(edits);
+            return self.same_entities(world);
+        }
+        let mut k = 0;
+        for a in world.archetypes() {
+            let Some(at) = a.get::<&AttachedTo>() else {
+                continue;
+            };
+            let ids = a.ids();
+            let end = k + ids.len();
+            let (Some(stored_ids), Some(nodes)) =
+                (self.stored_id.get(k..end), self.stored_node.get(k..end))
+            else {
+                return false;
+            };
+            if ids != stored_ids || at.iter().zip(nodes).any(|(at, n)| at.0 != *n) {
+                return false;
+            }
+            self.take_column(k..end, a.get::<&LocalBounds>().as_deref());
+            let js = &self.stored_j[k..end];
+            match a.get::<&Visible>() {
+                Some(c) => fill_by(&mut self.visible, js, |row| c[row].0),
+                None => fill_by(&mut self.visible, js, |_| true),
+            }
+            match a.get::<&QueryMask>() {
+                Some(c) => fill_by(&mut self.mask, js, |row| c[row].0),
+                None => fill_by(&mut self.mask, js, |_| u32::MAX),
+            }
+            k = end;
+        }
+        k == self.stored_id.len()
+    }
+
+    /// [`same_objects`](Self::same_objects) row by row, whole entities.
+    fn same_entities(&mut self, world: &World) -> bool {
         let mut query = world.query::<(
             Entity,
             &AttachedTo,
@@ -173,21 +225,40 @@ impl BoundsCache {
         )>();
         let mut k = 0;
         for (e, at, local, visible, mask) in query.iter() {
-            let Some(&(seen, node, j)) = self.stored.get(k) else {
-                return false;
-            };
-            if seen != e || node != at.0 {
+            let same = self.stored_entity.get(k) == Some(&e) && self.stored_node[k] == at.0;
+            if !same {
                 return false;
             }
+            let j = self.stored_j[k];
             k += 1;
             if j != NO_PARENT {
                 self.take_object(j as usize, local, visible, mask);
             }
         }
-        k == self.stored.len()
+        k == self.stored_entity.len()
+    }
+
+    /// Compares the local boxes of the stored rows `rows` (one archetype)
+    /// with those last read, and takes the changed ones.
+    fn take_column(&mut self, rows: std::ops::Range<usize>, column: Option<&[LocalBounds]>) {
+        for (row, k) in rows.enumerate() {
+            let j = self.stored_j[k];
+            if j == NO_PARENT {
+                continue;
+            }
+            let j = j as usize;
+            let now = column.map(|c| c[row].0);
+            if now != self.local_read[j] {
+                self.local_read[j] = now;
+                self.local[j] = Bounds::of(now.as_ref());
+                self.local_changed[j] = true;
+                self.any_local_changed = true;
+            }
+        }
     }
 
     /// Records object `j`'s current values.
+    #[inline(always)]
     fn take_object(
         &mut self,
         j: usize,
@@ -195,10 +266,12 @@ impl BoundsCache {
         visible: Option<&Visible>,
         mask: Option<&QueryMask>,
     ) {
-        let local = Bounds::of(local.map(|l| &l.0));
-        if !local.same(&self.local[j]) {
-            self.local[j] = local;
+        let local = local.map(|l| l.0);
+        if local != self.local_read[j] {
+            self.local_read[j] = local;
+            self.local[j] = Bounds::of(local.as_ref());
             self.local_changed[j] = true;
+            self.any_local_changed = true;
         }
         self.visible[j] = visible.is_none_or(|v| v.0);
         self.mask[j] = mask.map_or(u32::MAX, |m| m.0);
@@ -206,8 +279,10 @@ impl BoundsCache {
 
     /// Recomputes object and node boxes, children before parents (reverse
     /// pre-order), for the nodes taken as `moved` and what depends on them.
+    /// A node with nothing to do only reads its flags.
     fn recompute(&mut self, transforms: &TransformCache, moved: Moved) -> (usize, usize) {
         let (mut objects, mut nodes) = (0, 0);
+        let any_local = std::mem::take(&mut self.any_local_changed);
         for i in (0..self.entity.len()).rev() {
             let slot = self.slot[i] as usize;
             let moved = match moved {
@@ -215,21 +290,21 @@ impl BoundsCache {
                 Moved::Changed => transforms.changed[slot],
                 Moved::None => false,
             };
+            let range = self.first_object[i] as usize..self.first_object[i + 1] as usize;
+            let local = any_local && self.local_changed[range.clone()].contains(&true);
+            if !(moved || local || self.child_changed[i]) {
+                continue;
+            }
+            self.child_changed[i] = false;
             if moved {
                 self.node_world[i] = transforms.worlds[slot];
             }
-            let mut dirty = std::mem::take(&mut self.child_changed[i]) || moved;
-            let world = WorldTransform::from(self.node_world[i]);
-            let range = self.first_object[i] as usize..self.first_object[i + 1] as usize;
+            let world = &self.node_world[i];
             for j in range.clone() {
                 if std::mem::take(&mut self.local_changed[j]) || moved {
-                    self.object_box[j] = self.local[j].transformed(&world);
+                    self.object_box[j] = self.local[j].transformed(world);
                     objects += 1;
-                    dirty = true;
                 }
-            }
-            if !dirty {
-                continue;
             }
             nodes += 1;
             let mut b = self.object_box[range]
@@ -260,10 +335,12 @@ impl BoundsCache {
         refill(&mut self.node_world, n, WorldTransformA::IDENTITY);
         refill(&mut self.child_changed, n, false);
         refill(&mut self.local, m, Bounds::NULL);
+        refill(&mut self.local_read, m, None);
         refill(&mut self.object_box, m, Bounds::NULL);
         refill(&mut self.visible, m, true);
         refill(&mut self.mask, m, u32::MAX);
         refill(&mut self.local_changed, m, true);
+        self.any_local_changed = true;
         self.store_objects(world);
     }
 
@@ -344,7 +421,11 @@ impl BoundsCache {
 
     /// The objects' rows in storage order, and their values.
     fn store_objects(&mut self, world: &World) {
-        self.stored.clear();
+        self.edits_seen = Some(attach_edits());
+        self.stored_entity.clear();
+        self.stored_id.clear();
+        self.stored_node.clear();
+        self.stored_j.clear();
         let mut query = world.query::<(
             Entity,
             &AttachedTo,
@@ -357,10 +438,23 @@ impl BoundsCache {
                 Some(&j) if self.object.get(j as usize) == Some(&e) => j,
                 _ => NO_PARENT,
             };
-            self.stored.push((e, at.0, j));
+            self.stored_entity.push(e);
+            self.stored_id.push(e.id());
+            self.stored_node.push(at.0);
+            self.stored_j.push(j);
             if j != NO_PARENT {
                 self.take_object(j as usize, local, visible, mask);
             }
+        }
+    }
+}
+
+/// `v[js[row]] = value(row)` for every row whose object is in the order.
+#[inline(always)]
+fn fill_by<T>(v: &mut [T], js: &[u32], value: impl Fn(usize) -> T) {
+    for (row, &j) in js.iter().enumerate() {
+        if let Some(slot) = v.get_mut(j as usize) {
+            *slot = value(row);
         }
     }
 }

@@ -165,6 +165,13 @@ pub enum BatchError {
     },
     /// More nodes than `u32` indices can hold.
     TooManyNodes(usize),
+    /// Node `node`'s tracking names a target past the batch or the node
+    /// itself, or has a direction or offset that is not finite, or a zero
+    /// direction.
+    BadTracking {
+        /// The node.
+        node: usize,
+    },
 }
 
 impl fmt::Display for BatchError {
@@ -175,6 +182,10 @@ impl fmt::Display for BatchError {
             }
             Self::Cycle { nodes } => write!(f, "parent links loop through nodes {nodes:?}"),
             Self::TooManyNodes(n) => write!(f, "{n} nodes are more than a batch can index"),
+            Self::BadTracking { node } => write!(
+                f,
+                "node {node}: tracking needs another node of the batch, a finite non-zero direction and a finite offset"
+            ),
         }
     }
 }

@@ -2,7 +2,7 @@
 //! render-list query (docs/SEMANTICS.md §7).
 
 use crate::Aabb;
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Vec3A, Vec4};
 use std::fmt;
 
 /// The depth range a projection maps the near and far planes to.
@@ -98,13 +98,13 @@ impl Frustum {
     /// centre is farther behind a plane than the box reaches towards it).
     #[must_use]
     pub fn intersects(&self, b: &Aabb) -> bool {
-        self.intersects_box(b.center(), b.half_extents())
+        self.intersects_box(b.center().into(), b.half_extents().into())
     }
 
     #[inline]
-    pub(crate) fn intersects_box(&self, center: Vec3, half: Vec3) -> bool {
+    pub(crate) fn intersects_box(&self, center: Vec3A, half: Vec3A) -> bool {
         self.planes.iter().all(|p| {
-            let n = p.truncate();
+            let n = Vec3A::from_vec4(*p);
             n.dot(center) + p.w >= -n.abs().dot(half)
         })
     }

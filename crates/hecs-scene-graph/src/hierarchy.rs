@@ -1,5 +1,5 @@
 use crate::node::{derived, is_node, live_parent};
-use crate::objects::{list_object, objects_of, unlist_object};
+use crate::objects::{list_object, note_attach_edit, objects_of, unlist_object};
 use crate::{
     AttachedTo, Children, HierarchyError, Inherit, InitialTransform, LocalTransform, NodeError,
     NodeMut, NodeRef, Objects, Parent, QueryMask, Visible, WorldTransform,
@@ -442,6 +442,7 @@ impl SceneGraphExt for World {
             doomed.extend(objects.collect::<Vec<_>>());
         }
         unparent(self, node);
+        note_attach_edit();
         let mut count = 0;
         for e in doomed {
             count += usize::from(self.despawn(e).is_ok());
@@ -486,6 +487,7 @@ impl SceneGraphExt for World {
         let Ok(AttachedTo(node)) = self.remove_one::<AttachedTo>(object) else {
             return Ok(None);
         };
+        note_attach_edit();
         unlist_object(self, node, object);
         Ok(Some(node))
     }
@@ -541,6 +543,9 @@ fn subtree(world: &World, node: Entity) -> Vec<Entity> {
 /// Detaches every object of `node` that names it; returns how many.
 fn release_objects(world: &mut World, node: Entity) -> usize {
     let objects = objects_of(world, node);
+    if !objects.is_empty() {
+        note_attach_edit();
+    }
     let mut count = 0;
     for o in objects {
         if world.get::<&AttachedTo>(o).is_ok_and(|a| a.0 == node) {

@@ -55,7 +55,7 @@ mod track;
 mod validate;
 
 pub use aabb::{Aabb, AabbError, LocalBounds};
-pub use batch::{NewNode, NodeBatch};
+pub use batch::{NewNode, NewObject, NewTrack, NodeBatch, SpawnedBatch};
 pub use bounds::{BoundsCache, BoundsStats, update_bounds};
 pub use components::{
     Children, FixedYawAxis, Inherit, InitialTransform, LocalTransform, Name, Parent,

@@ -3,6 +3,24 @@
 
 use hecs::{Entity, World};
 use smallvec::SmallVec;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Attachment edits made through the API, process-wide. It only lets the
+/// bounds pass skip the per-object generation check while nothing was
+/// attached: an object whose id is reused by a new object at the same
+/// storage row can only come from an attach. Edits in another `World`
+/// also count, which only makes that check run more often.
+static ATTACH_EDITS: AtomicU64 = AtomicU64::new(0);
+
+/// Counts an attachment edit.
+pub(crate) fn note_attach_edit() {
+    ATTACH_EDITS.fetch_add(1, Ordering::Relaxed);
+}
+
+/// The attachment edits so far.
+pub(crate) fn attach_edits() -> u64 {
+    ATTACH_EDITS.load(Ordering::Relaxed)
+}
 
 /// The node an object is attached to (docs/SEMANTICS.md §7).
 ///
@@ -91,6 +109,7 @@ pub fn attached_node(world: &World, object: Entity) -> Option<Entity> {
 /// Removes `object` from the `Objects` of `node` (a missing entry, left by
 /// edits behind the API's back, is fine).
 pub(crate) fn unlist_object(world: &mut World, node: Entity, object: Entity) {
+    note_attach_edit();
     if let Ok(mut objects) = world.get::<&mut Objects>(node) {
         objects.0.retain(|o| *o != object);
     }
@@ -99,6 +118,7 @@ pub(crate) fn unlist_object(world: &mut World, node: Entity, object: Entity) {
 /// Appends `object` to the `Objects` of `node`, giving the node the
 /// component if it lacks one.
 pub(crate) fn list_object(world: &mut World, node: Entity, object: Entity) {
+    note_attach_edit();
     let pushed = match world.get::<&mut Objects>(node) {
         Ok(mut objects) => {
             objects.0.push(object);

@@ -128,7 +128,8 @@ impl BoundsCache {
             return Err(QueryError::NegativeRadius(radius));
         }
         let r2 = radius * radius;
-        let reach = |x: &Bounds| (center.clamp(x.min, x.max) - center).length_squared() <= r2;
+        let c = glam::Vec3A::from(center);
+        let reach = |x: &Bounds| (c.clamp(x.min, x.max) - c).length_squared() <= r2;
         self.walk(reach, filter, |j| out.push(self.hit(j)));
         Ok(())
     }

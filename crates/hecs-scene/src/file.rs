@@ -8,7 +8,12 @@
 //!   "nodes": [
 //!     { "name": "hips", "parent": null,
 //!       "translation": [0, 1, 0], "rotation": [0, 0, 0, 1], "scale": [1, 1, 1],
-//!       "inherit_orientation": true, "inherit_scale": true }
+//!       "inherit_orientation": true, "inherit_scale": true,
+//!       "objects": [
+//!         { "name": "pelvis", "bounds": { "min": [-1, -1, -1], "max": [1, 1, 1] },
+//!           "visible": true, "query_mask": 4294967295 } ] },
+//!     { "name": "head", "parent": "hips",
+//!       "auto_track": { "target": "hips", "local_direction": [0, 0, -1], "offset": [0, 0, 0] } }
 //!   ],
 //!   "animations": [
 //!     { "name": "walk", "length": 2.0,
@@ -27,6 +32,16 @@
 //!   are unique. A node's initial state ([`InitialTransform`]) is `initial`
 //!   ([`TrsDesc`]), or its TRS when that is left out; `fixed_yaw_axis` is
 //!   its [`FixedYawAxis`].
+//! - **Objects** ([`ObjectDesc`], docs/SEMANTICS.md §7): a node's
+//!   `objects` are attached to it in list order, each an entity with a
+//!   [`Name`], a [`LocalBounds`] when `bounds` ([`BoundsDesc`]) is given,
+//!   [`Visible`] (`visible`, default `true`) and [`QueryMask`]
+//!   (`query_mask`, default `4294967295`). Object names are unique in the
+//!   file; an object may have the name of a node.
+//! - **Auto-tracking** ([`AutoTrackDesc`]): a node's `auto_track` is its
+//!   [`AutoTrack`]: `target` names another node of the file,
+//!   `local_direction` (default `[0, 0, -1]`, normalised on load) and
+//!   `offset` (world space, default `[0, 0, 0]`).
 //! - **Animations** ([`AnimationDesc`]): `interpolation` is `"step"`,
 //!   `"linear"` (default), `"spline"` (Catmull-Rom, squad for rotations)
 //!   or `"cubic"` (glTF `CUBICSPLINE`, channels form only);
@@ -44,23 +59,25 @@
 //!   out tangents, as glTF has them.
 //! - Unknown fields are errors (typos are caught), and so are wrong types,
 //!   truncated text, duplicate names, unknown or cyclic parents, non-finite
-//!   numbers, zero quaternions and axes, negative lengths, key times that
-//!   are unsorted, duplicated or outside `[0, length]`, and tracks with
-//!   both forms or neither.
+//!   numbers, zero quaternions, axes and tracking directions, boxes with
+//!   `min > max`, unknown tracking targets and nodes tracking themselves,
+//!   negative lengths, key times that are unsorted, duplicated or outside
+//!   `[0, length]`, and tracks with both forms or neither.
 //!
 //! # Loading and saving
 //!
 //! [`load_scene`] (or [`load_scene_file`]) checks the whole file first and
 //! only then spawns the nodes and adds the clips: on any error nothing is
 //! spawned and nothing is added. A [`SceneFileError`] displays as
-//! `FILE: PLACE: PROBLEM`, the place naming node, animation, track,
+//! `FILE: PLACE: PROBLEM`, the place naming node, object, animation, track,
 //! keyframe and field (and serde's line and column for parse errors).
 //! [`LoadedScene::play`] binds an animation to a player.
 //!
 //! [`save_scene`] writes nodes and clips back: each node's current
-//! [`LocalTransform`], its initial state, flags, axis and name, and every
-//! clip the library can hold. Load → save → load gives the same world and
-//! the same clips bit for bit, so the same samples.
+//! [`LocalTransform`], its initial state, flags, axis, name, attached
+//! objects and auto-tracking, and every clip the library can hold. Load →
+//! save → load gives the same world and the same clips bit for bit, so the
+//! same samples.
 //!
 //! # Examples
 //!
@@ -102,6 +119,11 @@
 //! [`InitialTransform`]: crate::InitialTransform
 //! [`FixedYawAxis`]: crate::FixedYawAxis
 //! [`LocalTransform`]: crate::LocalTransform
+//! [`Name`]: crate::Name
+//! [`LocalBounds`]: crate::LocalBounds
+//! [`Visible`]: crate::Visible
+//! [`QueryMask`]: crate::QueryMask
+//! [`AutoTrack`]: crate::AutoTrack
 
 mod error;
 mod load;
@@ -112,7 +134,8 @@ mod save;
 pub use error::{Place, Problem, SAVE_SOURCE, SceneFileError};
 pub use load::{LoadedScene, load_scene, load_scene_file};
 pub use model::{
-    AfterLastKeyDesc, AnimationDesc, ApplyModeDesc, ChannelDesc, InterpolationDesc, KeyframeDesc,
-    MarkerDesc, NodeDesc, RotationInterpolationDesc, SceneFile, TrackDesc, TrsDesc,
+    AfterLastKeyDesc, AnimationDesc, ApplyModeDesc, AutoTrackDesc, BoundsDesc, ChannelDesc,
+    InterpolationDesc, KeyframeDesc, MarkerDesc, NodeDesc, ObjectDesc, RotationInterpolationDesc,
+    SceneFile, TrackDesc, TrsDesc,
 };
 pub use save::save_scene;

@@ -13,7 +13,7 @@ use hecs_scene_animation::{
     AnimationPlayer, ApplyMode, BindError, Binding, Clip, ClipLibrary, Interpolation, RotationMode,
     bind_clip,
 };
-use hecs_scene_graph::{LocalTransform, NO_PARENT, SceneGraphExt};
+use hecs_scene_graph::{Aabb, Frustum, LocalBounds, LocalTransform, NO_PARENT, SceneGraphExt};
 use std::fmt;
 use std::str::FromStr;
 
@@ -534,6 +534,63 @@ pub fn setup_animated(
         players.push(player);
     }
     Ok(players)
+}
+
+/// Half the size of the box attached to every joint of the crowd.
+pub const JOINT_BOX_HALF: f32 = 0.05;
+
+/// Rigs per row of the crowd's grid.
+pub const CROWD_ROW: usize = 64;
+
+/// The crowd of the `bounds` and `cull` workloads (docs/SCENES.md), made
+/// from a `humanoids` scene spawned from `plan` as `entities`: rig `r`'s root
+/// moves to `(2 (r mod 64), 0.5, 2 (r div 64))` (in the `World` and in
+/// `plan`), and every joint gets one attached object, an entity with a
+/// [`LocalBounds`] box of half size [`JOINT_BOX_HALF`] around its node's
+/// origin. Returns the objects, `objects[i]` on node `i`.
+pub fn setup_crowd(world: &mut World, entities: &[Entity], plan: &mut ScenePlan) -> Vec<Entity> {
+    let rig = HUMANOID68.len();
+    for (r, &root) in entities.iter().step_by(rig).enumerate() {
+        let at = Vec3::new(
+            2.0 * (r % CROWD_ROW) as f32,
+            0.5,
+            2.0 * (r / CROWD_ROW) as f32,
+        );
+        if let Ok(mut local) = world.get::<&mut LocalTransform>(root) {
+            local.translation = at;
+        }
+        plan.locals[r * rig].translation = at;
+    }
+    let half = Vec3::splat(JOINT_BOX_HALF);
+    let bounds = match Aabb::new(-half, half) {
+        Ok(b) => LocalBounds(b),
+        Err(e) => unreachable!("the joint box is valid: {e}"),
+    };
+    let objects: Vec<Entity> = entities.iter().map(|_| world.spawn((bounds,))).collect();
+    for (&node, &object) in entities.iter().zip(&objects) {
+        // A fresh entity on a live node: attaching cannot fail.
+        let _ = world.attach_object(node, object);
+    }
+    objects
+}
+
+/// The camera of the `cull` workload: above the crowd at `(16, 60, 16)`,
+/// looking straight down at `(16, 0, 16)` with up `−Z`, vertical field of
+/// view `2 atan(1/3)` (36.87°), aspect 1, near 0.1, far 1000, depth `0 .. 1`.
+/// It sees about a tenth of the rigs.
+#[must_use]
+pub fn crowd_frustum() -> Frustum {
+    let view = glam::camera::rh::view::look_at_mat4(
+        Vec3::new(16.0, 60.0, 16.0),
+        Vec3::new(16.0, 0.0, 16.0),
+        Vec3::NEG_Z,
+    );
+    let fov = 2.0 * (1.0f32 / 3.0).atan();
+    let proj = glam::camera::rh::proj::directx::perspective(fov, 1.0, 0.1, 1000.0);
+    match Frustum::from_view_projection(proj * view) {
+        Ok(f) => f,
+        Err(e) => unreachable!("the crowd camera is finite: {e}"),
+    }
 }
 
 #[cfg(test)]

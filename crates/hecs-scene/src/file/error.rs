@@ -8,13 +8,17 @@ pub const SAVE_SOURCE: &str = "(save)";
 
 /// Where in a scene file a problem is. Every part is optional; the
 /// [`Display`](fmt::Display) form lists those present, e.g.
-/// `animation "walk", track 0 (node "hips"), keyframe 2, field "time"`.
+/// `animation "walk", track 0 (node "hips"), keyframe 2, field "time"` or
+/// `node "shelf", object 1 "crate", field "objects.bounds"`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
 pub struct Place {
     /// The node: its index in the file (or in the saved list) and its name
     /// when known.
     pub node: Option<(usize, Option<String>)>,
+    /// The object of the node: its index in the node's `objects` (or in
+    /// its attached objects, when saving) and its name when known.
+    pub object: Option<(usize, Option<String>)>,
     /// The animation: index and name when known.
     pub animation: Option<(usize, Option<String>)>,
     /// The track within the animation: index and the name of its node when
@@ -22,8 +26,10 @@ pub struct Place {
     pub track: Option<(usize, Option<String>)>,
     /// The keyframe index within the track.
     pub keyframe: Option<usize>,
-    /// The JSON field (`"time"`, `"parent"`, …), or for a saved clip the
-    /// channel (`"rotation"`).
+    /// The JSON field (`"time"`, `"parent"`, …), as a path below the node
+    /// for the fields of its objects and auto-tracking
+    /// (`"objects.bounds.min"`, `"auto_track.target"`), or for a saved clip
+    /// the channel (`"rotation"`).
     pub field: Option<String>,
     /// serde_json's line and column (1-based line) of a parse error.
     pub line_column: Option<(usize, usize)>,
@@ -48,6 +54,11 @@ impl Place {
             animation: Some((index, name.map(str::to_owned))),
             ..Self::default()
         }
+    }
+
+    pub(super) fn object(mut self, index: usize, name: Option<&str>) -> Self {
+        self.object = Some((index, name.map(str::to_owned)));
+        self
     }
 
     pub(super) fn track(mut self, index: usize, node: &str) -> Self {
@@ -75,6 +86,12 @@ impl fmt::Display for Place {
         };
         if let Some(n) = &self.node {
             parts.push(named("node", n));
+        }
+        if let Some((i, name)) = &self.object {
+            parts.push(match name {
+                Some(name) => format!("object {i} {name:?}"),
+                None => format!("object {i}"),
+            });
         }
         if let Some(a) = &self.animation {
             parts.push(named("animation", a));
@@ -181,7 +198,8 @@ pub enum Problem {
     ParentNotSaved(Entity),
     /// Saving: the clip is not in the library.
     UnknownClip(ClipId),
-    /// A fixed yaw axis of zero length.
+    /// A fixed yaw axis or an auto-tracking `local_direction` of zero
+    /// length.
     ZeroAxis,
     /// A track in the keyframes form in a `cubic` animation: cubic keys
     /// need tangents, which only the channels form has.
@@ -195,6 +213,34 @@ pub enum Problem {
         /// Out-tangents given.
         out_tangents: usize,
     },
+    /// An object earlier in the file (or in the saved list) has this name:
+    /// object names are unique in a file (a node and an object may share
+    /// one).
+    DuplicateObject {
+        /// The index of the node of the first object with it.
+        node: usize,
+        /// The index of that object among the node's objects.
+        object: usize,
+    },
+    /// An object's box has `min` above `max` on an axis.
+    InvertedBounds {
+        /// The axis: 0, 1, 2 for x, y, z.
+        axis: usize,
+        /// `min` on that axis.
+        min: f32,
+        /// `max` on that axis.
+        max: f32,
+    },
+    /// An auto-tracking `target` names no node of the file.
+    UnknownTarget(String),
+    /// A node's auto-tracking `target` is the node itself.
+    TracksItself,
+    /// Saving: an object attached to the node has no
+    /// [`Name`](crate::Name), and every object of a scene file has one.
+    UnnamedObject(Entity),
+    /// Saving: the node's auto-tracking target is not among the nodes
+    /// being saved.
+    TargetNotSaved(Entity),
 }
 
 impl fmt::Display for Problem {
@@ -257,6 +303,23 @@ impl fmt::Display for Problem {
                 f,
                 "{in_tangents} in-tangents but {out_tangents} out-tangents"
             ),
+            Self::DuplicateObject { node, object } => {
+                write!(f, "object {object} of node {node} has the same name")
+            }
+            Self::InvertedBounds { axis, min, max } => write!(
+                f,
+                "min {min:?} exceeds max {max:?} on the {} axis",
+                ["x", "y", "z"].get(*axis).unwrap_or(&"?")
+            ),
+            Self::UnknownTarget(t) => write!(f, "unknown target {t:?}"),
+            Self::TracksItself => write!(f, "a node cannot track itself"),
+            Self::UnnamedObject(o) => write!(
+                f,
+                "object {o:?} has no Name component (every object of a scene file is named)"
+            ),
+            Self::TargetNotSaved(t) => {
+                write!(f, "its target {t:?} is not among the nodes being saved")
+            }
         }
     }
 }

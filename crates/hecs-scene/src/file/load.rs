@@ -1,13 +1,17 @@
 use super::error::{Place, Problem, SceneFileError};
 use super::locate::{fill_names, place_at};
-use super::model::{AnimationDesc, ChannelDesc, NodeDesc, SceneFile, TrackDesc};
+use super::model::{
+    AnimationDesc, AutoTrackDesc, ChannelDesc, NodeDesc, ObjectDesc, SceneFile, TrackDesc,
+};
 use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene_animation::{
     AfterLastKey, ApplyMode, BindError, Clip, ClipError, ClipErrorKind, ClipId, ClipLibrary,
     Interpolation, LoadedClip, RawChannel, RawClip, RawTrack, RotationMode, StateId,
 };
-use hecs_scene_graph::{BatchError, Inherit, LocalTransform, NewNode, NodeBatch};
+use hecs_scene_graph::{
+    Aabb, AabbError, BatchError, Inherit, LocalTransform, NewNode, NewTrack, NodeBatch,
+};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -18,6 +22,11 @@ pub struct LoadedScene {
     pub nodes: Vec<Entity>,
     /// Their names, in file order.
     pub names: Vec<String>,
+    /// The attached objects, in file order: node by node, each node's in
+    /// the order of its `objects`.
+    pub objects: Vec<Entity>,
+    /// Their names, in the same order.
+    pub object_names: Vec<String>,
     /// The animations, in file order, each with the mode the file gives
     /// and the node of each track.
     pub animations: Vec<LoadedClip>,
@@ -31,6 +40,45 @@ impl LoadedScene {
             .iter()
             .position(|n| n == name)
             .map(|i| self.nodes[i])
+    }
+
+    /// The object with this name (object names are unique in a file).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::load_scene;
+    /// use hecs_scene::prelude::*;
+    ///
+    /// let json = r#"{ "nodes": [
+    ///   { "name": "camera", "auto_track": { "target": "ship" } },
+    ///   { "name": "ship", "translation": [10, 0, 0], "objects": [
+    ///     { "name": "hull", "bounds": { "min": [-2, -1, -1], "max": [2, 1, 1] } },
+    ///     { "name": "sail", "visible": false, "query_mask": 2 } ] }
+    /// ] }"#;
+    /// let mut world = hecs::World::new();
+    /// let mut scene = Scene::new();
+    /// let loaded = load_scene(json, "ship.json", &mut world, &mut scene.clips)?;
+    /// let (ship, hull) = (loaded.node("ship").unwrap(), loaded.object("hull").unwrap());
+    /// assert_eq!(loaded.object_names, ["hull", "sail"]);
+    /// assert_eq!(world.node(ship)?.objects(), loaded.objects);
+    /// assert_eq!(hecs_scene::attached_node(&world, hull), Some(ship));
+    /// assert!(!world.get::<&Visible>(loaded.objects[1])?.0);
+    ///
+    /// // The camera turns its -Z towards the ship in the next frame.
+    /// let camera = loaded.node("camera").unwrap();
+    /// assert_eq!(world.get::<&AutoTrack>(camera)?.target(), ship);
+    /// scene.update(&mut world, 0.0);
+    /// let forward = world.get::<&WorldTransform>(camera)?.rotation * glam::Vec3::NEG_Z;
+    /// assert!(forward.abs_diff_eq(glam::Vec3::X, 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    #[must_use]
+    pub fn object(&self, name: &str) -> Option<Entity> {
+        self.object_names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.objects[i])
     }
 
     /// The index of the animation named `name_or_index`, or else, if it is
@@ -76,7 +124,13 @@ impl LoadedScene {
 /// `initial` (left out: the same TRS), [`Inherit`] from the two flags, its
 /// [`FixedYawAxis`](crate::FixedYawAxis) if it has one, a
 /// [`Name`](crate::Name), and its parent; nodes are spawned parents first,
-/// siblings in file order ([`NodeBatch`]). Each animation becomes a clip.
+/// siblings in file order ([`NodeBatch`]). Each entry of a node's `objects`
+/// becomes an entity with a [`Name`](crate::Name),
+/// [`LocalBounds`](crate::LocalBounds) (when it has `bounds`),
+/// [`Visible`](crate::Visible) and [`QueryMask`](crate::QueryMask),
+/// attached to the node in list order; a node's `auto_track` becomes its
+/// [`AutoTrack`](crate::AutoTrack) (the direction normalised, a unit one
+/// kept bit for bit). Each animation becomes a clip.
 /// A track in the keyframes form gets translation, rotation and scale
 /// channels sharing the keyframe times (OGRE's `TransformKeyFrame`), with
 /// the animation's interpolation; a keyframe field left out is the identity
@@ -161,7 +215,14 @@ pub(super) fn json_error(json: &str, source: &str, e: &serde_json::Error) -> Sce
         fill_names(&mut place, &doc);
     }
     let fixed_length = match place.field.as_deref() {
-        Some("translation" | "scale") => Some(3),
+        Some(
+            "translation"
+            | "scale"
+            | "objects.bounds.min"
+            | "objects.bounds.max"
+            | "auto_track.local_direction"
+            | "auto_track.offset",
+        ) => Some(3),
         Some("rotation") => Some(4),
         _ => None,
     };
@@ -249,9 +310,12 @@ fn node_indices(nodes: &[NodeDesc]) -> HashMap<&str, usize> {
 }
 
 /// Every node checked, as a batch: unique names, known parents, no parent
-/// loop, finite transforms.
+/// loop, finite transforms, valid objects (names unique in the file) and
+/// tracking.
 fn plan_nodes(nodes: &[NodeDesc], index_of: &HashMap<&str, usize>) -> Result<NodeBatch, Fault> {
     let mut batch = Vec::with_capacity(nodes.len());
+    // The node and object index of the first object with each name.
+    let mut object_of: HashMap<&str, (usize, usize)> = HashMap::new();
     for (i, n) in nodes.iter().enumerate() {
         let here = || Place::node(i, &n.name);
         let first = index_of[n.name.as_str()];
@@ -273,7 +337,28 @@ fn plan_nodes(nodes: &[NodeDesc], index_of: &HashMap<&str, usize>) -> Result<Nod
                 }
             },
         };
-        let node = new_node(n, parent).map_err(|(field, p)| fault(here().field(field), p))?;
+        let mut node = new_node(n, parent).map_err(|(field, p)| fault(here().field(field), p))?;
+        for (k, o) in n.objects.iter().enumerate() {
+            let at =
+                |(field, p): FieldError| fault(here().object(k, Some(&o.name)).field(field), p);
+            if let Some(&(node, object)) = object_of.get(o.name.as_str()) {
+                return Err(at((
+                    "objects.name",
+                    Problem::DuplicateObject { node, object },
+                )));
+            }
+            object_of.insert(&o.name, (i, k));
+            let bounds = object_bounds(o).map_err(at)?;
+            let new = node.push_object(Some(o.name.clone()));
+            new.bounds = bounds;
+            new.visible = o.visible;
+            new.query_mask = o.query_mask;
+        }
+        if let Some(t) = &n.auto_track {
+            let track = check_tracking(t, i, index_of)
+                .map_err(|(field, p)| fault(here().field(field), p))?;
+            node.auto_track = Some(track);
+        }
         batch.push(node);
     }
     NodeBatch::new(batch).map_err(|e| match e {
@@ -284,12 +369,72 @@ fn plan_nodes(nodes: &[NodeDesc], index_of: &HashMap<&str, usize>) -> Result<Nod
             let place = Place::node(i, &nodes[i].name).field("parent");
             fault(place, Problem::ParentCycle(names))
         }
-        // Parents were resolved above; only the size can be off.
+        // Parents and targets were resolved and checked above; only the
+        // size can be off.
         other => fault(Place::default(), Problem::Schema(other.to_string())),
     })
 }
 
-/// One node's components, or the field at fault and why.
+/// An object's box, checked: finite corners, `min ≤ max`.
+fn object_bounds(o: &ObjectDesc) -> Result<Option<Aabb>, FieldError> {
+    let Some(b) = &o.bounds else {
+        return Ok(None);
+    };
+    if let Some(p) = non_finite(&b.min) {
+        return Err(("objects.bounds.min", p));
+    }
+    if let Some(p) = non_finite(&b.max) {
+        return Err(("objects.bounds.max", p));
+    }
+    match Aabb::new(Vec3::from_array(b.min), Vec3::from_array(b.max)) {
+        Ok(aabb) => Ok(Some(aabb)),
+        Err(AabbError::Inverted { axis, .. }) => {
+            let problem = Problem::InvertedBounds {
+                axis,
+                min: b.min[axis],
+                max: b.max[axis],
+            };
+            Err(("objects.bounds", problem))
+        }
+        // The corners were found finite above.
+        Err(e) => Err(("objects.bounds", Problem::Schema(e.to_string()))),
+    }
+}
+
+/// Node `node`'s tracking, checked: the target's index, the direction
+/// (normalised, a unit one kept bit for bit) and the offset.
+fn check_tracking(
+    t: &AutoTrackDesc,
+    node: usize,
+    index_of: &HashMap<&str, usize>,
+) -> Result<NewTrack, FieldError> {
+    let Some(&target) = index_of.get(t.target.as_str()) else {
+        return Err((
+            "auto_track.target",
+            Problem::UnknownTarget(t.target.clone()),
+        ));
+    };
+    if target == node {
+        return Err(("auto_track.target", Problem::TracksItself));
+    }
+    if let Some(p) = non_finite(&t.local_direction) {
+        return Err(("auto_track.local_direction", p));
+    }
+    let Some(local_direction) = normalise(t.local_direction) else {
+        return Err(("auto_track.local_direction", Problem::ZeroAxis));
+    };
+    if let Some(p) = non_finite(&t.offset) {
+        return Err(("auto_track.offset", p));
+    }
+    Ok(NewTrack {
+        target,
+        local_direction: Vec3::from_array(local_direction),
+        offset: Vec3::from_array(t.offset),
+    })
+}
+
+/// One node's components (without its objects), or the field at fault and
+/// why.
 fn new_node(n: &NodeDesc, parent: Option<usize>) -> Result<NewNode, FieldError> {
     let local = trs_local(n.translation, n.rotation, n.scale)?;
     let initial = match &n.initial {
@@ -318,6 +463,8 @@ fn new_node(n: &NodeDesc, parent: Option<usize>) -> Result<NewNode, FieldError> 
         },
         fixed_yaw_axis,
         name: Some(n.name.clone()),
+        objects: Vec::with_capacity(n.objects.len()),
+        auto_track: None,
     })
 }
 
@@ -571,14 +718,15 @@ fn vec3_or(v: Option<[f32; 3]>, rest: Vec3) -> Result<Vec3, Problem> {
     }
 }
 
-/// Spawns a checked file (see [`NodeBatch::spawn`]) and adds its clips.
+/// Spawns a checked file (see [`NodeBatch::spawn_all`]) and adds its clips.
 pub(super) fn spawn_plan(
     file: &SceneFile,
     plan: Plan,
     world: &mut World,
     library: &mut ClipLibrary,
 ) -> LoadedScene {
-    let nodes = plan.nodes.spawn(world);
+    let spawned = plan.nodes.spawn_all(world);
+    let nodes = spawned.nodes;
     let animations = plan
         .clips
         .into_iter()
@@ -590,9 +738,14 @@ pub(super) fn spawn_plan(
             target_nodes,
         })
         .collect();
+    let object_names = (file.nodes.iter())
+        .flat_map(|d| d.objects.iter().map(|o| o.name.clone()))
+        .collect();
     LoadedScene {
         nodes,
         names: file.nodes.iter().map(|d| d.name.clone()).collect(),
+        objects: spawned.objects,
+        object_names,
         animations,
     }
 }

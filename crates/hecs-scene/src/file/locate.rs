@@ -1,4 +1,4 @@
-//! Turns serde_json's line and column into a [`Place`]: which node,
+//! Turns serde_json's line and column into a [`Place`]: which node, object,
 //! animation, track, keyframe and field the parser was in when it stopped.
 //!
 //! serde_json reports only a position; scanning the text up to it with a
@@ -21,15 +21,36 @@ enum Ctx {
     Channel,
     /// A marker object of an animation.
     Marker,
+    /// An object of a node's `objects`.
+    Object,
+    /// The `bounds` object of an object.
+    Bounds,
+    /// The `auto_track` object of a node.
+    AutoTrack,
 }
 
 /// Whether `key` of an object in `ctx` holds an object of the format (not
-/// an array): a track's channels, a node's initial state.
+/// an array): a track's channels, a node's initial state and auto-tracking,
+/// an object's box.
 fn holds_object(ctx: Ctx, key: &str) -> bool {
     matches!(
         (ctx, key),
-        (Ctx::Track, "translation" | "rotation" | "scale") | (Ctx::Node, "initial")
+        (Ctx::Track, "translation" | "rotation" | "scale")
+            | (Ctx::Node, "initial" | "auto_track")
+            | (Ctx::Object, "bounds")
     )
+}
+
+/// The object of the format under `key` of an object in `ctx`, if it is
+/// one whose keys are named after it (`translation.times`,
+/// `objects.bounds.min`, `auto_track.target`).
+fn inner_ctx(ctx: Ctx, key: &str) -> Option<Ctx> {
+    match (ctx, key) {
+        (Ctx::Track, "translation" | "rotation" | "scale") => Some(Ctx::Channel),
+        (Ctx::Object, "bounds") => Some(Ctx::Bounds),
+        (Ctx::Node, "auto_track") => Some(Ctx::AutoTrack),
+        _ => None,
+    }
 }
 
 /// The objects in the list under `key` of an object in `ctx`, if that is
@@ -41,6 +62,7 @@ fn child_ctx(ctx: Ctx, key: &str) -> Option<Ctx> {
         (Ctx::Animation, "tracks") => Some(Ctx::Track),
         (Ctx::Track, "keyframes") => Some(Ctx::Keyframe),
         (Ctx::Animation, "markers") => Some(Ctx::Marker),
+        (Ctx::Node, "objects") => Some(Ctx::Object),
         _ => None,
     }
 }
@@ -142,12 +164,7 @@ fn scan(bytes: &[u8]) -> Scan {
                         if in_enum_holder && enum_field {
                             misplaced.get_or_insert((i, "invalid type: object, expected a string"));
                         }
-                        match (ctx, key.as_deref()) {
-                            (Some(Ctx::Track), Some("translation" | "rotation" | "scale")) => {
-                                Some(Ctx::Channel)
-                            }
-                            _ => None,
-                        }
+                        ctx.zip(key.as_deref()).and_then(|(c, k)| inner_ctx(c, k))
                     }
                 };
                 stack.push(Frame::Object {
@@ -248,6 +265,7 @@ fn place_of(frames: &[Frame]) -> Place {
                 };
                 match ctx {
                     Ctx::Node => place.node = Some((*index, label)),
+                    Ctx::Object => place.object = Some((*index, label)),
                     Ctx::Animation => place.animation = Some((*index, label)),
                     Ctx::Track => place.track = Some((*index, label)),
                     Ctx::Keyframe => place.keyframe = Some(*index),
@@ -256,11 +274,11 @@ fn place_of(frames: &[Frame]) -> Place {
                         place.field = Some("markers".to_owned());
                         break;
                     }
-                    Ctx::Top | Ctx::Channel => {}
+                    Ctx::Top | Ctx::Channel | Ctx::Bounds | Ctx::AutoTrack => {}
                 }
             }
             Frame::Object {
-                ctx: Some(_),
+                ctx: Some(ctx),
                 key: Some(key),
                 ..
             } => {
@@ -271,20 +289,22 @@ fn place_of(frames: &[Frame]) -> Place {
                         ..
                     })
                 );
-                // A key inside a channel object is named after the channel:
-                // `translation.times`.
+                // A key inside a channel, box or auto-tracking object is
+                // named after it: `translation.times`, `auto_track.target`.
                 let inner = match frames.get(k + 1) {
                     Some(Frame::Object {
-                        ctx: Some(Ctx::Channel),
+                        ctx: Some(Ctx::Channel | Ctx::Bounds | Ctx::AutoTrack),
                         key: Some(inner),
                         ..
                     }) => Some(inner),
                     _ => None,
                 };
+                // An object's fields are a path below the node.
+                let prefix = if *ctx == Ctx::Object { "objects." } else { "" };
                 if !is_list {
                     place.field = Some(match inner {
-                        Some(inner) => format!("{key}.{inner}"),
-                        None => key.clone(),
+                        Some(inner) => format!("{prefix}{key}.{inner}"),
+                        None => format!("{prefix}{key}"),
                     });
                     break;
                 }
@@ -303,9 +323,10 @@ pub(super) fn place_at(text: &str, line: usize, column: usize) -> Place {
 }
 
 /// The place (with line and column) of the first value of a type serde
-/// accepts where the format does not: an array for an object (a node,
-/// animation, track, keyframe or the whole file), or an object for an
-/// enum name; and serde's style of message for it.
+/// accepts where the format does not: an array for an object (a node, an
+/// attached object or its box, an auto-tracking, an animation, track,
+/// keyframe or the whole file), or an object for an enum name; and serde's
+/// style of message for it.
 pub(super) fn misplaced_container(text: &str) -> Option<(Place, &'static str)> {
     let (offset, message) = scan(text.as_bytes()).misplaced?;
     let mut place = place_of(&scan(&text.as_bytes()[..=offset]).frames);
@@ -316,8 +337,14 @@ pub(super) fn misplaced_container(text: &str) -> Option<(Place, &'static str)> {
 /// Fills in the names the scan had not met yet (a `"name"` after the
 /// error), from the parsed document.
 pub(super) fn fill_names(place: &mut Place, doc: &Value) {
-    if let Some((i, name @ None)) = &mut place.node {
-        *name = doc["nodes"][*i]["name"].as_str().map(str::to_owned);
+    if let Some((i, name)) = &mut place.node {
+        let node = &doc["nodes"][*i];
+        if name.is_none() {
+            *name = node["name"].as_str().map(str::to_owned);
+        }
+        if let Some((k, object @ None)) = &mut place.object {
+            *object = node["objects"][*k]["name"].as_str().map(str::to_owned);
+        }
     }
     let Some((a, name)) = &mut place.animation else {
         return;

@@ -147,6 +147,88 @@ pub struct NodeDesc {
     /// none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fixed_yaw_axis: Option<[f32; 3]>,
+    /// The objects attached to the node, in attach order ([`ObjectDesc`]);
+    /// left out: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub objects: Vec<ObjectDesc>,
+    /// The node's auto-tracking ([`AutoTrackDesc`]); left out: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub auto_track: Option<AutoTrackDesc>,
+}
+
+/// An object attached to a node (docs/SEMANTICS.md §7): an entity with a
+/// [`Name`](crate::Name), a [`LocalBounds`](crate::LocalBounds) when
+/// `bounds` is given, [`Visible`](crate::Visible) and
+/// [`QueryMask`](crate::QueryMask). Everything but `name` may be left out.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    /// The object's name. No two objects of a file share one; an object
+    /// may have the name of a node.
+    pub name: String,
+    /// Its box in the node's space; left out: none (never a query hit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<BoundsDesc>,
+    /// Whether it is visible; default `true`.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub visible: bool,
+    /// Its query mask; default `4294967295` (every bit).
+    #[serde(default = "all_bits", skip_serializing_if = "is_all_bits")]
+    pub query_mask: u32,
+}
+
+impl ObjectDesc {
+    /// A visible object named `name`, without a box, with every query bit.
+    #[must_use]
+    pub fn new(name: impl Into<String>) -> Self {
+        Self {
+            name: name.into(),
+            bounds: None,
+            visible: true,
+            query_mask: all_bits(),
+        }
+    }
+}
+
+/// An axis-aligned box: finite corners, `min ≤ max` on every axis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundsDesc {
+    /// The minimum corner.
+    pub min: [f32; 3],
+    /// The maximum corner.
+    pub max: [f32; 3],
+}
+
+/// A node's auto-tracking ([`AutoTrack`](crate::AutoTrack)): every frame,
+/// after propagation, the node turns `local_direction` towards the derived
+/// position of `target` plus `offset` (docs/SEMANTICS.md §7).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AutoTrackDesc {
+    /// The name of the tracked node (not the node itself; it may come later
+    /// in the file).
+    pub target: String,
+    /// The node's direction that faces the target, normalised on load;
+    /// default `[0, 0, -1]`.
+    #[serde(default = "neg_z")]
+    pub local_direction: [f32; 3],
+    /// Added to the target's derived position, in world space; default
+    /// `[0, 0, 0]`.
+    #[serde(default = "zero3")]
+    pub offset: [f32; 3],
+}
+
+impl AutoTrackDesc {
+    /// Tracking `target` with the default direction (`-Z`) and no offset.
+    #[must_use]
+    pub fn new(target: impl Into<String>) -> Self {
+        Self {
+            target: target.into(),
+            local_direction: neg_z(),
+            offset: zero3(),
+        }
+    }
 }
 
 /// A translation, rotation and scale; every field may be left out.
@@ -178,6 +260,8 @@ impl NodeDesc {
             inherit_scale: true,
             initial: None,
             fixed_yaw_axis: None,
+            objects: Vec::new(),
+            auto_track: None,
         }
     }
 }
@@ -448,8 +532,24 @@ fn identity4() -> [f32; 4] {
     [0.0, 0.0, 0.0, 1.0]
 }
 
+fn neg_z() -> [f32; 3] {
+    [0.0, 0.0, -1.0]
+}
+
 fn yes() -> bool {
     true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+fn all_bits() -> u32 {
+    u32::MAX
+}
+
+fn is_all_bits(mask: &u32) -> bool {
+    *mask == u32::MAX
 }
 
 /// Puts every array that holds only numbers (or `null`) on one line:

@@ -1,15 +1,16 @@
 use super::error::{Place, Problem, SAVE_SOURCE, SceneFileError};
 use super::load::{non_finite, normalise};
 use super::model::{
-    AnimationDesc, ChannelDesc, InterpolationDesc, KeyframeDesc, MarkerDesc, NodeDesc,
-    RotationInterpolationDesc, SceneFile, TrackDesc, TrsDesc,
+    AnimationDesc, AutoTrackDesc, BoundsDesc, ChannelDesc, InterpolationDesc, KeyframeDesc,
+    MarkerDesc, NodeDesc, ObjectDesc, RotationInterpolationDesc, SceneFile, TrackDesc, TrsDesc,
 };
 use hecs::{Entity, EntityRef, World};
 use hecs_scene_animation::{
     ApplyMode, Channel, Clip, ClipId, ClipLibrary, Interpolation, RotationMode, Track,
 };
 use hecs_scene_graph::{
-    FixedYawAxis, Inherit, InitialTransform, LocalTransform, Name, WorldTransform, parent_of,
+    AutoTrack, FixedYawAxis, Inherit, InitialTransform, LocalBounds, LocalTransform, Name, Objects,
+    QueryMask, Visible, WorldTransform, attached_node, parent_of,
 };
 use std::collections::HashMap;
 
@@ -20,10 +21,15 @@ use std::collections::HashMap;
 /// Each node is written with its current [`LocalTransform`], its
 /// [`InitialTransform`] (as `initial`, when it differs from the local
 /// transform), its [`Name`], parent, [`Inherit`] flags and
-/// [`FixedYawAxis`]. Each clip is written with its length, markers and
-/// after-last-key rule; a track whose three channels share their key times
-/// and the animation's interpolation (what the keyframes form loads) is
-/// written as keyframes, any other track as channels, with cubic tangents.
+/// [`FixedYawAxis`], its attached objects and its [`AutoTrack`]. The
+/// objects are those of its [`Objects`] that are attached to it (stale
+/// entries of despawned objects are left out), in attach order, each with
+/// its [`Name`], [`LocalBounds`] (as `bounds`), [`Visible`] and
+/// [`QueryMask`] (left out when they are the defaults). Each clip is
+/// written with its length, markers and after-last-key rule; a track whose
+/// three channels share their key times and the animation's interpolation
+/// (what the keyframes form loads) is written as keyframes, any other track
+/// as channels, with cubic tangents.
 ///
 /// Load → save → load gives the same world (the same components, bit for
 /// bit) and the same clips, so the same samples bit for bit.
@@ -55,9 +61,12 @@ use std::collections::HashMap;
 /// gives the index in `nodes` or `animations`, for what a scene file cannot
 /// hold or could not load back: a dead entity or a non-node, a node
 /// without a [`Name`], two nodes with one name, a parent that is not among
-/// `nodes`, non-finite values or a zero rotation or axis, a clip not in
-/// the library, two clips with one name, a track whose node is not among
-/// `nodes`.
+/// `nodes`, non-finite values or a zero rotation or axis, an object without
+/// a [`Name`] ([`Problem::UnnamedObject`], at the node and the object's
+/// index) or two objects with one name, an auto-tracking target that is not
+/// among `nodes` ([`Problem::TargetNotSaved`]) or is the node itself, a
+/// clip not in the library, two clips with one name, a track whose node is
+/// not among `nodes`.
 pub fn save_scene(
     world: &World,
     nodes: &[Entity],
@@ -99,6 +108,8 @@ pub fn save_scene(
     }
 
     let mut file = SceneFile::default();
+    // The node and object index of the first object with each name.
+    let mut object_index: HashMap<String, (usize, usize)> = HashMap::new();
     for (i, &e) in nodes.iter().enumerate() {
         let here = || Place::node(i, &names[i]);
         let parent = match parent_of(world, e) {
@@ -111,8 +122,25 @@ pub fn save_scene(
         let Ok(r) = world.entity(e) else {
             return fail(unnamed(i), Problem::NotANode(e));
         };
-        let desc = describe_node(names[i].clone(), parent, locals[i], r)
+        let mut desc = describe_node(names[i].clone(), parent, locals[i], r)
             .map_err(|(field, p)| SceneFileError::new(SAVE_SOURCE, here().field(field), p))?;
+        desc.objects = describe_objects(world, e, i, &names[i], &mut object_index)?;
+        if let Some(track) = r.get::<&AutoTrack>().map(|t| *t) {
+            let target = track.target();
+            let problem = match entity_index.get(&target) {
+                Some(_) if target == e => Some(Problem::TracksItself),
+                Some(_) => None,
+                None => Some(Problem::TargetNotSaved(target)),
+            };
+            if let Some(problem) = problem {
+                return fail(here().field("auto_track.target"), problem);
+            }
+            desc.auto_track = Some(AutoTrackDesc {
+                target: names[entity_index[&target]].clone(),
+                local_direction: track.local_direction().to_array(),
+                offset: track.offset().to_array(),
+            });
+        }
         file.nodes.push(desc);
     }
 
@@ -130,6 +158,55 @@ pub fn save_scene(
             .push(describe_clip(clip, mode, &name_index, &here())?);
     }
     Ok(file)
+}
+
+/// The objects attached to node `e` (node `i` of the saved list, named
+/// `name`), in attach order; each name must be new to `object_index`,
+/// which records it.
+fn describe_objects(
+    world: &World,
+    e: Entity,
+    i: usize,
+    name: &str,
+    object_index: &mut HashMap<String, (usize, usize)>,
+) -> Result<Vec<ObjectDesc>, SceneFileError> {
+    let listed: Vec<Entity> = world
+        .get::<&Objects>(e)
+        .map(|o| o.as_slice().to_vec())
+        .unwrap_or_default();
+    // Live objects that name the node back (a despawned object leaves a
+    // stale entry behind).
+    let attached = (listed.into_iter())
+        .filter(|&o| attached_node(world, o) == Some(e))
+        .filter_map(|o| Some((o, world.entity(o).ok()?)));
+    let mut objects = Vec::new();
+    for (k, (o, r)) in attached.enumerate() {
+        let Some(object_name) = r.get::<&Name>().map(|n| n.0.clone()) else {
+            let place = Place::node(i, name).object(k, None).field("objects.name");
+            return Err(SceneFileError::new(
+                SAVE_SOURCE,
+                place,
+                Problem::UnnamedObject(o),
+            ));
+        };
+        if let Some(&(node, object)) = object_index.get(&object_name) {
+            let place = (Place::node(i, name).object(k, Some(&object_name))).field("objects.name");
+            let problem = Problem::DuplicateObject { node, object };
+            return Err(SceneFileError::new(SAVE_SOURCE, place, problem));
+        }
+        object_index.insert(object_name.clone(), (i, k));
+        objects.push(ObjectDesc {
+            name: object_name,
+            // An `Aabb` is finite with `min ≤ max`: it loads back.
+            bounds: r.get::<&LocalBounds>().map(|b| BoundsDesc {
+                min: b.0.min().to_array(),
+                max: b.0.max().to_array(),
+            }),
+            visible: r.get::<&Visible>().map_or(Visible::default(), |v| *v).0,
+            query_mask: r.get::<&QueryMask>().map_or(QueryMask::default(), |m| *m).0,
+        });
+    }
+    Ok(objects)
 }
 
 /// One node as a [`NodeDesc`], or the field at fault and why.
@@ -169,6 +246,8 @@ fn describe_node(
         inherit_scale: inherit.scale,
         initial,
         fixed_yaw_axis,
+        objects: Vec::new(),
+        auto_track: None,
     })
 }
 

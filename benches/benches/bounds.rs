@@ -1,0 +1,132 @@
+//! The bounds pass and the render-list query on the crowd
+//! (`docs/SCENES.md`: `humanoids` with rigs on a grid and one box object
+//! per joint), beside the plain-array [`BoundsBaseline`].
+//!
+//! Group `bounds`, ids `humanoids/W/1`: the `update_bounds` pass after the
+//! workload `W`'s edit and a propagation (only the bounds pass is timed):
+//! `dynamic` (every joint moves), `sparse` (1 %), `static` (nothing);
+//! `humanoids/baseline/1` is one full pass of the floor. Group `propagate`:
+//! the `dynamic` propagation pass of the same scene without objects
+//! (`humanoids/dynamic/1`) and with them (`humanoids/dynamic_objects/1`),
+//! to show objects cost propagation nothing. Group `cull`: the crowd
+//! camera's `query_frustum` (`humanoids/frustum/1`) and the floor's flat
+//! test of every object box (`humanoids/flat/1`).
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use hecs_scene::scenes::{JOINT_BOX_HALF, StandardScene, Workload, crowd_frustum, setup_crowd};
+use hecs_scene::{BoundsCache, WorldTransformA, update_bounds};
+use hecs_scene_benches::{Baseline, BoundsBaseline, EcsScene};
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+/// The crowd, propagated and bounded once.
+fn crowd() -> (EcsScene, BoundsCache) {
+    let mut ecs = EcsScene::new(StandardScene::Humanoids);
+    setup_crowd(&mut ecs.world, &ecs.entities, &mut ecs.plan);
+    ecs.propagate();
+    let mut bounds = BoundsCache::new();
+    update_bounds(&ecs.world, &ecs.cache, &mut bounds);
+    (ecs, bounds)
+}
+
+/// The floor on the same crowd; checked against the real pass bit for bit.
+fn floor(ecs: &EcsScene, bounds: &BoundsCache) -> (BoundsBaseline, Vec<WorldTransformA>) {
+    let worlds = Baseline::from_plan(&ecs.plan).worlds;
+    let floor = BoundsBaseline::new(&ecs.plan.parents, JOINT_BOX_HALF, &worlds);
+    for (i, &node) in ecs.entities.iter().enumerate() {
+        let b = bounds.node_bounds(node).expect("every joint has a box");
+        let f = floor.node_box[i];
+        assert!(
+            b.min() == f.min.into() && b.max() == f.max.into(),
+            "node {i}: bounds pass and floor differ"
+        );
+    }
+    (floor, worlds)
+}
+
+fn bounds_pass(c: &mut Criterion) {
+    let (mut ecs, mut bounds) = crowd();
+    let (mut floor, worlds) = floor(&ecs, &bounds);
+    let n = ecs.len() as u64;
+    let mut group = c.benchmark_group("bounds");
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3))
+        .throughput(Throughput::Elements(n));
+    for workload in [Workload::Dynamic, Workload::Sparse, Workload::Static] {
+        group.bench_function(format!("humanoids/{workload}/1"), |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    ecs.apply(workload);
+                    ecs.propagate();
+                    let start = Instant::now();
+                    black_box(update_bounds(&ecs.world, &ecs.cache, &mut bounds));
+                    total += start.elapsed();
+                }
+                total
+            });
+        });
+    }
+    group.bench_function("humanoids/baseline/1", |b| {
+        b.iter(|| floor.pass(black_box(&worlds)));
+    });
+    group.finish();
+}
+
+fn propagation_with_objects(c: &mut Criterion) {
+    let mut bare = EcsScene::new(StandardScene::Humanoids);
+    let (mut with, _) = crowd();
+    let n = bare.len() as u64;
+    let mut group = c.benchmark_group("propagate");
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3))
+        .throughput(Throughput::Elements(n));
+    for (id, ecs) in [("dynamic", &mut bare), ("dynamic_objects", &mut with)] {
+        group.bench_function(format!("humanoids/{id}/1"), |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    ecs.apply(Workload::Dynamic);
+                    let start = Instant::now();
+                    black_box(ecs.propagate());
+                    total += start.elapsed();
+                }
+                total
+            });
+        });
+    }
+    group.finish();
+}
+
+fn cull(c: &mut Criterion) {
+    let (ecs, bounds) = crowd();
+    let (floor, _) = floor(&ecs, &bounds);
+    let frustum = crowd_frustum();
+    let mut list = Vec::new();
+    bounds.query_frustum(&frustum, u32::MAX, &mut list);
+    assert_eq!(
+        list.len(),
+        floor.cull_flat(&frustum),
+        "render list and floor differ"
+    );
+    let mut group = c.benchmark_group("cull");
+    group
+        .sample_size(20)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3))
+        .throughput(Throughput::Elements(ecs.len() as u64));
+    group.bench_function("humanoids/frustum/1", |b| {
+        b.iter(|| bounds.query_frustum(black_box(&frustum), u32::MAX, &mut list));
+    });
+    group.bench_function("humanoids/flat/1", |b| {
+        b.iter(|| black_box(floor.cull_flat(black_box(&frustum))));
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bounds_pass, propagation_with_objects, cull);
+criterion_main!(benches);
