@@ -29,13 +29,14 @@ enum Measure {
 }
 
 const WORKLOADS: &str =
-    "dynamic, sparse, static, reparent, animated, bounds, bounds-sparse or cull";
+    "dynamic, sparse, static, reparent, animated, bounds, bounds-sparse, bounds-static or cull";
 
 fn measure(scene: StandardScene, workload: &str) -> Result<Measure, Failure> {
     let m = match workload {
         "animated" => Measure::Animated,
         "bounds" => Measure::Bounds(Workload::Dynamic),
         "bounds-sparse" => Measure::Bounds(Workload::Sparse),
+        "bounds-static" => Measure::Bounds(Workload::Static),
         "cull" => Measure::Cull,
         w => Measure::Propagate(w.parse().map_err(|_| {
             Failure::usage(format!(

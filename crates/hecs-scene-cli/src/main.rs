@@ -101,7 +101,7 @@ enum Command {
         #[arg(long)]
         scene: String,
         /// dynamic, sparse, static, reparent; or, on humanoids only: animated, bounds,
-        /// bounds-sparse (the bounds pass of the crowd), cull (its render-list query).
+        /// bounds-sparse, bounds-static (the bounds pass of the crowd), cull (its render-list query).
         #[arg(long)]
         workload: String,
         /// Worker threads sampling and propagation split their work over (1 by default, so

@@ -279,7 +279,7 @@ impl NodeBatch {
             // Parents come first in `order`, so `nodes[p]` is spawned.
             let parent = node.parent.map(|p| nodes[p]);
             if let Some(parent) = parent {
-                builder.add(Parent(parent));
+                builder.add(Parent::link(parent));
             }
             let entity = world.spawn(builder.build());
             if let Some(parent) = parent {
@@ -290,7 +290,7 @@ impl NodeBatch {
                 builder.add_bundle((
                     Visible(object.visible),
                     QueryMask(object.query_mask),
-                    AttachedTo(entity),
+                    AttachedTo::link(entity),
                 ));
                 if let Some(name) = &object.name {
                     builder.add(Name(name.clone()));

@@ -3,7 +3,7 @@
 //! (docs/SEMANTICS.md §7).
 
 use crate::aabb::Bounds;
-use crate::objects::attach_edits;
+use crate::components::Link;
 use crate::{
     Aabb, AttachedTo, Children, LocalBounds, NO_PARENT, Objects, QueryMask, TransformCache,
     Visible, WorldTransformA,
@@ -58,8 +58,13 @@ pub struct BoundsCache {
     pub(crate) first_object: Vec<u32>,
     pub(crate) node_box: Vec<Bounds>,
     pub(crate) node_world: Vec<WorldTransformA>,
-    /// A child's box changed this pass.
-    child_changed: Vec<bool>,
+    /// The node must be visited this pass (a child's box changed, or one of
+    /// its objects' local boxes did).
+    queued: Vec<bool>,
+    /// Pre-order positions to start from, reused.
+    seeds: Vec<u32>,
+    /// Propagation slot → pre-order position.
+    pos_of_slot: Vec<u32>,
     // Per object, in pre-order.
     pub(crate) object: Vec<Entity>,
     pub(crate) object_node: Vec<u32>,
@@ -67,21 +72,19 @@ pub struct BoundsCache {
     /// The `LocalBounds` last read (compared as given, converted to
     /// `local` only when it changed).
     local_read: Vec<Option<Aabb>>,
-    /// Some `local_changed` is set.
-    any_local_changed: bool,
     pub(crate) object_box: Vec<Bounds>,
     pub(crate) visible: Vec<bool>,
     pub(crate) mask: Vec<u32>,
     local_changed: Vec<bool>,
-    /// The objects' rows in `hecs` storage order: entity, id, node and
-    /// pre-order index (`NO_PARENT`: attached to a node the order does not
-    /// have).
-    stored_entity: Vec<Entity>,
+    /// The objects' rows in `hecs` storage order: id, node and pre-order
+    /// index (`NO_PARENT`: attached to a node the order does not have).
     stored_id: Vec<u32>,
-    stored_node: Vec<Entity>,
+    stored_node: Vec<(Entity, Link)>,
     stored_j: Vec<u32>,
-    /// The attachment edits as of the last row-by-row check.
-    edits_seen: Option<u64>,
+    /// Each row's `LocalBounds`, `Visible` and `QueryMask` as last read.
+    stored_local: Vec<[u32; 6]>,
+    stored_visible: Vec<Visible>,
+    stored_mask: Vec<QueryMask>,
     /// Entity id → pre-order position of the node / index of the object.
     pos_of_id: Vec<u32>,
     object_of_id: Vec<u32>,
@@ -173,17 +176,12 @@ impl BoundsCache {
     }
 
     /// Walks the objects' rows in storage order: whether they are the
-    /// objects (and nodes) of the order; updates their local boxes, flags
-    /// and masks on the way, marking changed boxes. While no attachment was
-    /// edited through the API since the last check, the entity ids and
-    /// nodes of each row are compared column by column; otherwise each
-    /// row's whole entity (generation included) is.
+    /// objects (and nodes) of the order, comparing entity ids and
+    /// attachments (node and link stamp: a re-attachment, which may reorder
+    /// a node's objects or put a new object at a despawned one's id and
+    /// row, has a new one) column by column; updates their local boxes,
+    /// flags and masks on the way, marking changed boxes.
     fn same_objects(&mut self, world: &World) -> bool {
-        let edits = attach_edits();
-        if self.edits_seen != Some(edits) {
-            self.edits_seen = Some(edits);
-            return self.same_entities(world);
-        }
         let mut k = 0;
         for a in world.archetypes() {
             let Some(at) = a.get::<&AttachedTo>() else {
@@ -196,64 +194,63 @@ impl BoundsCache {
             else {
                 return false;
             };
-            if ids != stored_ids || at.iter().zip(nodes).any(|(at, n)| at.0 != *n) {
+            if ids != stored_ids || at.iter().zip(nodes).any(|(at, n)| at.key() != *n) {
                 return false;
             }
-            self.take_column(k..end, a.get::<&LocalBounds>().as_deref());
-            let js = &self.stored_j[k..end];
-            match a.get::<&Visible>() {
-                Some(c) => fill_by(&mut self.visible, js, |row| c[row].0),
-                None => fill_by(&mut self.visible, js, |_| true),
-            }
-            match a.get::<&QueryMask>() {
-                Some(c) => fill_by(&mut self.mask, js, |row| c[row].0),
-                None => fill_by(&mut self.mask, js, |_| u32::MAX),
+            // Whole columns against their copies: the usual frame changes
+            // nothing here, and a slice compare streams.
+            let local = a.get::<&LocalBounds>();
+            let visible = a.get::<&Visible>();
+            let mask = a.get::<&QueryMask>();
+            // A missing column reads as the defaults (no box, visible,
+            // every bit), which the copy must then hold too.
+            let (l, v, m) = (
+                &self.stored_local[k..end],
+                &self.stored_visible[k..end],
+                &self.stored_mask[k..end],
+            );
+            let same = match local.as_deref() {
+                Some(c) => same_boxes(c, l),
+                None => l.iter().all(|b| *b == NO_BOX),
+            } && match visible.as_deref() {
+                Some(c) => same_by(c, v, |x| u32::from(x.0)),
+                None => v.iter().all(|x| *x == Visible::default()),
+            } && match mask.as_deref() {
+                Some(c) => same_by(c, m, |x| x.0),
+                None => m.iter().all(|x| *x == QueryMask::default()),
+            };
+            if !same {
+                for row in 0..ids.len() {
+                    let (l, v, m) = (
+                        local.as_ref().map(|c| &c[row]),
+                        visible.as_ref().map(|c| &c[row]),
+                        mask.as_ref().map(|c| &c[row]),
+                    );
+                    self.store_row(k + row, l, v, m);
+                }
             }
             k = end;
         }
         k == self.stored_id.len()
     }
 
-    /// [`same_objects`](Self::same_objects) row by row, whole entities.
-    fn same_entities(&mut self, world: &World) -> bool {
-        let mut query = world.query::<(
-            Entity,
-            &AttachedTo,
-            Option<&LocalBounds>,
-            Option<&Visible>,
-            Option<&QueryMask>,
-        )>();
-        let mut k = 0;
-        for (e, at, local, visible, mask) in query.iter() {
-            let same = self.stored_entity.get(k) == Some(&e) && self.stored_node[k] == at.0;
-            if !same {
-                return false;
-            }
-            let j = self.stored_j[k];
-            k += 1;
-            if j != NO_PARENT {
-                self.take_object(j as usize, local, visible, mask);
-            }
-        }
-        k == self.stored_entity.len()
-    }
-
-    /// Compares the local boxes of the stored rows `rows` (one archetype)
-    /// with those last read, and takes the changed ones.
-    fn take_column(&mut self, rows: std::ops::Range<usize>, column: Option<&[LocalBounds]>) {
-        for (row, k) in rows.enumerate() {
-            let j = self.stored_j[k];
-            if j == NO_PARENT {
-                continue;
-            }
-            let j = j as usize;
-            let now = column.map(|c| c[row].0);
-            if now != self.local_read[j] {
-                self.local_read[j] = now;
-                self.local[j] = Bounds::of(now.as_ref());
-                self.local_changed[j] = true;
-                self.any_local_changed = true;
-            }
+    /// Copies row `k`'s values into the storage-order copies and gives them
+    /// to its object.
+    fn store_row(
+        &mut self,
+        k: usize,
+        local: Option<&LocalBounds>,
+        visible: Option<&Visible>,
+        mask: Option<&QueryMask>,
+    ) {
+        // Rows of an archetype without the column keep the default copy,
+        // never compared.
+        self.stored_local[k] = local.map_or(NO_BOX, box_bits);
+        self.stored_visible[k] = visible.copied().unwrap_or_default();
+        self.stored_mask[k] = mask.copied().unwrap_or_default();
+        let j = self.stored_j[k];
+        if j != NO_PARENT {
+            self.take_object(j as usize, local, visible, mask);
         }
     }
 
@@ -271,58 +268,110 @@ impl BoundsCache {
             self.local_read[j] = local;
             self.local[j] = Bounds::of(local.as_ref());
             self.local_changed[j] = true;
-            self.any_local_changed = true;
+            let i = self.object_node[j];
+            if !std::mem::replace(&mut self.queued[i as usize], true) {
+                self.seeds.push(i);
+            }
         }
         self.visible[j] = visible.is_none_or(|v| v.0);
         self.mask[j] = mask.map_or(u32::MAX, |m| m.0);
     }
 
     /// Recomputes object and node boxes, children before parents (reverse
-    /// pre-order), for the nodes taken as `moved` and what depends on them.
-    /// A node with nothing to do only reads its flags.
+    /// pre-order), for the nodes taken as `moved`, the nodes with a changed
+    /// object box, and (when a box changes) their ancestors. When few nodes
+    /// moved only those and their ancestors are visited (a max-heap of
+    /// pre-order positions); otherwise every node is, a node with nothing to
+    /// do only reading its flags.
     fn recompute(&mut self, transforms: &TransformCache, moved: Moved) -> (usize, usize) {
-        let (mut objects, mut nodes) = (0, 0);
-        let any_local = std::mem::take(&mut self.any_local_changed);
-        for i in (0..self.entity.len()).rev() {
-            let slot = self.slot[i] as usize;
-            let moved = match moved {
-                Moved::All => true,
-                Moved::Changed => transforms.changed[slot],
-                Moved::None => false,
-            };
-            let range = self.first_object[i] as usize..self.first_object[i + 1] as usize;
-            let local = any_local && self.local_changed[range.clone()].contains(&true);
-            if !(moved || local || self.child_changed[i]) {
-                continue;
-            }
-            self.child_changed[i] = false;
-            if moved {
-                self.node_world[i] = transforms.worlds[slot];
-            }
-            let world = &self.node_world[i];
-            for j in range.clone() {
-                if std::mem::take(&mut self.local_changed[j]) || moved {
-                    self.object_box[j] = self.local[j].transformed(world);
-                    objects += 1;
+        let mut seeds = std::mem::take(&mut self.seeds);
+        if moved == Moved::Changed {
+            seeds.extend(
+                (transforms.changed.iter().enumerate())
+                    .filter(|&(_, &c)| c)
+                    .map(|(slot, _)| self.pos_of_slot[slot]),
+            );
+        }
+        let mut counts = (0, 0);
+        if moved == Moved::All || seeds.len() > self.entity.len() / 8 {
+            for i in (0..self.entity.len()).rev() {
+                let m = self.moved(i, transforms, moved);
+                if m || self.queued[i] {
+                    self.update_node(i, m, transforms, &mut counts, |_| {});
                 }
             }
-            nodes += 1;
-            let mut b = self.object_box[range]
-                .iter()
-                .fold(Bounds::NULL, |b, o| b.union(o));
-            let mut c = i + 1;
-            while c < self.skip[i] as usize {
-                b = b.union(&self.node_box[c]);
-                c = self.skip[c] as usize;
+            seeds.clear();
+        } else {
+            for &i in &seeds {
+                self.queued[i as usize] = true;
             }
-            if !b.same(&self.node_box[i]) {
-                self.node_box[i] = b;
-                if let Some(p) = self.parent_pos.get(i).filter(|&&p| p != NO_PARENT) {
-                    self.child_changed[*p as usize] = true;
+            let mut heap = std::collections::BinaryHeap::from(seeds);
+            while let Some(i) = heap.pop() {
+                let i = i as usize;
+                if self.queued[i] {
+                    let m = self.moved(i, transforms, moved);
+                    self.update_node(i, m, transforms, &mut counts, |p| heap.push(p));
                 }
+            }
+            seeds = heap.into_vec();
+        }
+        self.seeds = seeds;
+        counts
+    }
+
+    /// Whether node `i` moved in the pass the bounds are brought up to.
+    #[inline(always)]
+    fn moved(&self, i: usize, transforms: &TransformCache, moved: Moved) -> bool {
+        match moved {
+            Moved::All => true,
+            Moved::Changed => transforms.changed[self.slot[i] as usize],
+            Moved::None => false,
+        }
+    }
+
+    /// The per-node step of the bounds pass: node `i`'s world copy (if it
+    /// `moved`), its objects' boxes (all if it moved, else those whose local
+    /// box changed), then its box from its objects' and its children's; a
+    /// changed box queues the parent (`queue` gets its position). Counts
+    /// objects and nodes recomputed in `counts`.
+    #[inline(always)]
+    fn update_node(
+        &mut self,
+        i: usize,
+        moved: bool,
+        transforms: &TransformCache,
+        counts: &mut (usize, usize),
+        mut queue: impl FnMut(u32),
+    ) {
+        self.queued[i] = false;
+        if moved {
+            self.node_world[i] = transforms.worlds[self.slot[i] as usize];
+        }
+        let world = &self.node_world[i];
+        let range = self.first_object[i] as usize..self.first_object[i + 1] as usize;
+        for j in range.clone() {
+            if std::mem::take(&mut self.local_changed[j]) || moved {
+                self.object_box[j] = self.local[j].transformed(world);
+                counts.0 += 1;
             }
         }
-        (objects, nodes)
+        counts.1 += 1;
+        let mut b = self.object_box[range]
+            .iter()
+            .fold(Bounds::NULL, |b, o| b.union(o));
+        let mut c = i + 1;
+        while c < self.skip[i] as usize {
+            b = b.union(&self.node_box[c]);
+            c = self.skip[c] as usize;
+        }
+        if !b.same(&self.node_box[i]) {
+            self.node_box[i] = b;
+            let p = self.parent_pos[i];
+            if p != NO_PARENT && !self.queued[p as usize] {
+                self.queued[p as usize] = true;
+                queue(p);
+            }
+        }
     }
 
     /// Builds the depth-first order and the object lists afresh.
@@ -333,14 +382,14 @@ impl BoundsCache {
         let (n, m) = (self.entity.len(), self.object.len());
         refill(&mut self.node_box, n, Bounds::NULL);
         refill(&mut self.node_world, n, WorldTransformA::IDENTITY);
-        refill(&mut self.child_changed, n, false);
+        refill(&mut self.queued, n, false);
+        self.seeds.clear();
         refill(&mut self.local, m, Bounds::NULL);
         refill(&mut self.local_read, m, None);
         refill(&mut self.object_box, m, Bounds::NULL);
         refill(&mut self.visible, m, true);
         refill(&mut self.mask, m, u32::MAX);
         refill(&mut self.local_changed, m, true);
-        self.any_local_changed = true;
         self.store_objects(world);
     }
 
@@ -382,6 +431,10 @@ impl BoundsCache {
         self.entity.clear();
         self.entity
             .extend(self.slot.iter().map(|&k| entities[k as usize]));
+        refill(&mut self.pos_of_slot, n, NO_PARENT);
+        for (i, &k) in self.slot.iter().enumerate() {
+            self.pos_of_slot[k as usize] = i as u32;
+        }
         // Subtree sizes, children (later in pre-order) before parents.
         let len = self.slot.len();
         refill(&mut self.skip, len, 1);
@@ -421,11 +474,12 @@ impl BoundsCache {
 
     /// The objects' rows in storage order, and their values.
     fn store_objects(&mut self, world: &World) {
-        self.edits_seen = Some(attach_edits());
-        self.stored_entity.clear();
         self.stored_id.clear();
         self.stored_node.clear();
         self.stored_j.clear();
+        self.stored_local.clear();
+        self.stored_visible.clear();
+        self.stored_mask.clear();
         let mut query = world.query::<(
             Entity,
             &AttachedTo,
@@ -438,26 +492,48 @@ impl BoundsCache {
                 Some(&j) if self.object.get(j as usize) == Some(&e) => j,
                 _ => NO_PARENT,
             };
-            self.stored_entity.push(e);
             self.stored_id.push(e.id());
-            self.stored_node.push(at.0);
+            self.stored_node.push(at.key());
             self.stored_j.push(j);
-            if j != NO_PARENT {
-                self.take_object(j as usize, local, visible, mask);
-            }
+            self.stored_local.push(NO_BOX);
+            self.stored_visible.push(Visible::default());
+            self.stored_mask.push(QueryMask::default());
+            self.store_row(self.stored_j.len() - 1, local, visible, mask);
         }
     }
 }
 
-/// `v[js[row]] = value(row)` for every row whose object is in the order.
+/// A box's bits, as the column copy keeps them.
 #[inline(always)]
-fn fill_by<T>(v: &mut [T], js: &[u32], value: impl Fn(usize) -> T) {
-    for (row, &j) in js.iter().enumerate() {
-        if let Some(slot) = v.get_mut(j as usize) {
-            *slot = value(row);
-        }
-    }
+fn box_bits(l: &LocalBounds) -> [u32; 6] {
+    let (min, max) = (l.0.min(), l.0.max());
+    [min.x, min.y, min.z, max.x, max.y, max.z].map(f32::to_bits)
 }
+
+/// Whether a column holds the boxes of its copy bit for bit: one
+/// branch-free pass (the compiler vectorises it), as the usual frame
+/// changes nothing.
+fn same_boxes(column: &[LocalBounds], copy: &[[u32; 6]]) -> bool {
+    column.len() == copy.len()
+        && column.iter().zip(copy).fold(0, |acc, (x, y)| {
+            let x = box_bits(x);
+            acc | (0..6).fold(0, |d, i| d | (x[i] ^ y[i]))
+        }) == 0
+}
+
+/// Whether two columns agree on `key`, in one branch-free pass.
+fn same_by<T>(a: &[T], b: &[T], key: impl Fn(&T) -> u32) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .fold(0, |acc, (x, y)| acc | (key(x) ^ key(y)))
+            == 0
+}
+
+/// The copy kept for rows without a `LocalBounds` column: NaN bits, which
+/// no box (finite by construction) has, so a box that appears there
+/// always differs.
+const NO_BOX: [u32; 6] = [u32::MAX; 6];
 
 /// Sets `v` to `n` copies of `value`, keeping its allocation.
 fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {

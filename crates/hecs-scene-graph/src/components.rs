@@ -245,13 +245,38 @@ pub struct FixedYawAxis(pub Vec3);
 /// or changes it, which keeps [`Children`] in step; the type has no public
 /// constructor and is not `Clone`.
 #[derive(Debug, PartialEq, Eq, Hash)]
-pub struct Parent(pub(crate) Entity);
+pub struct Parent(pub(crate) Entity, pub(crate) Link);
 
 impl Parent {
     /// The parent entity.
     #[must_use]
     pub fn get(&self) -> Entity {
         self.0
+    }
+
+    /// A new link to `parent`, with a stamp no other link has.
+    pub(crate) fn link(parent: Entity) -> Self {
+        Self(parent, Link::new())
+    }
+
+    /// What the caches compare: the parent and the link's stamp.
+    pub(crate) fn key(&self) -> (Entity, Link) {
+        (self.0, self.1)
+    }
+}
+
+/// A stamp that tells one link (a `Parent`, an `AttachedTo`) from every
+/// other, even one to the same entity made after it: unlinking and
+/// relinking a child or an object can reorder its siblings without
+/// changing what storage holds, and the caches see it by this stamp. Only
+/// equality matters; the values come from a process-wide counter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) struct Link(u64);
+
+impl Link {
+    pub(crate) fn new() -> Self {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        Self(NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
     }
 }
 

@@ -1,5 +1,5 @@
 use crate::node::{derived, is_node, live_parent};
-use crate::objects::{list_object, note_attach_edit, objects_of, unlist_object};
+use crate::objects::{list_object, objects_of, unlist_object};
 use crate::{
     AttachedTo, Children, HierarchyError, Inherit, InitialTransform, LocalTransform, NodeError,
     NodeMut, NodeRef, Objects, Parent, QueryMask, Visible, WorldTransform,
@@ -352,7 +352,9 @@ impl SceneGraphExt for World {
     ) -> Result<Entity, HierarchyError> {
         check_node(self, parent)?;
         let mut builder = hecs::EntityBuilder::new();
-        builder.add_bundle(node_bundle(local)).add(Parent(parent));
+        builder
+            .add_bundle(node_bundle(local))
+            .add(Parent::link(parent));
         let child = self.spawn(builder.build());
         link_child(self, parent, child);
         Ok(child)
@@ -442,7 +444,6 @@ impl SceneGraphExt for World {
             doomed.extend(objects.collect::<Vec<_>>());
         }
         unparent(self, node);
-        note_attach_edit();
         let mut count = 0;
         for e in doomed {
             count += usize::from(self.despawn(e).is_ok());
@@ -469,7 +470,7 @@ impl SceneGraphExt for World {
             Some(n) => unlist_object(self, n, object),
             None => {}
         }
-        let _ = self.insert_one(object, AttachedTo(node));
+        let _ = self.insert_one(object, AttachedTo::link(node));
         match (visible, mask) {
             (false, false) => drop(self.insert(object, (Visible::default(), QueryMask::default()))),
             (false, true) => drop(self.insert_one(object, Visible::default())),
@@ -484,10 +485,9 @@ impl SceneGraphExt for World {
         if !self.contains(object) {
             return Err(HierarchyError::NoSuchEntity(object));
         }
-        let Ok(AttachedTo(node)) = self.remove_one::<AttachedTo>(object) else {
+        let Ok(AttachedTo(node, _)) = self.remove_one::<AttachedTo>(object) else {
             return Ok(None);
         };
-        note_attach_edit();
         unlist_object(self, node, object);
         Ok(Some(node))
     }
@@ -543,9 +543,6 @@ fn subtree(world: &World, node: Entity) -> Vec<Entity> {
 /// Detaches every object of `node` that names it; returns how many.
 fn release_objects(world: &mut World, node: Entity) -> usize {
     let objects = objects_of(world, node);
-    if !objects.is_empty() {
-        note_attach_edit();
-    }
     let mut count = 0;
     for o in objects {
         if world.get::<&AttachedTo>(o).is_ok_and(|a| a.0 == node) {
@@ -603,12 +600,12 @@ fn attach(world: &mut World, child: Entity, parent: Entity) {
         Some(old) => {
             unlink_child(world, old, child);
             if let Ok(mut p) = world.get::<&mut Parent>(child) {
-                p.0 = parent;
+                *p = Parent::link(parent);
             }
             link_child(world, parent, child);
         }
         None => {
-            let _ = world.insert_one(child, Parent(parent));
+            let _ = world.insert_one(child, Parent::link(parent));
             // A `Parent` removed by hand may have left the entry behind.
             let listed = world
                 .get::<&Children>(parent)

@@ -1,26 +1,9 @@
 //! Objects attached to nodes (OGRE's `MovableObject`s on a `SceneNode`),
 //! with their visibility flag and query mask (docs/SEMANTICS.md §7).
 
+use crate::components::Link;
 use hecs::{Entity, World};
 use smallvec::SmallVec;
-use std::sync::atomic::{AtomicU64, Ordering};
-
-/// Attachment edits made through the API, process-wide. It only lets the
-/// bounds pass skip the per-object generation check while nothing was
-/// attached: an object whose id is reused by a new object at the same
-/// storage row can only come from an attach. Edits in another `World`
-/// also count, which only makes that check run more often.
-static ATTACH_EDITS: AtomicU64 = AtomicU64::new(0);
-
-/// Counts an attachment edit.
-pub(crate) fn note_attach_edit() {
-    ATTACH_EDITS.fetch_add(1, Ordering::Relaxed);
-}
-
-/// The attachment edits so far.
-pub(crate) fn attach_edits() -> u64 {
-    ATTACH_EDITS.load(Ordering::Relaxed)
-}
 
 /// The node an object is attached to (docs/SEMANTICS.md §7).
 ///
@@ -29,13 +12,24 @@ pub(crate) fn attach_edits() -> u64 {
 /// node's [`Objects`] in step; the type has no public constructor and is not
 /// `Clone`.
 #[derive(Debug, PartialEq, Eq, Hash)]
-pub struct AttachedTo(pub(crate) Entity);
+pub struct AttachedTo(pub(crate) Entity, pub(crate) Link);
 
 impl AttachedTo {
     /// The node.
     #[must_use]
     pub fn get(&self) -> Entity {
         self.0
+    }
+
+    /// A new attachment to `node`, with a stamp no other link has (see
+    /// `Link`: the bounds pass sees re-attachments by it).
+    pub(crate) fn link(node: Entity) -> Self {
+        Self(node, Link::new())
+    }
+
+    /// What the bounds pass compares: the node and the link's stamp.
+    pub(crate) fn key(&self) -> (Entity, Link) {
+        (self.0, self.1)
     }
 }
 
@@ -109,7 +103,6 @@ pub fn attached_node(world: &World, object: Entity) -> Option<Entity> {
 /// Removes `object` from the `Objects` of `node` (a missing entry, left by
 /// edits behind the API's back, is fine).
 pub(crate) fn unlist_object(world: &mut World, node: Entity, object: Entity) {
-    note_attach_edit();
     if let Ok(mut objects) = world.get::<&mut Objects>(node) {
         objects.0.retain(|o| *o != object);
     }
@@ -118,7 +111,6 @@ pub(crate) fn unlist_object(world: &mut World, node: Entity, object: Entity) {
 /// Appends `object` to the `Objects` of `node`, giving the node the
 /// component if it lacks one.
 pub(crate) fn list_object(world: &mut World, node: Entity, object: Entity) {
-    note_attach_edit();
     let pushed = match world.get::<&mut Objects>(node) {
         Ok(mut objects) => {
             objects.0.push(object);

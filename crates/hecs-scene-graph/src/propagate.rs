@@ -1,3 +1,4 @@
+use crate::components::Link;
 use crate::node::{derived, live_parent};
 use crate::{Children, Inherit, LocalTransform, Parent, WorldTransform, WorldTransformA};
 use hecs::{ArchetypeColumnMut, Entity, With, World};
@@ -425,7 +426,8 @@ pub struct PropagationStats {
 #[derive(Debug, Default)]
 pub struct TransformCache {
     pub(crate) entities: Vec<Entity>,
-    parent_entities: Vec<Option<Entity>>,
+    /// Each node's `Parent` key (parent and link stamp).
+    parent_links: Vec<Option<(Entity, Link)>>,
     locals: Vec<LocalTransform>,
     inherit: Vec<Inherit>,
     dirty: Vec<bool>,
@@ -459,7 +461,7 @@ pub struct TransformCache {
     fusable: bool,
     /// (position, new parent) of the nodes whose `Parent` the gather found
     /// changed, reused.
-    relinks: Vec<(u32, Option<Entity>)>,
+    relinks: Vec<(u32, Option<(Entity, Link)>)>,
     /// Nodes made roots to cut a loop, around a relink, reused.
     cuts: Vec<u32>,
     /// Rebuilds so far (the parallel plan is made for one of them).
@@ -719,7 +721,7 @@ impl TransformCache {
         let mut cached = self
             .entities
             .iter()
-            .zip(&self.parent_entities)
+            .zip(&self.parent_links)
             .zip(self.locals.iter_mut().zip(&mut self.inherit))
             .zip(self.dirty.iter_mut().zip(&self.worlds));
         for (entity, local, parent, inherit, world_now) in world.query_mut::<(
@@ -736,7 +738,7 @@ impl TransformCache {
             if e != entity {
                 return Gather::Rebuild;
             }
-            let parent = parent.map(|p| p.0);
+            let parent = parent.map(Parent::key);
             let relinked = p != parent;
             if relinked {
                 self.relinks.push((k as u32, parent));
@@ -777,8 +779,8 @@ impl TransformCache {
         cuts.extend(self.topology.cuts());
         for &(k, parent) in &self.relinks {
             let k = k as usize;
-            self.parent_entities[k] = parent;
-            self.parent_index[k] = self.index_of(parent);
+            self.parent_links[k] = parent;
+            self.parent_index[k] = self.index_of(parent.map(|l| l.0));
         }
         self.count_orphans();
         self.topology
@@ -794,7 +796,7 @@ impl TransformCache {
     /// Counts the nodes whose `Parent` does not resolve to a node.
     fn count_orphans(&mut self) {
         self.orphans = self
-            .parent_entities
+            .parent_links
             .iter()
             .zip(&self.parent_index)
             .filter(|&(p, &i)| p.is_some() && i == NO_PARENT)
@@ -865,7 +867,7 @@ impl TransformCache {
     fn rebuild(&mut self, world: &mut World) {
         self.rebuilds += 1;
         self.entities.clear();
-        self.parent_entities.clear();
+        self.parent_links.clear();
         self.locals.clear();
         self.inherit.clear();
         for (entity, local, parent, inherit) in world.query_mut::<With<
@@ -873,7 +875,7 @@ impl TransformCache {
             &WorldTransform,
         >>() {
             self.entities.push(entity);
-            self.parent_entities.push(parent.map(|p| p.0));
+            self.parent_links.push(parent.map(Parent::key));
             self.locals.push(*local);
             self.inherit.push(inherit.copied().unwrap_or_default());
         }
@@ -896,7 +898,7 @@ impl TransformCache {
         }
         self.parent_index.clear();
         for k in 0..n {
-            let index = self.index_of(self.parent_entities[k]);
+            let index = self.index_of(self.parent_links[k].map(|l| l.0));
             self.parent_index.push(index);
         }
         self.count_orphans();
@@ -980,10 +982,10 @@ impl TransformCache {
             let (a, row) = self.location[d];
             let (a, row) = (a as usize, row as usize);
             let entity = self.entities[d];
-            let parent = parent_columns[a].as_ref().map(|c| c[row].0);
+            let parent = parent_columns[a].as_ref().map(|c| c[row].key());
             if archetypes[a].ids().get(row) != Some(&entity.id())
                 || !world.contains(entity)
-                || parent != self.parent_entities[d]
+                || parent != self.parent_links[d]
             {
                 for &rest in &self.deferred[m..] {
                     flat.changed[rest as usize] = false;
@@ -1031,7 +1033,7 @@ impl TransformCache {
         )>() {
             if k >= n
                 || self.entities[k] != entity
-                || self.parent_entities[k] != parent.map(|p| p.0)
+                || self.parent_links[k] != parent.map(Parent::key)
             {
                 self.forget_from(k);
                 return Fused::Mismatch;

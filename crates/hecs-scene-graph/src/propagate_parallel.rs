@@ -19,6 +19,7 @@
 //! hierarchy edited every frame is rebuilt every frame anyway).
 
 use super::{Fused, NO_PARENT, NodeColumns, TransformCache, WorldTransformA, refresh};
+use crate::components::Link;
 use crate::{Inherit, LocalTransform, Parent, WorldTransform};
 use hecs::{Entity, World};
 use rayon::prelude::*;
@@ -148,7 +149,7 @@ struct Cache<'a> {
 struct Part<'a> {
     position: u32,
     entities: &'a [Entity],
-    parent_entities: &'a [Option<Entity>],
+    parent_links: &'a [Option<(Entity, Link)>],
     parents: &'a [u32],
     deferred: &'a [bool],
     locals: &'a mut [LocalTransform],
@@ -230,7 +231,7 @@ impl TransformCache {
             let part = Part {
                 position: piece.position,
                 entities: &self.entities[p0..p0 + len],
-                parent_entities: &self.parent_entities[p0..p0 + len],
+                parent_links: &self.parent_links[p0..p0 + len],
                 parents: &self.topology.parents[p0..p0 + len],
                 deferred: &self.is_deferred[p0..p0 + len],
                 locals: cut(&mut locals, skip, len),
@@ -306,10 +307,10 @@ fn walk(parts: &mut [Part<'_>], world: &World, trust: bool) -> Option<usize> {
                 continue;
             }
             let entity = part.entities[i];
-            let parent = part.now_parents.map(|c| c[i].0);
+            let parent = part.now_parents.map(|c| c[i].key());
             if part.ids[i] != entity.id()
                 || !world.contains(entity)
-                || parent != part.parent_entities[i]
+                || parent != part.parent_links[i]
             {
                 return stop(rest, i);
             }

@@ -152,7 +152,13 @@ impl BoundsCache {
     ) -> Result<(), QueryError> {
         out.clear();
         finite(origin.is_finite() && direction.is_finite(), "ray")?;
-        let dir = direction.try_normalize().ok_or(QueryError::ZeroDirection)?;
+        // Scaled by its largest component first, so that a tiny (but not
+        // zero) direction does not underflow to zero length.
+        let largest = direction.abs().max_element();
+        let dir = (direction / largest)
+            .try_normalize()
+            .filter(|_| largest > 0.0)
+            .ok_or(QueryError::ZeroDirection)?;
         let entry = |x: &Bounds| x.get().and_then(|b| b.ray_entry(origin, dir));
         self.walk(
             |x| entry(x).is_some(),
