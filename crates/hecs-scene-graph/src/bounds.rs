@@ -292,8 +292,14 @@ impl BoundsCache {
                     .map(|(slot, _)| self.pos_of_slot[slot]),
             );
         }
+        let n = self.entity.len();
+        if moved == Moved::All || seeds.len() == n {
+            seeds.clear();
+            self.seeds = seeds;
+            return self.recompute_all(transforms);
+        }
         let mut counts = (0, 0);
-        if moved == Moved::All || seeds.len() > self.entity.len() / 8 {
+        if seeds.len() > n / 8 {
             for i in (0..self.entity.len()).rev() {
                 let m = self.moved(i, transforms, moved);
                 if m || self.queued[i] {
@@ -317,6 +323,42 @@ impl BoundsCache {
         }
         self.seeds = seeds;
         counts
+    }
+
+    /// Every node moved: each node's box is its objects' and the union its
+    /// children pushed up (the last child, which comes first in reverse
+    /// pre-order, sets its parent's; the others widen it), so no node looks
+    /// at its children again. Unions are exact (min and max), so the boxes
+    /// are those [`update_node`](Self::update_node) gives.
+    fn recompute_all(&mut self, transforms: &TransformCache) -> (usize, usize) {
+        let n = self.entity.len();
+        for i in (0..n).rev() {
+            let w = transforms.worlds[self.slot[i] as usize];
+            self.node_world[i] = w;
+            self.queued[i] = false;
+            let mut b = if self.skip[i] as usize > i + 1 {
+                self.node_box[i]
+            } else {
+                Bounds::NULL
+            };
+            for j in self.first_object[i] as usize..self.first_object[i + 1] as usize {
+                let o = self.local[j].transformed(&w);
+                self.object_box[j] = o;
+                self.local_changed[j] = false;
+                b = b.union(&o);
+            }
+            self.node_box[i] = b;
+            let p = self.parent_pos[i];
+            if p != NO_PARENT {
+                let p = p as usize;
+                self.node_box[p] = if self.skip[i] == self.skip[p] {
+                    b
+                } else {
+                    self.node_box[p].union(&b)
+                };
+            }
+        }
+        (self.object.len(), n)
     }
 
     /// Whether node `i` moved in the pass the bounds are brought up to.
@@ -517,7 +559,12 @@ fn same_boxes(column: &[LocalBounds], copy: &[[u32; 6]]) -> bool {
     column.len() == copy.len()
         && column.iter().zip(copy).fold(0, |acc, (x, y)| {
             let x = box_bits(x);
-            acc | (0..6).fold(0, |d, i| d | (x[i] ^ y[i]))
+            acc | (x[0] ^ y[0])
+                | (x[1] ^ y[1])
+                | (x[2] ^ y[2])
+                | (x[3] ^ y[3])
+                | (x[4] ^ y[4])
+                | (x[5] ^ y[5])
         }) == 0
 }
 
