@@ -61,8 +61,6 @@ pub struct BoundsCache {
     /// The node must be visited this pass (a child's box changed, or one of
     /// its objects' local boxes did).
     queued: Vec<bool>,
-    /// Pre-order positions to start from, reused.
-    seeds: Vec<u32>,
     /// Propagation slot → pre-order position.
     pos_of_slot: Vec<u32>,
     // Per object, in pre-order.
@@ -268,10 +266,7 @@ impl BoundsCache {
             self.local_read[j] = local;
             self.local[j] = Bounds::of(local.as_ref());
             self.local_changed[j] = true;
-            let i = self.object_node[j];
-            if !std::mem::replace(&mut self.queued[i as usize], true) {
-                self.seeds.push(i);
-            }
+            self.queued[self.object_node[j] as usize] = true;
         }
         self.visible[j] = visible.is_none_or(|v| v.0);
         self.mask[j] = mask.map_or(u32::MAX, |m| m.0);
@@ -279,49 +274,30 @@ impl BoundsCache {
 
     /// Recomputes object and node boxes, children before parents (reverse
     /// pre-order), for the nodes taken as `moved`, the nodes with a changed
-    /// object box, and (when a box changes) their ancestors. When few nodes
-    /// moved only those and their ancestors are visited (a max-heap of
-    /// pre-order positions); otherwise every node is, a node with nothing to
-    /// do only reading its flags.
+    /// object box, and (when a box changes) their ancestors: the moved
+    /// nodes are flagged in `queued` (which already holds the nodes with a
+    /// changed object box), then one reverse pass visits the flagged nodes,
+    /// a clean node costing a read of its flag. When every node moved,
+    /// [`recompute_all`](Self::recompute_all) does the same work faster.
     fn recompute(&mut self, transforms: &TransformCache, moved: Moved) -> (usize, usize) {
-        let mut seeds = std::mem::take(&mut self.seeds);
-        if moved == Moved::Changed {
-            seeds.extend(
-                (transforms.changed.iter().enumerate())
-                    .filter(|&(_, &c)| c)
-                    .map(|(slot, _)| self.pos_of_slot[slot]),
-            );
-        }
         let n = self.entity.len();
-        if moved == Moved::All || seeds.len() == n {
-            seeds.clear();
-            self.seeds = seeds;
+        let mut count = 0;
+        if moved == Moved::Changed {
+            for (slot, _) in transforms.changed.iter().enumerate().filter(|(_, c)| **c) {
+                self.queued[self.pos_of_slot[slot] as usize] = true;
+                count += 1;
+            }
+        }
+        if moved == Moved::All || count == n {
             return self.recompute_all(transforms);
         }
         let mut counts = (0, 0);
-        if seeds.len() > n / 8 {
-            for i in (0..self.entity.len()).rev() {
+        for i in (0..n).rev() {
+            if self.queued[i] {
                 let m = self.moved(i, transforms, moved);
-                if m || self.queued[i] {
-                    self.update_node(i, m, transforms, &mut counts, |_| {});
-                }
+                self.update_node(i, m, transforms, &mut counts);
             }
-            seeds.clear();
-        } else {
-            for &i in &seeds {
-                self.queued[i as usize] = true;
-            }
-            let mut heap = std::collections::BinaryHeap::from(seeds);
-            while let Some(i) = heap.pop() {
-                let i = i as usize;
-                if self.queued[i] {
-                    let m = self.moved(i, transforms, moved);
-                    self.update_node(i, m, transforms, &mut counts, |p| heap.push(p));
-                }
-            }
-            seeds = heap.into_vec();
         }
-        self.seeds = seeds;
         counts
     }
 
@@ -374,8 +350,8 @@ impl BoundsCache {
     /// The per-node step of the bounds pass: node `i`'s world copy (if it
     /// `moved`), its objects' boxes (all if it moved, else those whose local
     /// box changed), then its box from its objects' and its children's; a
-    /// changed box queues the parent (`queue` gets its position). Counts
-    /// objects and nodes recomputed in `counts`.
+    /// changed box queues the parent. Counts objects and nodes recomputed in
+    /// `counts`.
     #[inline(always)]
     fn update_node(
         &mut self,
@@ -383,7 +359,6 @@ impl BoundsCache {
         moved: bool,
         transforms: &TransformCache,
         counts: &mut (usize, usize),
-        mut queue: impl FnMut(u32),
     ) {
         self.queued[i] = false;
         if moved {
@@ -409,9 +384,8 @@ impl BoundsCache {
         if !b.same(&self.node_box[i]) {
             self.node_box[i] = b;
             let p = self.parent_pos[i];
-            if p != NO_PARENT && !self.queued[p as usize] {
+            if p != NO_PARENT {
                 self.queued[p as usize] = true;
-                queue(p);
             }
         }
     }
@@ -425,7 +399,6 @@ impl BoundsCache {
         refill(&mut self.node_box, n, Bounds::NULL);
         refill(&mut self.node_world, n, WorldTransformA::IDENTITY);
         refill(&mut self.queued, n, false);
-        self.seeds.clear();
         refill(&mut self.local, m, Bounds::NULL);
         refill(&mut self.local_read, m, None);
         refill(&mut self.object_box, m, Bounds::NULL);
