@@ -894,10 +894,13 @@ fn every_shipped_gltf_converted_like_the_cli_loads_back_the_same_world_and_sampl
 fn every_oracle_scene_file_loads_saves_and_loads_back_the_same_world_and_samples() {
     let paths = files("oracle/cases", &["json"]);
     assert!(paths.len() >= 5, "{paths:?}");
+    let mut animated = 0;
     for path in &paths {
         let json = std::fs::read_to_string(path).unwrap();
         let first = Loaded::from_json(&json, &path.display().to_string()).unwrap();
-        assert!(!first.clips.is_empty(), "{}", path.display());
+        // The scene-node cases are static; the OGRE cases animate.
+        animated += usize::from(!first.clips.is_empty());
         assert_asset_round_trips(first, path);
     }
+    assert!(animated >= 5, "{animated} animated files of {paths:?}");
 }

@@ -1,12 +1,15 @@
-//! `hecs-scene demo`: the `humanoids` scene with the `animated` workload.
+//! `hecs-scene demo`: the `humanoids` scene with the `animated` workload,
+//! spread out as the crowd (a box on every joint), culled against a moving
+//! camera every frame.
 
 use crate::raster::Canvas;
 use crate::{Failure, Timing};
 use glam::Vec3;
 use hecs::World;
-use hecs_scene::Scene;
-use hecs_scene::WorldTransform;
-use hecs_scene::scenes::{HUMANOID68, ScenePlan, humanoid_parents, setup_animated};
+use hecs_scene::scenes::{
+    CROWD_ROW, HUMANOID68, ScenePlan, humanoid_parents, setup_animated, setup_crowd, standard_local,
+};
+use hecs_scene::{Frustum, LocalTransform, RenderItem, Scene, SceneGraphExt, WorldTransform};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -15,11 +18,44 @@ use std::time::Instant;
 /// The most rigs the demo builds (6.8 million nodes).
 const MAX_RIGS: usize = 100_000;
 
+/// Frames `hecs-scene` runs by default (3 s at 60 Hz, a few seconds of
+/// wall time in a release build).
+pub(crate) const DEFAULT_FRAMES: usize = 180;
+
 pub(crate) struct DemoArgs {
     pub(crate) rigs: usize,
     pub(crate) frames: usize,
     pub(crate) threads: usize,
     pub(crate) out: PathBuf,
+}
+
+/// The crowd camera of `scenes::crowd_frustum` (60 above the ground looking
+/// straight down, up −Z, field of view 2 atan(1/3), aspect 1, near 0.1, far
+/// 1000, depth 0..1), over `centre` instead of (16, 0, 16).
+fn crowd_camera(centre: Vec3) -> Frustum {
+    let view = glam::camera::rh::view::look_at_mat4(
+        Vec3::new(centre.x, 60.0, centre.z),
+        Vec3::new(centre.x, 0.0, centre.z),
+        Vec3::NEG_Z,
+    );
+    let fov = 2.0 * (1.0f32 / 3.0).atan();
+    let proj = glam::camera::rh::proj::directx::perspective(fov, 1.0, 0.1, 1000.0);
+    match Frustum::from_view_projection(proj * view) {
+        Ok(f) => f,
+        Err(e) => unreachable!("the crowd camera is finite: {e}"),
+    }
+}
+
+/// Where the camera looks at frame `k` of `frames`: once round an ellipse
+/// over the crowd of `rigs` (rig `r` stands at `(2 (r mod 64), 2 (r div
+/// 64))`), at 0.35 of its extent from its centre, so that it sees part of
+/// a large crowd at every frame.
+fn camera_centre(k: usize, frames: usize, rigs: usize) -> Vec3 {
+    let cols = rigs.min(CROWD_ROW) as f32;
+    let rows = rigs.div_ceil(CROWD_ROW) as f32;
+    let centre = Vec3::new(cols - 1.0, 0.0, rows - 1.0);
+    let angle = std::f32::consts::TAU * k as f32 / frames as f32;
+    centre + Vec3::new(angle.cos() * centre.x, 0.0, angle.sin() * centre.z) * 0.7
 }
 
 pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
@@ -29,20 +65,41 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
             crate::MAX_FRAMES
         )));
     }
-    let plan = ScenePlan::from_parents(humanoid_parents(args.rigs));
+    let joints = HUMANOID68.len();
+    let mut plan = ScenePlan::from_parents(humanoid_parents(args.rigs));
     let mut world = World::new();
     let build = Instant::now();
     let entities = plan.spawn(&mut world);
+    // A box on every joint; rig roots spread over the crowd's grid.
+    let objects = setup_crowd(&mut world, &entities, &mut plan);
+    // The animated clip sets every joint in absolute mode, the rig roots'
+    // translations included, which would pull every rig back to the same
+    // place: so each rig hangs from a placement node at its place in the
+    // crowd, and its root gets back its rest translation.
+    let rest = standard_local(0).translation;
+    for &root in entities.iter().step_by(joints) {
+        let at = world
+            .get::<&LocalTransform>(root)
+            .map_or(rest, |l| l.translation);
+        let placement = world.spawn_node(LocalTransform::from_translation(at - rest));
+        world
+            .set_parent(root, placement)
+            .map_err(|e| Failure::input(format!("demo scene: {e}")))?;
+        if let Ok(mut local) = world.get::<&mut LocalTransform>(root) {
+            local.translation = rest;
+        }
+    }
     let mut scene = Scene::new();
     setup_animated(&mut world, &mut scene.clips, &entities)
         .map_err(|e| Failure::input(format!("demo scene: {e}")))?;
-    // The first pass builds the flat order; it is not a steady-state frame.
+    // The first pass builds the flat orders; it is not a steady-state frame.
     scene.update(&mut world, 0.0);
     let n = entities.len();
     println!(
-        "hecs-scene demo: {} rigs × {} joints = {n} nodes, animated workload, {} frames at 60 Hz, {} thread{} (built in {:.0} ms)",
+        "hecs-scene demo: {} rigs × {joints} joints = {n} nodes (+ {} placement nodes), {} boxes, animated workload, {} frames at 60 Hz, {} thread{} (built in {:.0} ms)",
         args.rigs,
-        HUMANOID68.len(),
+        args.rigs,
+        objects.len(),
         args.frames,
         args.threads,
         if args.threads == 1 { "" } else { "s" },
@@ -58,21 +115,74 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
     } else {
         bar.set_draw_target(ProgressDrawTarget::hidden());
     }
-    let mut timing = Timing::new(&["advance", "sample", "propagate", "frame"]);
-    for _ in 0..args.frames {
-        let t0 = Instant::now();
-        scene.advance(&mut world, 1.0 / 60.0);
-        let t1 = Instant::now();
-        scene.sample(&mut world);
-        let t2 = Instant::now();
-        scene.propagate(&mut world);
-        let t3 = Instant::now();
-        timing.push(&[t1 - t0, t2 - t1, t3 - t2, t3 - t0]);
+    let mut timing = Timing::new(&[
+        "advance",
+        "sample",
+        "propagate",
+        "track",
+        "bounds",
+        "cull",
+        "frame",
+    ]);
+    let mut render_list: Vec<RenderItem> = Vec::new();
+    let mut centre = Vec3::ZERO;
+    for k in 0..args.frames {
+        let start = Instant::now();
+        let report = scene.update(&mut world, 1.0 / 60.0);
+        centre = camera_centre(k, args.frames, args.rigs);
+        let frustum = crowd_camera(centre);
+        let cull = Instant::now();
+        scene
+            .bounds()
+            .query_frustum(&frustum, u32::MAX, &mut render_list);
+        let end = Instant::now();
+        let t = report.times;
+        timing.push(&[
+            t.advance,
+            t.sample,
+            t.propagate,
+            t.track,
+            t.bounds,
+            end - cull,
+            end - start,
+        ]);
         bar.inc(1);
     }
     bar.finish_and_clear();
     println!();
     timing.print(n);
+
+    // The rigs the camera sees: those with an object in the render list
+    // (objects[i] hangs from entities[i], rig i / 68).
+    let mut rig_of = vec![
+        u32::MAX;
+        objects
+            .iter()
+            .map(|o| o.id() as usize + 1)
+            .max()
+            .unwrap_or(0)
+    ];
+    for (i, o) in objects.iter().enumerate() {
+        rig_of[o.id() as usize] = (i / joints) as u32;
+    }
+    let mut seen = vec![false; args.rigs];
+    for item in &render_list {
+        if let Some(&r) = rig_of.get(item.object.id() as usize)
+            && let Some(s) = seen.get_mut(r as usize)
+        {
+            *s = true;
+        }
+    }
+    let visible_rigs: Vec<usize> = (0..args.rigs).filter(|&r| seen[r]).collect();
+    println!(
+        "\nvisible objects: {} of {} (last frame; camera over ({:.1}, {:.1}), {} of {} rigs in view)",
+        render_list.len(),
+        objects.len(),
+        centre.x,
+        centre.z,
+        visible_rigs.len(),
+        args.rigs
+    );
 
     let positions: Vec<Vec3> = entities
         .iter()
@@ -82,18 +192,27 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
                 .map_or(Vec3::ZERO, |w| w.translation)
         })
         .collect();
-    draw_rigs(&positions, args.rigs, &args.out)?;
-    println!("\nlast frame written to {}", args.out.display());
+    draw_rigs(&positions, &visible_rigs, args.rigs, &args.out)?;
+    println!("last frame written to {}", args.out.display());
     Ok(())
 }
 
-/// Draws every rig as a stick figure (each joint joined to its parent),
-/// projected orthographically onto the x–y plane: the first few rigs large
-/// in a top band, then the whole crowd, one rig per grid cell.
-fn draw_rigs(positions: &[Vec3], rigs: usize, out: &Path) -> Result<(), Failure> {
+/// Draws the rigs the camera sees (`visible`, rig indices in order) as
+/// stick figures (each joint joined to its parent), projected
+/// orthographically onto the x–y plane (front view): the first few large in
+/// a top band, then every one of them at its place in the crowd's grid
+/// (column `r mod 64` to the right, row `r div 64` down, as the camera sees
+/// the crowd from above), the grid cropped to the rigs in view.
+fn draw_rigs(
+    positions: &[Vec3],
+    visible: &[usize],
+    rigs: usize,
+    out: &Path,
+) -> Result<(), Failure> {
     let (width, height) = (1600.0f32, 1000.0f32);
     let mut canvas = Canvas::new(width as u32, height as u32, [250, 250, 247]);
     let joints = HUMANOID68.len();
+    let rig = |r: usize| &positions[r * joints..((r + 1) * joints).min(positions.len())];
     // One scale for all rigs (the largest half-extent of any rig's
     // bounding box); each rig is centred on its own box.
     let bounds = |rig: &[Vec3]| {
@@ -103,8 +222,8 @@ fn draw_rigs(positions: &[Vec3], rigs: usize, out: &Path) -> Result<(), Failure>
         )
     };
     let mut extent = 1e-6f32;
-    for rig in positions.chunks(joints) {
-        let (lo, hi) = bounds(rig);
+    for &r in visible {
+        let (lo, hi) = bounds(rig(r));
         let d = (hi - lo) * 0.5;
         extent = extent.max(d.x).max(d.y);
     }
@@ -126,16 +245,16 @@ fn draw_rigs(positions: &[Vec3], rigs: usize, out: &Path) -> Result<(), Failure>
             canvas.disc(x, y, (half / 40.0).clamp(1.5, 4.0), [200, 60, 40]);
         }
     };
-    // Top band: the first rigs, large.
+    // Top band: the first rigs in view, large.
     let band_top = 50.0;
     let band = 300.0;
-    let featured = rigs.min(8);
-    for (r, rig) in positions.chunks(joints).take(featured).enumerate() {
+    let featured = visible.len().min(8);
+    for (k, &r) in visible.iter().take(featured).enumerate() {
         let cell = width / featured as f32;
         draw(
             &mut canvas,
-            rig,
-            (r as f32 + 0.5) * cell,
+            rig(r),
+            (k as f32 + 0.5) * cell,
             band_top + band * 0.5,
             0.45 * band.min(cell),
             1.0,
@@ -148,26 +267,35 @@ fn draw_rigs(positions: &[Vec3], rigs: usize, out: &Path) -> Result<(), Failure>
         1,
         [200, 200, 195],
     );
-    // The crowd.
+    // The rigs in view at their places in the crowd.
     let top = band_top + band + 30.0;
-    let cols = ((rigs as f32 * width / (height - top)).sqrt().ceil() as usize).max(1);
-    let rows = rigs.div_ceil(cols);
-    let cell = (width / cols as f32).min((height - top) / rows as f32);
-    for (r, rig) in positions.chunks(joints).enumerate() {
-        draw(
-            &mut canvas,
-            rig,
-            (r % cols) as f32 * cell + cell * 0.5,
-            top + (r / cols) as f32 * cell + cell * 0.5,
-            0.45 * cell,
-            0.9,
-        );
+    let (mut c0, mut c1, mut r0, mut r1) = (usize::MAX, 0, usize::MAX, 0);
+    for &r in visible {
+        let (c, row) = (r % CROWD_ROW, r / CROWD_ROW);
+        (c0, c1, r0, r1) = (c0.min(c), c1.max(c), r0.min(row), r1.max(row));
+    }
+    if !visible.is_empty() {
+        let (cols, rows) = (c1 - c0 + 1, r1 - r0 + 1);
+        let cell = (width / cols as f32).min((height - top) / rows as f32);
+        let left = 0.5 * (width - cell * cols as f32);
+        for &r in visible {
+            let (c, row) = (r % CROWD_ROW - c0, r / CROWD_ROW - r0);
+            draw(
+                &mut canvas,
+                rig(r),
+                left + c as f32 * cell + cell * 0.5,
+                top + row as f32 * cell + cell * 0.5,
+                0.45 * cell,
+                0.9,
+            );
+        }
     }
     canvas.text(
         10,
         12,
         &format!(
-            "hecs-scene demo: {rigs} rigs x {joints} joints, last frame, front view (first {featured} rigs above, all below)"
+            "hecs-scene demo: last frame, the {} of {rigs} rigs in view, front view (first {featured} above, below in crowd order)",
+            visible.len()
         ),
         2,
         [30, 30, 30],
@@ -175,4 +303,16 @@ fn draw_rigs(positions: &[Vec3], rigs: usize, out: &Path) -> Result<(), Failure>
     canvas
         .write_png(out)
         .map_err(|e| Failure::input(format!("cannot write the picture: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hecs_scene::scenes::crowd_frustum;
+
+    #[test]
+    fn the_crowd_camera_over_16_16_is_the_library_one() {
+        let ours = crowd_camera(Vec3::new(16.0, 0.0, 16.0));
+        assert_eq!(ours.planes(), crowd_frustum().planes());
+    }
 }

@@ -18,6 +18,9 @@ pub(crate) struct Loaded {
     pub(crate) notes: Vec<String>,
     /// glTF: the unique name each node's tracks go by, per node index.
     pub(crate) labels: Option<Vec<String>>,
+    /// The attached objects in file order (node by node, each node's in
+    /// list order); glTF files have none.
+    pub(crate) objects: Vec<Entity>,
 }
 
 impl Loaded {
@@ -27,14 +30,45 @@ impl Loaded {
         self.world.get::<&Name>(e).ok().map(|n| n.0.clone())
     }
 
-    /// The file index of every node's parent.
-    pub(crate) fn parent_indices(&self) -> Vec<Option<usize>> {
-        let index_of: HashMap<Entity, usize> = self
-            .nodes
+    /// How node `index` is reported where a name is needed: its glTF label
+    /// (its name where unique, else `#<index>`), its name, or `#<index>`.
+    pub(crate) fn node_label(&self, index: usize) -> String {
+        if let Some(label) = self.labels.as_ref().and_then(|l| l.get(index)) {
+            return label.clone();
+        }
+        self.name(index).unwrap_or_else(|| format!("#{index}"))
+    }
+
+    /// How object `index` (of [`objects`](Self::objects)) is reported: its
+    /// name, or `#<index>`.
+    pub(crate) fn object_label(&self, index: usize) -> String {
+        self.objects
+            .get(index)
+            .and_then(|&e| self.world.get::<&Name>(e).ok().map(|n| n.0.clone()))
+            .unwrap_or_else(|| format!("#{index}"))
+    }
+
+    /// Node entity → file index.
+    pub(crate) fn node_indices(&self) -> HashMap<Entity, usize> {
+        self.nodes
             .iter()
             .enumerate()
             .filter_map(|(i, e)| e.map(|e| (e, i)))
-            .collect();
+            .collect()
+    }
+
+    /// Object entity → index in [`objects`](Self::objects).
+    pub(crate) fn object_indices(&self) -> HashMap<Entity, usize> {
+        self.objects
+            .iter()
+            .enumerate()
+            .map(|(i, &e)| (e, i))
+            .collect()
+    }
+
+    /// The file index of every node's parent.
+    pub(crate) fn parent_indices(&self) -> Vec<Option<usize>> {
+        let index_of = self.node_indices();
         self.nodes
             .iter()
             .map(|e| {
@@ -97,6 +131,7 @@ pub(crate) fn load(path: &Path) -> Result<Loaded, Failure> {
                 animations: scene.animations,
                 notes: Vec::new(),
                 labels: None,
+                objects: scene.objects,
             })
         }
         Some("gltf" | "glb") => {
@@ -121,6 +156,7 @@ pub(crate) fn load(path: &Path) -> Result<Loaded, Failure> {
                 animations: scene.clips,
                 notes,
                 labels: Some(scene.labels),
+                objects: Vec::new(),
             })
         }
         _ => Err(Failure::input(format!(

@@ -1,9 +1,28 @@
 //! The `hecs-scene` command-line tool.
 //!
 //! `hecs-scene` with no arguments runs [`demo`]: the standard `humanoids`
-//! scene (4,000 rigs of 68 joints) plays the shared `animated` clip for 600
-//! frames, the per-phase timings are printed and a picture of the last frame
-//! is written. The other commands evaluate, inspect, plot and benchmark.
+//! scene (4,000 rigs of 68 joints, a box on every joint, spread out as the
+//! crowd) plays the shared `animated` clip for 180 frames while a camera
+//! moving over the crowd culls it; the per-phase timings (advance, sample,
+//! propagate, track, bounds, cull) and the visible object count are printed
+//! and a picture of what the camera sees in the last frame is written.
+//!
+//! The other commands:
+//!
+//! - `sample FILE [--animation A] [--times T,..]`: every node's local and
+//!   world transform, world box and objects (name, visible, world box) at
+//!   each time, as JSON; each time is evaluated from the file's state as
+//!   loaded (propagate → auto-track → bounds), so their order never matters.
+//! - `query FILE (--box B | --sphere S | --ray R | --camera E --target T)
+//!   [--time T] [--animation A] [--mask M] [--visible-only]`: the objects the
+//!   shape reaches (docs/SEMANTICS.md §7 order; rays nearest first, with the
+//!   distance), as JSON.
+//! - `convert IN OUT.json`: any file as a scene file.
+//! - `inspect FILE [--dot]`: the hierarchy with local transforms, objects,
+//!   world boxes and tracking, and the clips; or a Graphviz digraph.
+//! - `plot FILE --animation A --node N --out F`: a node's channels over a
+//!   clip; `plot FILE --scene --out F`: the scene from the front and the top.
+//! - `bench`: the standard scenes and workloads, timed.
 //!
 //! Exit status: 0 on success, 2 on bad usage, 1 on bad input (with one line
 //! on stderr naming the file and the problem).
@@ -14,6 +33,8 @@ mod demo;
 mod inspect;
 mod load;
 mod plot;
+mod pose;
+mod query;
 mod raster;
 mod sample;
 
@@ -22,9 +43,14 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-/// Scene graph and node animation for hecs: demo, sample, convert, inspect, plot, bench.
+/// Scene graph, node animation and scene queries for hecs: demo, sample, query, convert, inspect,
+/// plot, bench.
 #[derive(Debug, Parser)]
-#[command(name = "hecs-scene", version, about)]
+#[command(
+    name = "hecs-scene",
+    version,
+    about = "Scene graph, node animation and scene queries for hecs: demo, sample, query, convert, inspect, plot, bench"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -32,13 +58,13 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Animate the standard humanoids scene, print per-phase timings, draw the last frame (the default).
+    /// Animate and cull the humanoids crowd, print per-phase timings, draw what the camera sees (the default).
     Demo {
         /// Number of 68-joint rigs.
         #[arg(long, default_value_t = 4000)]
         rigs: usize,
         /// Frames to run at 60 Hz.
-        #[arg(long, default_value_t = 600)]
+        #[arg(long, default_value_t = demo::DEFAULT_FRAMES)]
         frames: usize,
         /// Worker threads sampling and propagation split their work over (default: one per core, at most 256).
         #[arg(long, default_value_t = default_threads())]
@@ -48,6 +74,9 @@ enum Command {
         out: PathBuf,
     },
     /// Evaluate a scene file (.json) or glTF file (.gltf, .glb) at clip times; print JSON.
+    ///
+    /// Each node: local and world transform, world box (or null) and objects (name, visible,
+    /// world box). Each time is evaluated from the file as loaded: propagate, auto-track, bounds.
     Sample {
         /// The scene or glTF file.
         file: PathBuf,
@@ -76,21 +105,121 @@ enum Command {
         /// The scene file to write (.json).
         output: PathBuf,
     },
-    /// Print the hierarchy with local transforms, and every clip.
+    /// Find the objects a box, sphere, ray or camera reaches at a clip time; print JSON.
+    ///
+    /// The scene is brought to --time (with --animation, played as `sample` plays it), then
+    /// propagated, auto-tracked and bounded. Prints {"hits": [{"object", "node"}]} in
+    /// depth-first order (rays: with "distance", nearest first).
+    Query {
+        /// The scene or glTF file.
+        file: PathBuf,
+        /// The clip time the scene is brought to.
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        time: f32,
+        /// The clip to play, by name or index (without it: the rest pose).
+        #[arg(long)]
+        animation: Option<String>,
+        /// Keep only objects whose query mask shares a bit with M (decimal or 0x hex; every
+        /// shape, the camera too).
+        #[arg(long, value_name = "M")]
+        mask: Option<String>,
+        /// Keep only visible objects (the camera always does).
+        #[arg(long)]
+        visible_only: bool,
+        /// Objects whose world box intersects this box (touching counts).
+        #[arg(
+            long = "box",
+            value_name = "x0,y0,z0,x1,y1,z1",
+            allow_hyphen_values = true
+        )]
+        boxed: Option<String>,
+        /// Objects whose world box comes within r of the centre.
+        #[arg(long, value_name = "x,y,z,r", allow_hyphen_values = true)]
+        sphere: Option<String>,
+        /// Objects whose world box the ray enters, nearest first, with the distance along the
+        /// normalised direction.
+        #[arg(long, value_name = "ox,oy,oz,dx,dy,dz", allow_hyphen_values = true)]
+        ray: Option<String>,
+        /// The render list of a camera at this eye position, looking at --target
+        /// (right-handed view, 0..1-depth perspective).
+        #[arg(long, value_name = "ex,ey,ez", allow_hyphen_values = true)]
+        camera: Option<String>,
+        /// The point the camera looks at.
+        #[arg(
+            long,
+            value_name = "x,y,z",
+            allow_hyphen_values = true,
+            requires = "camera"
+        )]
+        target: Option<String>,
+        /// The camera's up direction (default 0,1,0).
+        #[arg(
+            long,
+            value_name = "x,y,z",
+            allow_hyphen_values = true,
+            requires = "camera"
+        )]
+        up: Option<String>,
+        /// Vertical field of view, degrees.
+        #[arg(
+            long,
+            value_name = "DEG",
+            default_value_t = 60.0,
+            allow_negative_numbers = true,
+            requires = "camera"
+        )]
+        fov_y: f32,
+        /// Width over height.
+        #[arg(
+            long,
+            default_value_t = 1.0,
+            allow_negative_numbers = true,
+            requires = "camera"
+        )]
+        aspect: f32,
+        /// Near plane distance.
+        #[arg(
+            long,
+            default_value_t = 0.1,
+            allow_negative_numbers = true,
+            requires = "camera"
+        )]
+        near: f32,
+        /// Far plane distance.
+        #[arg(
+            long,
+            default_value_t = 1000.0,
+            allow_negative_numbers = true,
+            requires = "camera"
+        )]
+        far: f32,
+    },
+    /// Print the hierarchy with local transforms, objects, world boxes and tracking, and every clip.
     Inspect {
         /// The scene or glTF file.
         file: PathBuf,
+        /// Print the hierarchy as a Graphviz digraph instead (objects as boxes, tracking as
+        /// dashed edges).
+        #[arg(long)]
+        dot: bool,
     },
-    /// Plot a node's channels over a clip, keyframes marked (PNG or SVG).
+    /// Plot a node's channels over a clip, keyframes marked; or, with --scene, the scene from
+    /// the front and from the top (PNG or SVG).
     Plot {
         /// The scene or glTF file.
         file: PathBuf,
-        /// The clip, by name or index.
-        #[arg(long)]
-        animation: String,
+        /// The clip, by name or index (with --scene: the clip to pose the scene with).
+        #[arg(long, required_unless_present = "scene")]
+        animation: Option<String>,
         /// The node, by name or index.
+        #[arg(long, required_unless_present = "scene", conflicts_with = "scene")]
+        node: Option<String>,
+        /// Draw the scene instead: nodes, bones and object boxes, front (x/y) and top (x/z).
         #[arg(long)]
-        node: String,
+        scene: bool,
+        /// With --scene: the clip time the scene is posed at (default 0).
+        #[arg(long, allow_negative_numbers = true)]
+        time: Option<f32>,
         /// The picture to write: FILE.png or FILE.svg.
         #[arg(long)]
         out: PathBuf,
@@ -181,7 +310,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command.unwrap_or(Command::Demo {
         rigs: 4000,
-        frames: 600,
+        frames: demo::DEFAULT_FRAMES,
         threads: default_threads(),
         out: PathBuf::from("hecs-scene-demo.png"),
     }) {
@@ -212,16 +341,55 @@ fn main() -> ExitCode {
             no_loop,
         }),
         Command::Convert { input, output } => convert::run(&input, &output),
-        Command::Inspect { file } => inspect::run(&file),
+        Command::Query {
+            file,
+            time,
+            animation,
+            mask,
+            visible_only,
+            boxed,
+            sphere,
+            ray,
+            camera,
+            target,
+            up,
+            fov_y,
+            aspect,
+            near,
+            far,
+        } => query::run(&query::QueryArgs {
+            file,
+            time,
+            animation,
+            mask,
+            visible_only,
+            shape: query::ShapeArgs {
+                boxed,
+                sphere,
+                ray,
+                camera,
+                target,
+                up,
+                fov_y,
+                aspect,
+                near,
+                far,
+            },
+        }),
+        Command::Inspect { file, dot } => inspect::run(&file, dot),
         Command::Plot {
             file,
             animation,
             node,
+            scene,
+            time,
             out,
         } => plot::run(&plot::PlotArgs {
             file,
             animation,
             node,
+            scene,
+            time,
             out,
         }),
         Command::Bench {

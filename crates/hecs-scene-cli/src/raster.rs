@@ -169,6 +169,14 @@ impl Svg {
         ));
     }
 
+    /// A rectangle's outline, `(x, y)` its top-left corner.
+    pub(crate) fn rect(&mut self, x: f32, y: f32, w: f32, h: f32, c: Rgb, width: f32) {
+        self.body.push_str(&format!(
+            "<rect x=\"{x:.2}\" y=\"{y:.2}\" width=\"{w:.2}\" height=\"{h:.2}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{width}\"/>\n",
+            hex(c)
+        ));
+    }
+
     pub(crate) fn circle(&mut self, x: f32, y: f32, r: f32, c: Rgb) {
         self.body.push_str(&format!(
             "<circle cx=\"{x:.2}\" cy=\"{y:.2}\" r=\"{r}\" fill=\"{}\"/>\n",

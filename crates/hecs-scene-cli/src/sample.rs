@@ -2,9 +2,8 @@
 
 use crate::Failure;
 use crate::load::load;
-use hecs_scene::animation::AnimationPlayer;
-use hecs_scene::animation::{LoopMode, SampleScratch, sample_animations};
-use hecs_scene::{LocalTransform, TransformCache, WorldTransform, propagate_transforms};
+use crate::pose::{BoxJson, Playback, Pose};
+use hecs_scene::{LocalTransform, SceneGraphExt, Visible, WorldTransform};
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -33,6 +32,18 @@ struct Node {
     name: Option<String>,
     local: Trs,
     world: World,
+    /// The node's world box (its objects' and its children's), or null.
+    world_bounds: Option<BoxJson>,
+    /// Its attached objects, in attach order.
+    objects: Vec<Object>,
+}
+
+#[derive(Serialize)]
+struct Object {
+    name: String,
+    visible: bool,
+    /// Null when the object has no box.
+    world_bounds: Option<BoxJson>,
 }
 
 #[derive(Serialize)]
@@ -63,40 +74,22 @@ pub(crate) fn run(args: &SampleArgs) -> Result<(), Failure> {
         )));
     }
     let mut loaded = load(&args.file)?;
-    let mut binding = None;
-    if let Some(key) = &args.animation {
-        let a = &loaded.animations[loaded.find_animation(key, &args.file)?];
-        let player = loaded.world.spawn(());
-        let state = a
-            .play(&mut loaded.world, &loaded.library, player)
-            .map_err(|e| Failure::input(format!("{}: {e}", args.file.display())))?;
-        binding = Some((player, state));
-    }
-    let mut cache = TransformCache::new();
-    let mut scratch = SampleScratch::new();
+    let mut pose = Pose::new(&mut loaded, args.animation.as_deref(), &args.file)?;
+    let object_index = loaded.object_indices();
     let mut samples = Vec::with_capacity(args.times.len());
     for &time in &args.times {
-        if let Some((player, state)) = binding {
-            if let Ok(mut p) = loaded.world.get::<&mut AnimationPlayer>(player)
-                && let Some(s) = p.state_mut(state)
-            {
-                s.playback.loop_mode = if args.no_loop {
-                    LoopMode::Once
-                } else {
-                    LoopMode::Loop
-                };
-                s.playback.weight = args.weight;
-                s.playback.set_time(time);
-            }
-            let report = sample_animations(&mut loaded.world, &loaded.library, &mut scratch);
-            if let Some(event) = report.events.first() {
-                return Err(Failure::input(format!(
-                    "{}: {event:?}",
-                    args.file.display()
-                )));
-            }
-        }
-        propagate_transforms(&mut loaded.world, &mut cache);
+        // Each time from the state as loaded: the order of the times
+        // never matters (trackers start from their file orientation).
+        pose.at(
+            &mut loaded,
+            Playback {
+                time,
+                weight: args.weight,
+                no_loop: args.no_loop,
+            },
+            &args.file,
+        )?;
+        let bounds = pose.bounds();
         let mut nodes = Vec::new();
         for (index, e) in loaded.nodes.iter().enumerate() {
             let Some(e) = *e else { continue };
@@ -108,6 +101,20 @@ pub(crate) fn run(args: &SampleArgs) -> Result<(), Failure> {
                 .world
                 .get::<&WorldTransform>(e)
                 .map_or(WorldTransform::IDENTITY, |w| *w);
+            let objects = loaded
+                .world
+                .node(e)
+                .map(|n| n.objects())
+                .unwrap_or_default()
+                .into_iter()
+                .map(|o| Object {
+                    name: object_index
+                        .get(&o)
+                        .map_or_else(|| format!("{o:?}"), |&j| loaded.object_label(j)),
+                    visible: loaded.world.get::<&Visible>(o).map_or(true, |v| v.0),
+                    world_bounds: bounds.object_bounds(o).map(BoxJson::from),
+                })
+                .collect();
             nodes.push(Node {
                 index,
                 name: loaded.name(index),
@@ -122,6 +129,8 @@ pub(crate) fn run(args: &SampleArgs) -> Result<(), Failure> {
                     scale: world.scale.to_array(),
                     matrix: world.to_mat4().to_cols_array(),
                 },
+                world_bounds: bounds.node_bounds(e).map(BoxJson::from),
+                objects,
             });
         }
         samples.push(Sample { time, nodes });
