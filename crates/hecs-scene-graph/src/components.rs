@@ -270,13 +270,17 @@ impl Parent {
 /// relinking a child or an object can reorder its siblings without
 /// changing what storage holds, and the caches see it by this stamp. Only
 /// equality matters; the values come from a process-wide counter.
+/// Never zero, so that an `Option<Link>` is 8 bytes (the caches keep one
+/// per node).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub(crate) struct Link(u64);
+pub(crate) struct Link(std::num::NonZeroU64);
 
 impl Link {
     pub(crate) fn new() -> Self {
         static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
-        Self(NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed))
+        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // The counter starts at 1 and would take centuries to wrap.
+        Self(std::num::NonZeroU64::new(n).unwrap_or(std::num::NonZeroU64::MIN))
     }
 }
 

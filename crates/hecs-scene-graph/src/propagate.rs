@@ -426,8 +426,11 @@ pub struct PropagationStats {
 #[derive(Debug, Default)]
 pub struct TransformCache {
     pub(crate) entities: Vec<Entity>,
-    /// Each node's `Parent` key (parent and link stamp).
-    parent_links: Vec<Option<(Entity, Link)>>,
+    /// Each node's `Parent` link stamp (unique per link, so it stands for
+    /// the parent too).
+    parent_links: Vec<Option<Link>>,
+    /// The parents read by a rebuild, reused.
+    rebuild_parents: Vec<Option<Entity>>,
     locals: Vec<LocalTransform>,
     inherit: Vec<Inherit>,
     dirty: Vec<bool>,
@@ -738,10 +741,10 @@ impl TransformCache {
             if e != entity {
                 return Gather::Rebuild;
             }
-            let parent = parent.map(Parent::key);
-            let relinked = p != parent;
+            // Stamps are unique per link: equal stamps, same parent.
+            let relinked = p != parent.map(|p| p.1);
             if relinked {
-                self.relinks.push((k as u32, parent));
+                self.relinks.push((k as u32, parent.map(Parent::key)));
             }
             let inherit = inherit.copied().unwrap_or_default();
             let changed = refresh(
@@ -779,7 +782,7 @@ impl TransformCache {
         cuts.extend(self.topology.cuts());
         for &(k, parent) in &self.relinks {
             let k = k as usize;
-            self.parent_links[k] = parent;
+            self.parent_links[k] = parent.map(|l| l.1);
             self.parent_index[k] = self.index_of(parent.map(|l| l.0));
         }
         self.count_orphans();
@@ -868,6 +871,7 @@ impl TransformCache {
         self.rebuilds += 1;
         self.entities.clear();
         self.parent_links.clear();
+        self.rebuild_parents.clear();
         self.locals.clear();
         self.inherit.clear();
         for (entity, local, parent, inherit) in world.query_mut::<With<
@@ -875,7 +879,8 @@ impl TransformCache {
             &WorldTransform,
         >>() {
             self.entities.push(entity);
-            self.parent_links.push(parent.map(Parent::key));
+            self.parent_links.push(parent.map(|p| p.1));
+            self.rebuild_parents.push(parent.map(|p| p.0));
             self.locals.push(*local);
             self.inherit.push(inherit.copied().unwrap_or_default());
         }
@@ -898,7 +903,7 @@ impl TransformCache {
         }
         self.parent_index.clear();
         for k in 0..n {
-            let index = self.index_of(self.parent_links[k].map(|l| l.0));
+            let index = self.index_of(self.rebuild_parents[k]);
             self.parent_index.push(index);
         }
         self.count_orphans();
@@ -982,7 +987,7 @@ impl TransformCache {
             let (a, row) = self.location[d];
             let (a, row) = (a as usize, row as usize);
             let entity = self.entities[d];
-            let parent = parent_columns[a].as_ref().map(|c| c[row].key());
+            let parent = parent_columns[a].as_ref().map(|c| c[row].1);
             if archetypes[a].ids().get(row) != Some(&entity.id())
                 || !world.contains(entity)
                 || parent != self.parent_links[d]
@@ -1031,10 +1036,7 @@ impl TransformCache {
             Option<&Inherit>,
             &mut WorldTransform,
         )>() {
-            if k >= n
-                || self.entities[k] != entity
-                || self.parent_links[k] != parent.map(Parent::key)
-            {
+            if k >= n || self.entities[k] != entity || self.parent_links[k] != parent.map(|p| p.1) {
                 self.forget_from(k);
                 return Fused::Mismatch;
             }

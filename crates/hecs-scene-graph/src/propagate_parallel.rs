@@ -149,7 +149,7 @@ struct Cache<'a> {
 struct Part<'a> {
     position: u32,
     entities: &'a [Entity],
-    parent_links: &'a [Option<(Entity, Link)>],
+    parent_links: &'a [Option<Link>],
     parents: &'a [u32],
     deferred: &'a [bool],
     locals: &'a mut [LocalTransform],
@@ -307,7 +307,7 @@ fn walk(parts: &mut [Part<'_>], world: &World, trust: bool) -> Option<usize> {
                 continue;
             }
             let entity = part.entities[i];
-            let parent = part.now_parents.map(|c| c[i].key());
+            let parent = part.now_parents.map(|c| c[i].1);
             if part.ids[i] != entity.id()
                 || !world.contains(entity)
                 || parent != part.parent_links[i]
