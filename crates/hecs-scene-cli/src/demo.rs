@@ -7,9 +7,10 @@ use crate::{Failure, Timing};
 use glam::Vec3;
 use hecs::World;
 use hecs_scene::scenes::{
-    CROWD_ROW, HUMANOID68, ScenePlan, humanoid_parents, setup_animated, setup_crowd, standard_local,
+    CROWD_ROW, HUMANOID68, ScenePlan, crowd_frustum_over, humanoid_parents, setup_animated,
+    setup_crowd, standard_local,
 };
-use hecs_scene::{Frustum, LocalTransform, RenderItem, Scene, SceneGraphExt, WorldTransform};
+use hecs_scene::{LocalTransform, RenderItem, Scene, SceneGraphExt, WorldTransform};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -27,23 +28,6 @@ pub(crate) struct DemoArgs {
     pub(crate) frames: usize,
     pub(crate) threads: usize,
     pub(crate) out: PathBuf,
-}
-
-/// The crowd camera of `scenes::crowd_frustum` (60 above the ground looking
-/// straight down, up −Z, field of view 2 atan(1/3), aspect 1, near 0.1, far
-/// 1000, depth 0..1), over `centre` instead of (16, 0, 16).
-fn crowd_camera(centre: Vec3) -> Frustum {
-    let view = glam::camera::rh::view::look_at_mat4(
-        Vec3::new(centre.x, 60.0, centre.z),
-        Vec3::new(centre.x, 0.0, centre.z),
-        Vec3::NEG_Z,
-    );
-    let fov = 2.0 * (1.0f32 / 3.0).atan();
-    let proj = glam::camera::rh::proj::directx::perspective(fov, 1.0, 0.1, 1000.0);
-    match Frustum::from_view_projection(proj * view) {
-        Ok(f) => f,
-        Err(e) => unreachable!("the crowd camera is finite: {e}"),
-    }
 }
 
 /// Where the camera looks at frame `k` of `frames`: once round an ellipse
@@ -130,7 +114,7 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
         let start = Instant::now();
         let report = scene.update(&mut world, 1.0 / 60.0);
         centre = camera_centre(k, args.frames, args.rigs);
-        let frustum = crowd_camera(centre);
+        let frustum = crowd_frustum_over(centre);
         let cull = Instant::now();
         scene
             .bounds()
@@ -303,16 +287,4 @@ fn draw_rigs(
     canvas
         .write_png(out)
         .map_err(|e| Failure::input(format!("cannot write the picture: {e}")))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use hecs_scene::scenes::crowd_frustum;
-
-    #[test]
-    fn the_crowd_camera_over_16_16_is_the_library_one() {
-        let ours = crowd_camera(Vec3::new(16.0, 0.0, 16.0));
-        assert_eq!(ours.planes(), crowd_frustum().planes());
-    }
 }

@@ -580,9 +580,16 @@ pub fn setup_crowd(world: &mut World, entities: &[Entity], plan: &mut ScenePlan)
 /// It sees about a tenth of the rigs.
 #[must_use]
 pub fn crowd_frustum() -> Frustum {
+    crowd_frustum_over(Vec3::new(16.0, 0.0, 16.0))
+}
+
+/// The camera of [`crowd_frustum`] moved to look down at `centre` (its
+/// `x` and `z`; the eye stays 60 above the ground).
+#[must_use]
+pub fn crowd_frustum_over(centre: Vec3) -> Frustum {
     let view = glam::camera::rh::view::look_at_mat4(
-        Vec3::new(16.0, 60.0, 16.0),
-        Vec3::new(16.0, 0.0, 16.0),
+        Vec3::new(centre.x, 60.0, centre.z),
+        Vec3::new(centre.x, 0.0, centre.z),
         Vec3::NEG_Z,
     );
     let fov = 2.0 * (1.0f32 / 3.0).atan();
