@@ -4,6 +4,7 @@
 
 use crate::aabb::Bounds;
 use crate::components::Link;
+use crate::propagate::{index_by_id, refill};
 use crate::{
     Aabb, AttachedTo, Children, LocalBounds, NO_PARENT, Objects, QueryMask, TransformCache,
     Visible, WorldTransformA,
@@ -67,9 +68,6 @@ pub struct BoundsCache {
     pub(crate) object: Vec<Entity>,
     pub(crate) object_node: Vec<u32>,
     local: Vec<Bounds>,
-    /// The `LocalBounds` last read (compared as given, converted to
-    /// `local` only when it changed).
-    local_read: Vec<Option<Aabb>>,
     pub(crate) object_box: Vec<Bounds>,
     pub(crate) visible: Vec<bool>,
     pub(crate) mask: Vec<u32>,
@@ -261,10 +259,9 @@ impl BoundsCache {
         visible: Option<&Visible>,
         mask: Option<&QueryMask>,
     ) {
-        let local = local.map(|l| l.0);
-        if local != self.local_read[j] {
-            self.local_read[j] = local;
-            self.local[j] = Bounds::of(local.as_ref());
+        let local = Bounds::of(local.map(|l| &l.0));
+        if !local.same(&self.local[j]) {
+            self.local[j] = local;
             self.local_changed[j] = true;
             self.queued[self.object_node[j] as usize] = true;
         }
@@ -400,7 +397,6 @@ impl BoundsCache {
         refill(&mut self.node_world, n, WorldTransformA::IDENTITY);
         refill(&mut self.queued, n, false);
         refill(&mut self.local, m, Bounds::NULL);
-        refill(&mut self.local_read, m, None);
         refill(&mut self.object_box, m, Bounds::NULL);
         refill(&mut self.visible, m, true);
         refill(&mut self.mask, m, u32::MAX);
@@ -415,23 +411,45 @@ impl BoundsCache {
         let parents = transforms.topology.parents();
         let entities = &transforms.entities;
         let n = entities.len();
-        // Children per slot, in slot order, then in `Children` order.
-        let mut kids: Vec<Vec<u32>> = vec![Vec::new(); n];
+        // Children grouped per parent (slot order within a group), then
+        // each group put in its parent's `Children` order: `rank[s]` is
+        // slot `s`'s place in its parent's list (unlisted ones last).
+        let mut first = vec![0u32; n + 1];
         let mut roots = Vec::new();
         for (k, &p) in parents.iter().enumerate() {
             match p {
                 NO_PARENT => roots.push(k as u32),
-                p => kids[p as usize].push(k as u32),
+                p => first[p as usize + 1] += 1,
             }
         }
-        for (k, list) in kids.iter_mut().enumerate().filter(|(_, l)| l.len() > 1) {
-            if let Ok(children) = world.get::<&Children>(entities[k]) {
-                let rank = |s: &u32| {
-                    let e = entities[*s as usize];
-                    children.iter().position(|&c| c == e).unwrap_or(usize::MAX)
-                };
-                list.sort_by_key(rank);
+        for k in 0..n {
+            first[k + 1] += first[k];
+        }
+        let mut kids = vec![0u32; first[n] as usize];
+        let mut fill = first.clone();
+        for (k, &p) in parents.iter().enumerate().filter(|&(_, &p)| p != NO_PARENT) {
+            kids[fill[p as usize] as usize] = k as u32;
+            fill[p as usize] += 1;
+        }
+        let mut rank = vec![u32::MAX; n];
+        for k in 0..n {
+            let group = &mut kids[first[k] as usize..first[k + 1] as usize];
+            if group.len() < 2 {
+                continue;
             }
+            // Only this parent's list counts (a hand edit may list a child
+            // under another node too).
+            for &s in group.iter() {
+                rank[s as usize] = u32::MAX;
+            }
+            if let Ok(children) = world.get::<&Children>(entities[k]) {
+                for (r, &c) in children.iter().enumerate() {
+                    if let Some(s) = transforms.slot(c) {
+                        rank[s] = r as u32;
+                    }
+                }
+            }
+            group.sort_by_key(|&s| rank[s as usize]);
         }
         roots.sort_by_key(|&k| entities[k as usize].id());
         self.slot.clear();
@@ -441,7 +459,8 @@ impl BoundsCache {
             self.slot.push(k);
             self.parent_pos.push(parent);
             let here = (self.slot.len() - 1) as u32;
-            stack.extend(kids[k as usize].iter().rev().map(|&c| (c, here)));
+            let group = &kids[first[k as usize] as usize..first[k as usize + 1] as usize];
+            stack.extend(group.iter().rev().map(|&c| (c, here)));
         }
         self.entity.clear();
         self.entity
@@ -554,21 +573,3 @@ fn same_by<T>(a: &[T], b: &[T], key: impl Fn(&T) -> u32) -> bool {
 /// no box (finite by construction) has, so a box that appears there
 /// always differs.
 const NO_BOX: [u32; 6] = [u32::MAX; 6];
-
-/// Sets `v` to `n` copies of `value`, keeping its allocation.
-fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
-    v.clear();
-    v.resize(n, value);
-}
-
-/// `index[e.id()] = i` for every `(i, e)`; [`NO_PARENT`] elsewhere.
-fn index_by_id(index: &mut Vec<u32>, entities: &[Entity]) {
-    index.clear();
-    for (i, e) in entities.iter().enumerate() {
-        let id = e.id() as usize;
-        if id >= index.len() {
-            index.resize(id + 1, NO_PARENT);
-        }
-        index[id] = i as u32;
-    }
-}

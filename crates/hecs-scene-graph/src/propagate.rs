@@ -225,9 +225,22 @@ pub(crate) struct TopologyScratch {
 }
 
 /// Sets `v` to `n` copies of `value`, keeping its allocation.
-fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
+pub(crate) fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
     v.clear();
     v.resize(n, value);
+}
+
+/// `index[e.id()] = i` for every `(i, e)` of `entities`; [`NO_PARENT`]
+/// elsewhere. Keeps the allocation.
+pub(crate) fn index_by_id(index: &mut Vec<u32>, entities: &[Entity]) {
+    index.clear();
+    for (i, e) in entities.iter().enumerate() {
+        let id = e.id() as usize;
+        if id >= index.len() {
+            index.resize(id + 1, NO_PARENT);
+        }
+        index[id] = i as u32;
+    }
 }
 
 /// Slice lengths given to [`propagate_slices`] that do not match the
@@ -478,6 +491,8 @@ pub struct TransformCache {
     /// How the parallel pass deals out the trees.
     #[cfg(feature = "parallel")]
     par: parallel::ParPlan,
+    /// The walk of `refresh_subtree`, reused.
+    refresh_stack: Vec<(Entity, Option<WorldTransformA>)>,
     /// The trackers of the last `track_targets` pass, by depth, reused.
     pub(crate) trackers: Vec<(u32, Entity, crate::AutoTrack)>,
     /// Passes so far: the bounds pass tells from it whether it saw every
@@ -816,7 +831,9 @@ impl TransformCache {
             Some(k) => self.worlds[k],
             None => WorldTransformA::from(derived(world, p)),
         });
-        let mut stack = vec![(root, parent)];
+        let mut stack = std::mem::take(&mut self.refresh_stack);
+        stack.clear();
+        stack.push((root, parent));
         let mut count = 0;
         while let Some((e, parent)) = stack.pop() {
             let Ok(r) = world.entity(e) else { continue };
@@ -844,11 +861,12 @@ impl TransformCache {
                 stack.extend(children.iter().filter(ours).map(|&c| (c, Some(w))));
             }
         }
+        self.refresh_stack = stack;
         count
     }
 
     /// The cache position of node `e`, if the last pass saw it.
-    fn slot(&self, e: Entity) -> Option<usize> {
+    pub(crate) fn slot(&self, e: Entity) -> Option<usize> {
         let k = self.index_of(Some(e));
         (k != NO_PARENT).then_some(k as usize)
     }
@@ -893,14 +911,7 @@ impl TransformCache {
                 .extend((0..archetype.len()).map(|row| (a as u32, row)));
         }
         debug_assert_eq!(self.location.len(), n);
-        self.slot_of_id.clear();
-        for (k, e) in self.entities.iter().enumerate() {
-            let id = e.id() as usize;
-            if id >= self.slot_of_id.len() {
-                self.slot_of_id.resize(id + 1, NO_PARENT);
-            }
-            self.slot_of_id[id] = k as u32;
-        }
+        index_by_id(&mut self.slot_of_id, &self.entities);
         self.parent_index.clear();
         for k in 0..n {
             let index = self.index_of(self.rebuild_parents[k]);
