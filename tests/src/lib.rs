@@ -516,3 +516,31 @@ mod tests {
         assert!(!vec3_near(Vec3::ZERO, Vec3::new(0.0, 2e-4, 0.0), 1e-4));
     }
 }
+
+/// A local transform as the random tests draw it: a translation, a
+/// rotation by `angle` radians about `axis` (normalised; a zero axis is
+/// +Y) and a scale.
+#[derive(Clone, Debug)]
+pub struct TrsSpec {
+    /// Translation.
+    pub t: [f32; 3],
+    /// Rotation axis, any length.
+    pub axis: [f32; 3],
+    /// Rotation angle, radians.
+    pub angle: f32,
+    /// Scale.
+    pub s: [f32; 3],
+}
+
+impl TrsSpec {
+    /// The local transform.
+    #[must_use]
+    pub fn local(&self) -> LocalTransform {
+        let axis = Vec3::from(self.axis).try_normalize().unwrap_or(Vec3::Y);
+        LocalTransform::new(
+            Vec3::from(self.t),
+            Quat::from_axis_angle(axis, self.angle),
+            Vec3::from(self.s),
+        )
+    }
+}

@@ -769,24 +769,7 @@ fn an_object_that_gains_a_point_box_at_the_origin_gets_that_world_box() {
 // ---------------------------------------------------------------------------
 // Random scenes and edits
 
-#[derive(Clone, Debug)]
-struct Trs {
-    t: [f32; 3],
-    axis: [f32; 3],
-    angle: f32,
-    s: [f32; 3],
-}
-
-impl Trs {
-    fn local(&self) -> LocalTransform {
-        let axis = Vec3::from(self.axis).try_normalize().unwrap_or(Vec3::Y);
-        LocalTransform::new(
-            Vec3::from(self.t),
-            Quat::from_axis_angle(axis, self.angle),
-            Vec3::from(self.s),
-        )
-    }
-}
+use hecs_scene_tests::TrsSpec as Trs;
 
 fn scale_component() -> impl Strategy<Value = f32> {
     prop_oneof![8 => 0.3f32..2.0, 1 => -2.0f32..-0.3]

@@ -1359,24 +1359,7 @@ fn every_query_clears_its_buffer_and_answers_the_same_when_called_again() {
 /// (with it off, this proptest finds them within a few thousand cases).
 const AVOID_KNOWN_BUGS: bool = false;
 
-#[derive(Clone, Debug)]
-struct Trs {
-    t: [f32; 3],
-    axis: [f32; 3],
-    angle: f32,
-    s: [f32; 3],
-}
-
-impl Trs {
-    fn local(&self) -> LocalTransform {
-        let axis = Vec3::from(self.axis).try_normalize().unwrap_or(Vec3::Y);
-        LocalTransform::new(
-            Vec3::from(self.t),
-            Quat::from_axis_angle(axis, self.angle),
-            Vec3::from(self.s),
-        )
-    }
-}
+use hecs_scene_tests::TrsSpec as Trs;
 
 fn trs() -> impl Strategy<Value = Trs> {
     (

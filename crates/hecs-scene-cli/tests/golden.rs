@@ -5,43 +5,15 @@
 //! mode) with the scripts in `tests/oracle/` (see its README for versions
 //! and how to re-run them). CI runs neither: only the committed JSON.
 
+mod support;
+
 use serde_json::Value;
-use std::path::{Path, PathBuf};
 use std::process::Command;
+use support::{close, close_rotation, oracle_dir, read_json};
 
-fn oracle_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/oracle")
-}
-
-fn read_json(path: &Path) -> Value {
-    let text = std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
+/// The numbers of a JSON array (empty if it is not one).
 fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
-        .unwrap_or_default()
-}
-
-fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
-    a.len() == b.len()
-        && a.iter()
-            .zip(b)
-            .all(|(x, y)| (x - y).abs() <= tol * y.abs().max(1.0))
-}
-
-/// Quaternions are equal up to sign, once normalised: three.js keeps glTF
-/// keys that are not exactly unit (AnimatedTriangle), we normalise them.
-fn close_rotation(a: &[f64], b: &[f64], tol: f64) -> bool {
-    let unit = |q: &[f64]| {
-        let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
-        q.iter().map(|x| x / n).collect::<Vec<f64>>()
-    };
-    let (a, b) = (unit(a), unit(b));
-    let neg: Vec<f64> = b.iter().map(|x| -x).collect();
-    close(&a, &b, tol) || close(&a, &neg, tol)
+    support::floats(v).unwrap_or_default()
 }
 
 #[test]

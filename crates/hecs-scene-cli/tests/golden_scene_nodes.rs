@@ -16,46 +16,20 @@
 //! within `1e-4 · max(1, |expected|)` per component, `null` boxes equal,
 //! object names and visibility equal.
 
+mod support;
+
 use serde_json::Value;
-use std::path::{Path, PathBuf};
 use std::process::Command;
+use support::{floats, oracle_dir, read_json};
 
 const TOL: f64 = 1e-4;
 
-fn oracle_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/oracle")
-}
-
-fn read_json(path: &Path) -> Value {
-    let text = std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
-/// The numbers of a JSON array (`None` if it is not an array of numbers).
-fn floats(v: &Value) -> Option<Vec<f64>> {
-    v.as_array()?.iter().map(Value::as_f64).collect()
-}
-
 fn close(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len()
-        && a.iter()
-            .zip(b)
-            .all(|(x, y)| (x - y).abs() <= TOL * y.abs().max(1.0))
+    support::close(a, b, TOL)
 }
 
-/// Quaternions compare up to sign, once normalised.
 fn close_rotation(a: &[f64], b: &[f64]) -> bool {
-    let unit = |q: &[f64]| {
-        let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
-        q.iter().map(|x| x / n).collect::<Vec<f64>>()
-    };
-    if a.len() != 4 || b.len() != 4 {
-        return false;
-    }
-    let (a, b) = (unit(a), unit(b));
-    let neg: Vec<f64> = b.iter().map(|x| -x).collect();
-    close(&a, &b) || close(&a, &neg)
+    support::close_rotation(a, b, TOL)
 }
 
 /// Collects failures, each naming the case and the field.
