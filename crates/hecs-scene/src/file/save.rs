@@ -276,16 +276,8 @@ fn trs_desc(local: LocalTransform) -> Result<TrsDesc, (&'static str, Problem)> {
 /// Whether two transforms are equal bit for bit (`-0.0` is not `0.0`).
 fn same_bits(a: LocalTransform, b: LocalTransform) -> bool {
     let bits = |l: LocalTransform| {
-        let [t, r, s] = [
-            l.translation.to_array().to_vec(),
-            l.rotation.to_array().to_vec(),
-            l.scale.to_array().to_vec(),
-        ];
-        [t, r, s]
-            .concat()
-            .into_iter()
-            .map(f32::to_bits)
-            .collect::<Vec<_>>()
+        let (t, r, s) = (l.translation, l.rotation, l.scale);
+        [t.x, t.y, t.z, r.x, r.y, r.z, r.w, s.x, s.y, s.z].map(f32::to_bits)
     };
     bits(a) == bits(b)
 }
