@@ -2,19 +2,26 @@
 //! (`docs/SCENES.md`: `humanoids` with rigs on a grid and one box object
 //! per joint), beside the plain-array [`BoundsBaseline`].
 //!
-//! Group `bounds`, ids `humanoids/W/1`: the `update_bounds` pass after the
-//! workload `W`'s edit and a propagation (only the bounds pass is timed):
-//! `dynamic` (every joint moves), `sparse` (1 %), `static` (nothing);
-//! `humanoids/baseline/1` is one full pass of the floor. Group `propagate`:
-//! the `dynamic` propagation pass of the same scene without objects
-//! (`humanoids/dynamic/1`) and with them (`humanoids/dynamic_objects/1`),
-//! to show objects cost propagation nothing. Group `cull`: the crowd
-//! camera's `query_frustum` (`humanoids/frustum/1`) and the floor's flat
-//! test of every object box (`humanoids/flat/1`).
+//! Group `bounds`: frames of the crowd (the workload's edit, propagation,
+//! the bounds pass), one part of each timed, so that each part meets the
+//! caches a frame leaves. `humanoids/W/1`: the `update_bounds` pass of
+//! workload `W`: `dynamic` (every joint moves), `sparse` (1 %), `static`
+//! (nothing); `humanoids/propagate_dynamic/1`: the propagation pass of the
+//! `dynamic` frames, the ratio's denominator; `humanoids/baseline/1`: the
+//! floor's full pass, and `humanoids/baseline_sparse/1` its pass over the
+//! sparse frame's moved nodes, each after the frame's propagation.
+//!
+//! Group `propagate`: the `dynamic` propagation pass alone, in a loop of
+//! propagations, without objects (`humanoids/dynamic/1`) and with them
+//! (`humanoids/dynamic_objects/1`), to show objects cost propagation
+//! nothing. Group `cull`: the crowd camera's `query_frustum`
+//! (`humanoids/frustum/1`) and the floor's flat test of every object box
+//! (`humanoids/flat/1`).
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, Criterion, Throughput, criterion_group, criterion_main};
 use hecs_scene::scenes::{JOINT_BOX_HALF, StandardScene, Workload, crowd_frustum, setup_crowd};
-use hecs_scene::{BoundsCache, WorldTransformA, update_bounds};
+use hecs_scene::{BoundsCache, NO_PARENT, WorldTransformA, update_bounds};
 use hecs_scene_benches::{Baseline, BoundsBaseline, EcsScene};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -44,6 +51,24 @@ fn floor(ecs: &EcsScene, bounds: &BoundsCache) -> (BoundsBaseline, Vec<WorldTran
     (floor, worlds)
 }
 
+/// The time `f` takes.
+fn timed<T>(f: impl FnOnce() -> T) -> Duration {
+    let start = Instant::now();
+    black_box(f());
+    start.elapsed()
+}
+
+/// Benchmark `id` of `group`: `frame` runs one frame and returns the time
+/// of its measured part.
+fn frames(group: &mut BenchmarkGroup<'_, WallTime>, id: &str, mut frame: impl FnMut() -> Duration) {
+    group.bench_function(id, |b| {
+        b.iter_custom(|iters| (0..iters).map(|_| frame()).sum())
+    });
+}
+
+/// Each measurement is one frame of the crowd (the workload's edit, the
+/// propagation pass, the bounds pass or the floor's), of which one part is
+/// timed, so that every part finds the caches as a frame leaves them.
 fn bounds_pass(c: &mut Criterion) {
     let (mut ecs, mut bounds) = crowd();
     let (mut floor, worlds) = floor(&ecs, &bounds);
@@ -55,24 +80,48 @@ fn bounds_pass(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3))
         .throughput(Throughput::Elements(n));
     for workload in [Workload::Dynamic, Workload::Sparse, Workload::Static] {
-        group.bench_function(format!("humanoids/{workload}/1"), |b| {
-            b.iter_custom(|iters| {
-                let mut total = Duration::ZERO;
-                for _ in 0..iters {
-                    ecs.apply(workload);
-                    ecs.propagate();
-                    let start = Instant::now();
-                    black_box(update_bounds(&ecs.world, &ecs.cache, &mut bounds));
-                    total += start.elapsed();
-                }
-                total
-            });
+        frames(&mut group, &format!("humanoids/{workload}/1"), || {
+            ecs.apply(workload);
+            ecs.propagate();
+            timed(|| update_bounds(&ecs.world, &ecs.cache, &mut bounds))
         });
     }
-    group.bench_function("humanoids/baseline/1", |b| {
-        b.iter(|| floor.pass(black_box(&worlds)));
+    frames(&mut group, "humanoids/propagate_dynamic/1", || {
+        ecs.apply(Workload::Dynamic);
+        let t = timed(|| ecs.propagate());
+        update_bounds(&ecs.world, &ecs.cache, &mut bounds);
+        t
+    });
+    frames(&mut group, "humanoids/baseline/1", || {
+        ecs.apply(Workload::Dynamic);
+        ecs.propagate();
+        timed(|| floor.pass(black_box(&worlds)))
+    });
+    // The floor of the sparse frame: the nodes it moves flagged as
+    // propagation flags them.
+    let mut changed = vec![false; ecs.len()];
+    let mut frame = 0;
+    frames(&mut group, "humanoids/baseline_sparse/1", || {
+        frame += 1;
+        sparse_flags(&ecs.plan.parents, frame, &mut changed);
+        ecs.apply(Workload::Sparse);
+        ecs.propagate();
+        timed(|| floor.pass_changed(black_box(&worlds), &changed))
     });
     group.finish();
+}
+
+/// The nodes the `sparse` workload's `frame` moves (`i mod 100 = frame mod
+/// 100`) and their descendants, as propagation flags them.
+fn sparse_flags(parents: &[u32], frame: usize, changed: &mut [bool]) {
+    for (i, c) in changed.iter_mut().enumerate() {
+        *c = i % 100 == frame % 100;
+    }
+    for (i, &p) in parents.iter().enumerate() {
+        if p != NO_PARENT && changed[p as usize] {
+            changed[i] = true;
+        }
+    }
 }
 
 fn propagation_with_objects(c: &mut Criterion) {
@@ -107,7 +156,9 @@ fn cull(c: &mut Criterion) {
     let (floor, _) = floor(&ecs, &bounds);
     let frustum = crowd_frustum();
     let mut list = Vec::new();
-    bounds.query_frustum(&frustum, u32::MAX, &mut list);
+    bounds
+        .query_frustum(&ecs.cache, &frustum, u32::MAX, &mut list)
+        .expect("the bounds are current");
     assert_eq!(
         list.len(),
         floor.cull_flat(&frustum),
@@ -120,7 +171,7 @@ fn cull(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(3))
         .throughput(Throughput::Elements(ecs.len() as u64));
     group.bench_function("humanoids/frustum/1", |b| {
-        b.iter(|| bounds.query_frustum(black_box(&frustum), u32::MAX, &mut list));
+        b.iter(|| bounds.query_frustum(&ecs.cache, black_box(&frustum), u32::MAX, &mut list));
     });
     group.bench_function("humanoids/flat/1", |b| {
         b.iter(|| black_box(floor.cull_flat(black_box(&frustum))));

@@ -398,6 +398,11 @@ pub struct BoundsBaseline {
     pub node_box: Vec<FlatBox>,
     /// Each object's world box.
     pub object_box: Vec<FlatBox>,
+    /// Node `i`'s children are `kids[first_kid[i] .. first_kid[i + 1]]`.
+    first_kid: Vec<u32>,
+    kids: Vec<u32>,
+    /// Nodes a child's changed box queued, for [`pass_changed`](Self::pass_changed).
+    queued: Vec<bool>,
 }
 
 impl BoundsBaseline {
@@ -407,11 +412,27 @@ impl BoundsBaseline {
     pub fn new(parents: &[u32], half: f32, worlds: &[WorldTransformA]) -> Self {
         let h = Vec3A::splat(half);
         let n = parents.len();
+        let mut first_kid = vec![0u32; n + 1];
+        for &p in parents.iter().filter(|&&p| p != NO_PARENT) {
+            first_kid[p as usize + 1] += 1;
+        }
+        for i in 0..n {
+            first_kid[i + 1] += first_kid[i];
+        }
+        let mut kids = vec![0u32; first_kid[n] as usize];
+        let mut fill = first_kid.clone();
+        for (i, &p) in parents.iter().enumerate().filter(|&(_, &p)| p != NO_PARENT) {
+            kids[fill[p as usize] as usize] = i as u32;
+            fill[p as usize] += 1;
+        }
         let mut b = Self {
             parents: parents.to_vec(),
             local: vec![FlatBox { min: -h, max: h }; n],
             node_box: vec![FlatBox::NULL; n],
             object_box: vec![FlatBox::NULL; n],
+            first_kid,
+            kids,
+            queued: vec![false; n],
         };
         b.pass(worlds);
         b
@@ -421,21 +442,7 @@ impl BoundsBaseline {
     pub fn pass(&mut self, worlds: &[WorldTransformA]) {
         self.node_box.fill(FlatBox::NULL);
         for i in (0..self.parents.len()).rev() {
-            let w = &worlds[i];
-            let r = Mat3A::from_quat(w.rotation);
-            let (x, y, z) = (
-                r.x_axis * w.scale.x,
-                r.y_axis * w.scale.y,
-                r.z_axis * w.scale.z,
-            );
-            let l = &self.local[i];
-            let (c, h) = ((l.min + l.max) * 0.5, (l.max - l.min) * 0.5);
-            let center = w.translation + x * c.x + y * c.y + z * c.z;
-            let half = x.abs() * h.x + y.abs() * h.y + z.abs() * h.z;
-            let o = FlatBox {
-                min: center - half,
-                max: center + half,
-            };
+            let o = transformed(&self.local[i], &worlds[i]);
             self.object_box[i] = o;
             let b = FlatBox {
                 min: self.node_box[i].min.min(o.min),
@@ -447,6 +454,38 @@ impl BoundsBaseline {
                 let q = &mut self.node_box[p as usize];
                 q.min = q.min.min(b.min);
                 q.max = q.max.max(b.max);
+            }
+        }
+    }
+
+    /// The pass of a frame in which the nodes flagged in `changed` moved
+    /// (a moved node's descendants flagged too, as propagation flags
+    /// them): from the last node to the first, each moved node's object box
+    /// and each moved or queued node's box from its object's and its
+    /// children's, a changed box queueing the parent. What the real pass
+    /// does on the sparse frame, on plain arrays.
+    pub fn pass_changed(&mut self, worlds: &[WorldTransformA], changed: &[bool]) {
+        for i in (0..self.parents.len()).rev() {
+            let queued = std::mem::take(&mut self.queued[i]);
+            if !(changed[i] || queued) {
+                continue;
+            }
+            if changed[i] {
+                self.object_box[i] = transformed(&self.local[i], &worlds[i]);
+            }
+            let mut b = self.object_box[i];
+            for &c in &self.kids[self.first_kid[i] as usize..self.first_kid[i + 1] as usize] {
+                let k = &self.node_box[c as usize];
+                b = FlatBox {
+                    min: b.min.min(k.min),
+                    max: b.max.max(k.max),
+                };
+            }
+            if b != self.node_box[i] {
+                self.node_box[i] = b;
+                if let Some(q) = self.queued.get_mut(self.parents[i] as usize) {
+                    *q = true;
+                }
             }
         }
     }
@@ -466,5 +505,24 @@ impl BoundsBaseline {
                 })
             })
             .count()
+    }
+}
+
+/// A local box by a world transform: centre by `T·R·S`, half-extents by
+/// `|R·S|`.
+#[inline(always)]
+fn transformed(l: &FlatBox, w: &WorldTransformA) -> FlatBox {
+    let r = Mat3A::from_quat(w.rotation);
+    let (x, y, z) = (
+        r.x_axis * w.scale.x,
+        r.y_axis * w.scale.y,
+        r.z_axis * w.scale.z,
+    );
+    let (c, h) = ((l.min + l.max) * 0.5, (l.max - l.min) * 0.5);
+    let center = w.translation + x * c.x + y * c.y + z * c.z;
+    let half = x.abs() * h.x + y.abs() * h.y + z.abs() * h.z;
+    FlatBox {
+        min: center - half,
+        max: center + half,
     }
 }

@@ -316,6 +316,7 @@ enum Query {
 
 fn check_query(
     world: &World,
+    cache: &TransformCache,
     bounds: &BoundsCache,
     query: &Query,
     filter: QueryFilter,
@@ -446,7 +447,9 @@ fn check_query(
                 cam.frustum_zero_to_one()
             };
             let mut out: Vec<RenderItem> = Vec::new();
-            bounds.query_frustum(&frustum, filter.mask, &mut out);
+            bounds
+                .query_frustum(cache, &frustum, filter.mask, &mut out)
+                .map_err(|e| e.to_string())?;
             let hits: Vec<QueryHit> = out
                 .iter()
                 .map(|h| QueryHit {
@@ -581,7 +584,9 @@ impl Frame {
 
     fn frustum(&mut self, f: &Frustum, mask: u32) -> Vec<Entity> {
         let mut out = Vec::new();
-        self.bounds.query_frustum(f, mask, &mut out);
+        self.bounds
+            .query_frustum(&self.cache, f, mask, &mut out)
+            .unwrap();
         out.iter().map(|h| h.object).collect()
     }
 }
@@ -880,7 +885,13 @@ fn the_frustum_query_returns_each_visible_object_with_its_node_world_matrix() {
     f.run();
     let mut out = Vec::new();
     f.bounds
-        .query_frustum(&front_camera().frustum_zero_to_one(), u32::MAX, &mut out);
+        .query_frustum(
+            &f.cache,
+            &front_camera().frustum_zero_to_one(),
+            u32::MAX,
+            &mut out,
+        )
+        .unwrap();
     let got: Vec<(Entity, Entity)> = out.iter().map(|i| (i.object, i.node)).collect();
     assert_eq!(got, vec![(a, n), (b, kid)]);
     for item in &out {
@@ -888,6 +899,45 @@ fn the_frustum_query_returns_each_visible_object_with_its_node_world_matrix() {
         assert_eq!(item.world, w.matrix());
     }
     assert!(!got.iter().any(|&(o, _)| o == behind));
+}
+
+#[test]
+fn the_render_list_refuses_transforms_the_bounds_have_not_seen() {
+    let mut f = Frame::new();
+    let n = f.node([0.0; 3]);
+    let a = f.object(n, aabb([-0.5; 3], [0.5; 3]));
+    f.run();
+    let frustum = front_camera().frustum_zero_to_one();
+    let mut out = Vec::new();
+    f.bounds
+        .query_frustum(&f.cache, &frustum, u32::MAX, &mut out)
+        .unwrap();
+    assert_eq!(out.len(), 1);
+    // A propagation pass the bounds did not follow: the matrices would be
+    // newer than the boxes.
+    f.world.get::<&mut LocalTransform>(n).unwrap().translation.x = 0.25;
+    propagate_transforms(&mut f.world, &mut f.cache);
+    let stale = f
+        .bounds
+        .query_frustum(&f.cache, &frustum, u32::MAX, &mut out);
+    assert_eq!(stale, Err(QueryError::Stale));
+    assert!(out.is_empty(), "a refused query leaves the buffer empty");
+    assert!(stale.unwrap_err().to_string().contains("update_bounds"));
+    // Another cache, even one that has run as many passes, is refused too.
+    let mut other = TransformCache::new();
+    propagate_transforms(&mut f.world, &mut other);
+    propagate_transforms(&mut f.world, &mut other);
+    assert_eq!(
+        f.bounds.query_frustum(&other, &frustum, u32::MAX, &mut out),
+        Err(QueryError::Stale)
+    );
+    // The bounds pass brings them together again, with the new matrix.
+    update_bounds(&f.world, &f.cache, &mut f.bounds);
+    f.bounds
+        .query_frustum(&f.cache, &frustum, u32::MAX, &mut out)
+        .unwrap();
+    assert_eq!(out.iter().map(|r| r.object).collect::<Vec<_>>(), [a]);
+    assert_eq!(out[0].world.translation.x, 0.25);
 }
 
 #[test]
@@ -953,7 +1003,7 @@ fn a_node_whose_box_is_out_of_reach_cuts_its_subtree_and_the_walk_equals_brute_f
         Query::Ray(Vec3::new(90.0, 0.0, 0.0), Vec3::X),
     ];
     for q in &queries {
-        check_query(&f.world, &f.bounds, q, QueryFilter::ALL).unwrap();
+        check_query(&f.world, &f.cache, &f.bounds, q, QueryFilter::ALL).unwrap();
     }
     assert_eq!(
         f.boxed(aabb([-2.0; 3], [2.0; 3]), QueryFilter::ALL),
@@ -1340,11 +1390,17 @@ fn every_query_clears_its_buffer_and_answers_the_same_when_called_again() {
     assert!(out.is_empty());
     let mut items = Vec::new();
     let frustum = front_camera().frustum_zero_to_one();
-    f.bounds.query_frustum(&frustum, u32::MAX, &mut items);
+    f.bounds
+        .query_frustum(&f.cache, &frustum, u32::MAX, &mut items)
+        .unwrap();
     let render = items.clone();
-    f.bounds.query_frustum(&frustum, u32::MAX, &mut items);
+    f.bounds
+        .query_frustum(&f.cache, &frustum, u32::MAX, &mut items)
+        .unwrap();
     assert_eq!(items, render);
-    f.bounds.query_frustum(&frustum, 0, &mut items);
+    f.bounds
+        .query_frustum(&f.cache, &frustum, 0, &mut items)
+        .unwrap();
     assert!(items.is_empty());
 }
 
@@ -1682,11 +1738,11 @@ proptest! {
             let expected = reference_node_order(&f.world);
             prop_assert_eq!(f.bounds.nodes(), expected.as_slice());
             for (q, filter) in queries {
-                if let Err(e) = check_query(&f.world, &f.bounds, q, *filter) {
+                if let Err(e) = check_query(&f.world, &f.cache, &f.bounds, q, *filter) {
                     return Err(TestCaseError::fail(format!("frame {k}, {q:?}, {filter:?}: {e}")));
                 }
                 // Asked twice with the same buffers: the same answers.
-                if let Err(e) = check_query(&f.world, &f.bounds, q, *filter) {
+                if let Err(e) = check_query(&f.world, &f.cache, &f.bounds, q, *filter) {
                     return Err(TestCaseError::fail(format!("frame {k} again, {q:?}: {e}")));
                 }
             }

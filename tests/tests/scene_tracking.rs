@@ -633,7 +633,9 @@ fn ogre_camera_visibility_is_matched_by_frusta_from_both_depth_ranges_and_by_the
             update_bounds(&world, &cache, &mut bounds);
             for (label, frustum) in &frusta {
                 let mut out = Vec::new();
-                bounds.query_frustum(frustum, u32::MAX, &mut out);
+                bounds
+                    .query_frustum(&cache, frustum, u32::MAX, &mut out)
+                    .unwrap();
                 let got: Vec<Entity> = out.iter().map(|i| i.object).collect();
                 let want: Vec<Entity> = expected.iter().map(|&k| objects[k]).collect();
                 assert_eq!(got, want, "{name} ({label}, {layout})");
@@ -1290,9 +1292,7 @@ fn queries_see_the_tracked_state_of_the_same_frame() {
             * look_at_mat4(Vec3::new(0.0, 4.0, 20.0), Vec3::new(0.0, 4.0, 0.0), Vec3::Y),
     )
     .unwrap();
-    scene
-        .bounds()
-        .query_frustum(&frustum, u32::MAX, &mut render);
+    scene.render_list(&frustum, u32::MAX, &mut render).unwrap();
     assert_eq!(render.len(), 1);
     let arm_world = stored_world(&world, arm);
     assert_eq!(render[0].world, arm_world.matrix());

@@ -115,8 +115,8 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
             Measure::Cull => {
                 let t = Instant::now();
                 state
-                    .bounds()
-                    .query_frustum(&frustum, u32::MAX, &mut render_list);
+                    .render_list(&frustum, u32::MAX, &mut render_list)
+                    .map_err(|e| Failure::input(format!("render list: {e}")))?;
                 t.elapsed()
             }
         };

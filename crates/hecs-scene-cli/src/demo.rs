@@ -117,8 +117,8 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
         let frustum = crowd_frustum_over(centre);
         let cull = Instant::now();
         scene
-            .bounds()
-            .query_frustum(&frustum, u32::MAX, &mut render_list);
+            .render_list(&frustum, u32::MAX, &mut render_list)
+            .map_err(|e| Failure::input(format!("render list: {e}")))?;
         let end = Instant::now();
         let t = report.times;
         timing.push(&[

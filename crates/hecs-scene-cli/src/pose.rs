@@ -42,6 +42,7 @@ pub(crate) struct Pose {
     /// fixed yaw axis depends on its previous orientation).
     initial: Vec<(Entity, LocalTransform)>,
     scratch: SampleScratch,
+    cache: TransformCache,
     bounds: BoundsCache,
 }
 
@@ -72,6 +73,7 @@ impl Pose {
             binding,
             initial,
             scratch: SampleScratch::new(),
+            cache: TransformCache::new(),
             bounds: BoundsCache::new(),
         })
     }
@@ -109,9 +111,11 @@ impl Pose {
                 return Err(Failure::input(format!("{}: {event:?}", file.display())));
             }
         }
-        let mut cache = TransformCache::new();
-        propagate_transforms(&mut loaded.world, &mut cache);
-        let tracking = track_targets(&mut loaded.world, &mut cache);
+        // Fresh caches: each time is computed from the loaded state alone.
+        self.cache = TransformCache::new();
+        let cache = &mut self.cache;
+        propagate_transforms(&mut loaded.world, cache);
+        let tracking = track_targets(&mut loaded.world, cache);
         if let Some((node, _)) = tracking.lost.first() {
             // A loaded file's targets are checked nodes: this cannot happen.
             let index = loaded.node_indices().get(node).copied();
@@ -122,13 +126,19 @@ impl Pose {
             )));
         }
         self.bounds = BoundsCache::new();
-        update_bounds(&loaded.world, &cache, &mut self.bounds);
+        update_bounds(&loaded.world, cache, &mut self.bounds);
         Ok(())
     }
 
     /// The world bounds of the last [`at`](Self::at).
     pub(crate) fn bounds(&self) -> &BoundsCache {
         &self.bounds
+    }
+
+    /// The transforms of the last [`at`](Self::at), which the bounds are
+    /// for.
+    pub(crate) fn transforms(&self) -> &TransformCache {
+        &self.cache
     }
 }
 

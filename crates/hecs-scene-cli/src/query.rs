@@ -257,7 +257,9 @@ pub(crate) fn run(args: &QueryArgs) -> Result<(), Failure> {
         }
         Shape::Camera(f) => {
             let mut out = Vec::new();
-            bounds.query_frustum(&f, mask, &mut out);
+            bounds
+                .query_frustum(pose.transforms(), &f, mask, &mut out)
+                .map_err(fail)?;
             out.iter()
                 .map(|h| names.hit(h.object, h.node, None))
                 .collect()

@@ -261,3 +261,41 @@ impl Bounds {
         bits(self.min) == bits(other.min) && bits(self.max) == bits(other.max)
     }
 }
+
+/// A [`Bounds`] as the bounds cache keeps it: 24 bytes instead of 32, so
+/// that a node's record and an object's take fewer cache lines; loaded
+/// into lanes for the arithmetic. Always written whole and read whole (the
+/// same two halves), so a read right after a write forwards from the store.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct PackedBounds {
+    min: Vec3,
+    max: Vec3,
+}
+
+impl PackedBounds {
+    /// No box.
+    pub(crate) const NULL: Self = Self {
+        min: Vec3::INFINITY,
+        max: Vec3::NEG_INFINITY,
+    };
+
+    #[inline(always)]
+    pub(crate) fn load(&self) -> Bounds {
+        Bounds {
+            min: self.min.into(),
+            max: self.max.into(),
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn store(b: &Bounds) -> Self {
+        Self {
+            min: b.min.into(),
+            max: b.max.into(),
+        }
+    }
+
+    pub(crate) fn get(&self) -> Option<Aabb> {
+        self.load().get()
+    }
+}

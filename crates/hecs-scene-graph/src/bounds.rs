@@ -2,7 +2,7 @@
 //! kept in a flat depth-first order that the queries walk
 //! (docs/SEMANTICS.md §7).
 
-use crate::aabb::Bounds;
+use crate::aabb::{Bounds, PackedBounds};
 use crate::components::Link;
 use crate::propagate::{index_by_id, refill};
 use crate::{
@@ -50,32 +50,28 @@ pub struct BoundsStats {
 /// subtree.
 #[derive(Debug, Default)]
 pub struct BoundsCache {
-    // Per node, in pre-order.
-    pub(crate) slot: Vec<u32>,
+    /// Per node, in pre-order, then one end record whose `first_object`
+    /// closes the last node's object range. One record per node, so that a
+    /// dirty node costs one cache line, not one per array.
+    pub(crate) nodes: Vec<NodeRecord>,
     pub(crate) entity: Vec<Entity>,
-    pub(crate) skip: Vec<u32>,
-    parent_pos: Vec<u32>,
-    /// Objects of node `i`: `first_object[i] .. first_object[i + 1]`.
-    pub(crate) first_object: Vec<u32>,
-    pub(crate) node_box: Vec<Bounds>,
-    pub(crate) node_world: Vec<WorldTransformA>,
-    /// The node must be visited this pass (a child's box changed, or one of
-    /// its objects' local boxes did).
-    queued: Vec<bool>,
     /// Propagation slot → pre-order position.
     pos_of_slot: Vec<u32>,
+    /// Why a node must be visited this pass ([`QUEUED_BOX`],
+    /// [`QUEUED_OBJECTS`]; 0: it need not be).
+    queued: Vec<u8>,
     // Per object, in pre-order.
+    pub(crate) objects: Vec<ObjectRecord>,
     pub(crate) object: Vec<Entity>,
     pub(crate) object_node: Vec<u32>,
-    local: Vec<Bounds>,
-    pub(crate) object_box: Vec<Bounds>,
     pub(crate) visible: Vec<bool>,
     pub(crate) mask: Vec<u32>,
-    local_changed: Vec<bool>,
-    /// The objects' rows in `hecs` storage order: id, node and pre-order
-    /// index (`NO_PARENT`: attached to a node the order does not have).
+    /// The objects' rows in `hecs` storage order: id, attachment stamp
+    /// (unique to one `AttachedTo` value, so it stands for the node too)
+    /// and pre-order index (`NO_PARENT`: attached to a node the order does
+    /// not have).
     stored_id: Vec<u32>,
-    stored_node: Vec<(Entity, Link)>,
+    stored_link: Vec<Link>,
     stored_j: Vec<u32>,
     /// Each row's `LocalBounds`, `Visible` and `QueryMask` as last read.
     stored_local: Vec<[u32; 6]>,
@@ -85,9 +81,44 @@ pub struct BoundsCache {
     pos_of_id: Vec<u32>,
     object_of_id: Vec<u32>,
     /// The propagation rebuild and pass the order and boxes are for.
-    built_for: Option<u64>,
-    pass_seen: Option<u64>,
+    pub(crate) built_for: Option<u64>,
+    pub(crate) pass_seen: Option<u64>,
 }
+
+/// A node of the pre-order: its world box and its links.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct NodeRecord {
+    /// Lane-aligned: children write it and the node reads it right after,
+    /// which a packed box's split loads and stores would stall on.
+    pub(crate) bounds: Bounds,
+    /// The position after the node's subtree.
+    pub(crate) skip: u32,
+    /// The parent's position, or [`NO_PARENT`]; [`LAST_CHILD`] set when
+    /// the node is its parent's last child.
+    parent: u32,
+    /// The node's objects are `first_object .. ` the next record's.
+    pub(crate) first_object: u32,
+    /// The node's slot in the propagation cache.
+    pub(crate) slot: u32,
+}
+
+/// An attached object: its local box and its world box, side by side (one
+/// cache line), as the pass reads one and writes the other.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ObjectRecord {
+    local: PackedBounds,
+    pub(crate) bounds: PackedBounds,
+}
+
+/// The flag of [`NodeRecord::parent`] that marks a parent's last child (the
+/// first of its children in reverse pre-order).
+const LAST_CHILD: u32 = 1 << 31;
+
+/// A child's box changed: the node's box must be recomputed.
+const QUEUED_BOX: u8 = 1;
+/// The node moved, or an object's local box changed: its objects' world
+/// boxes must be recomputed.
+const QUEUED_OBJECTS: u8 = 2;
 
 /// Computes the world box of every attached object (its [`LocalBounds`]
 /// transformed by its node's world matrix) and of every node (the union of
@@ -149,7 +180,7 @@ impl BoundsCache {
     pub fn node_bounds(&self, node: Entity) -> Option<Aabb> {
         let i = *self.pos_of_id.get(node.id() as usize)? as usize;
         (self.entity.get(i) == Some(&node))
-            .then(|| self.node_box[i].get())
+            .then(|| self.nodes[i].bounds.get())
             .flatten()
     }
 
@@ -160,7 +191,7 @@ impl BoundsCache {
     pub fn object_bounds(&self, object: Entity) -> Option<Aabb> {
         let j = *self.object_of_id.get(object.id() as usize)? as usize;
         (self.object.get(j) == Some(&object))
-            .then(|| self.object_box[j].get())
+            .then(|| self.objects[j].bounds.get())
             .flatten()
     }
 
@@ -173,9 +204,9 @@ impl BoundsCache {
 
     /// Walks the objects' rows in storage order: whether they are the
     /// objects (and nodes) of the order, comparing entity ids and
-    /// attachments (node and link stamp: a re-attachment, which may reorder
-    /// a node's objects or put a new object at a despawned one's id and
-    /// row, has a new one) column by column; updates their local boxes,
+    /// attachments (by link stamp: a re-attachment, which may reorder a
+    /// node's objects or put a new object at a despawned one's id and row,
+    /// has a new one) column by column; updates their local boxes,
     /// flags and masks on the way, marking changed boxes.
     fn same_objects(&mut self, world: &World) -> bool {
         let mut k = 0;
@@ -185,12 +216,12 @@ impl BoundsCache {
             };
             let ids = a.ids();
             let end = k + ids.len();
-            let (Some(stored_ids), Some(nodes)) =
-                (self.stored_id.get(k..end), self.stored_node.get(k..end))
+            let (Some(stored_ids), Some(links)) =
+                (self.stored_id.get(k..end), self.stored_link.get(k..end))
             else {
                 return false;
             };
-            if ids != stored_ids || at.iter().zip(nodes).any(|(at, n)| at.key() != *n) {
+            if ids != stored_ids || !same_by(&at, links, |at| at.1) {
                 return false;
             }
             // Whole columns against their copies: the usual frame changes
@@ -209,10 +240,10 @@ impl BoundsCache {
                 Some(c) => same_boxes(c, l),
                 None => l.iter().all(|b| *b == NO_BOX),
             } && match visible.as_deref() {
-                Some(c) => same_by(c, v, |x| u32::from(x.0)),
+                Some(c) => same_by(c, v, |x| *x),
                 None => v.iter().all(|x| *x == Visible::default()),
             } && match mask.as_deref() {
-                Some(c) => same_by(c, m, |x| x.0),
+                Some(c) => same_by(c, m, |x| *x),
                 None => m.iter().all(|x| *x == QueryMask::default()),
             };
             if !same {
@@ -260,10 +291,9 @@ impl BoundsCache {
         mask: Option<&QueryMask>,
     ) {
         let local = Bounds::of(local.map(|l| &l.0));
-        if !local.same(&self.local[j]) {
-            self.local[j] = local;
-            self.local_changed[j] = true;
-            self.queued[self.object_node[j] as usize] = true;
+        if !local.same(&self.objects[j].local.load()) {
+            self.objects[j].local = PackedBounds::store(&local);
+            self.queued[self.object_node[j] as usize] |= QUEUED_OBJECTS;
         }
         self.visible[j] = visible.is_none_or(|v| v.0);
         self.mask[j] = mask.map_or(u32::MAX, |m| m.0);
@@ -271,31 +301,68 @@ impl BoundsCache {
 
     /// Recomputes object and node boxes, children before parents (reverse
     /// pre-order), for the nodes taken as `moved`, the nodes with a changed
-    /// object box, and (when a box changes) their ancestors: the moved
-    /// nodes are flagged in `queued` (which already holds the nodes with a
-    /// changed object box), then one reverse pass visits the flagged nodes,
-    /// a clean node costing a read of its flag. When every node moved,
-    /// [`recompute_all`](Self::recompute_all) does the same work faster.
+    /// local box, and (when a box changes) their ancestors: the moved nodes
+    /// are flagged in `queued` (which already holds the nodes with a
+    /// changed local box), then one reverse pass visits the flagged nodes,
+    /// a clean node costing a read of its flag. (Transforming the moved
+    /// nodes' objects in the flagging loop, for more reads in flight, was
+    /// slower: the reverse pass then reads the same records again.) When
+    /// every node moved, [`recompute_all`](Self::recompute_all) does the
+    /// same work faster.
     fn recompute(&mut self, transforms: &TransformCache, moved: Moved) -> (usize, usize) {
-        let n = self.entity.len();
-        let mut count = 0;
-        if moved == Moved::Changed {
-            for (slot, _) in transforms.changed.iter().enumerate().filter(|(_, c)| **c) {
-                self.queued[self.pos_of_slot[slot] as usize] = true;
-                count += 1;
-            }
-        }
-        if moved == Moved::All || count == n {
+        if moved == Moved::All || (moved == Moved::Changed && transforms.all_changed()) {
             return self.recompute_all(transforms);
         }
+        if moved == Moved::Changed {
+            for (slot, _) in transforms.changed.iter().enumerate().filter(|(_, c)| **c) {
+                self.queued[self.pos_of_slot[slot] as usize] |= QUEUED_OBJECTS;
+            }
+        }
         let mut counts = (0, 0);
-        for i in (0..n).rev() {
-            if self.queued[i] {
-                let m = self.moved(i, transforms, moved);
-                self.update_node(i, m, transforms, &mut counts);
+        for i in (0..self.entity.len()).rev() {
+            let queued = std::mem::take(&mut self.queued[i]);
+            if queued != 0 {
+                let objects = if queued & QUEUED_OBJECTS != 0 {
+                    counts.0 += self.object_count(i);
+                    let w = &transforms.worlds[self.nodes[i].slot as usize];
+                    self.transform_objects(i, w)
+                } else {
+                    self.objects_union(i)
+                };
+                counts.1 += 1;
+                self.update_node(i, objects);
             }
         }
         counts
+    }
+
+    /// Node `i`'s objects' world boxes under its world transform `world`;
+    /// returns their union.
+    #[inline(always)]
+    fn transform_objects(&mut self, i: usize, world: &WorldTransformA) -> Bounds {
+        let range = self.nodes[i].first_object as usize..self.nodes[i + 1].first_object as usize;
+        let mut union = Bounds::NULL;
+        for o in &mut self.objects[range] {
+            let b = o.local.load().transformed(world);
+            o.bounds = PackedBounds::store(&b);
+            union = union.union(&b);
+        }
+        union
+    }
+
+    /// How many objects node `i` has.
+    #[inline(always)]
+    fn object_count(&self, i: usize) -> usize {
+        (self.nodes[i + 1].first_object - self.nodes[i].first_object) as usize
+    }
+
+    /// The union of node `i`'s objects' world boxes as they are.
+    #[inline(always)]
+    fn objects_union(&self, i: usize) -> Bounds {
+        let range = self.nodes[i].first_object as usize..self.nodes[i + 1].first_object as usize;
+        self.objects[range]
+            .iter()
+            .fold(Bounds::NULL, |b, o| b.union(&o.bounds.load()))
     }
 
     /// Every node moved: each node's box is its objects' and the union its
@@ -306,83 +373,48 @@ impl BoundsCache {
     fn recompute_all(&mut self, transforms: &TransformCache) -> (usize, usize) {
         let n = self.entity.len();
         for i in (0..n).rev() {
-            let w = transforms.worlds[self.slot[i] as usize];
-            self.node_world[i] = w;
-            self.queued[i] = false;
-            let mut b = if self.skip[i] as usize > i + 1 {
-                self.node_box[i]
+            let NodeRecord {
+                skip, parent, slot, ..
+            } = self.nodes[i];
+            let w = &transforms.worlds[slot as usize];
+            let b = if skip as usize > i + 1 {
+                self.nodes[i].bounds
             } else {
                 Bounds::NULL
             };
-            for j in self.first_object[i] as usize..self.first_object[i + 1] as usize {
-                let o = self.local[j].transformed(&w);
-                self.object_box[j] = o;
-                self.local_changed[j] = false;
-                b = b.union(&o);
-            }
-            self.node_box[i] = b;
-            let p = self.parent_pos[i];
-            if p != NO_PARENT {
-                let p = p as usize;
-                self.node_box[p] = if self.skip[i] == self.skip[p] {
+            let b = b.union(&self.transform_objects(i, w));
+            self.nodes[i].bounds = b;
+            if parent != NO_PARENT {
+                // The last child sets its parent's box, without reading the
+                // parent; its siblings widen it.
+                let p = &mut self.nodes[(parent & !LAST_CHILD) as usize].bounds;
+                *p = if parent & LAST_CHILD != 0 {
                     b
                 } else {
-                    self.node_box[p].union(&b)
+                    p.union(&b)
                 };
             }
         }
+        self.queued.fill(0);
         (self.object.len(), n)
     }
 
-    /// Whether node `i` moved in the pass the bounds are brought up to.
+    /// The per-node step of the bounds pass: node `i`'s box from its
+    /// objects' (their union `objects`) and its children's world boxes; a
+    /// changed box queues the parent.
     #[inline(always)]
-    fn moved(&self, i: usize, transforms: &TransformCache, moved: Moved) -> bool {
-        match moved {
-            Moved::All => true,
-            Moved::Changed => transforms.changed[self.slot[i] as usize],
-            Moved::None => false,
-        }
-    }
-
-    /// The per-node step of the bounds pass: node `i`'s world copy (if it
-    /// `moved`), its objects' boxes (all if it moved, else those whose local
-    /// box changed), then its box from its objects' and its children's; a
-    /// changed box queues the parent. Counts objects and nodes recomputed in
-    /// `counts`.
-    #[inline(always)]
-    fn update_node(
-        &mut self,
-        i: usize,
-        moved: bool,
-        transforms: &TransformCache,
-        counts: &mut (usize, usize),
-    ) {
-        self.queued[i] = false;
-        if moved {
-            self.node_world[i] = transforms.worlds[self.slot[i] as usize];
-        }
-        let world = &self.node_world[i];
-        let range = self.first_object[i] as usize..self.first_object[i + 1] as usize;
-        for j in range.clone() {
-            if std::mem::take(&mut self.local_changed[j]) || moved {
-                self.object_box[j] = self.local[j].transformed(world);
-                counts.0 += 1;
-            }
-        }
-        counts.1 += 1;
-        let mut b = self.object_box[range]
-            .iter()
-            .fold(Bounds::NULL, |b, o| b.union(o));
+    fn update_node(&mut self, i: usize, objects: Bounds) {
+        let NodeRecord { skip, parent, .. } = self.nodes[i];
+        let mut b = objects;
         let mut c = i + 1;
-        while c < self.skip[i] as usize {
-            b = b.union(&self.node_box[c]);
-            c = self.skip[c] as usize;
+        while c < skip as usize {
+            b = b.union(&self.nodes[c].bounds);
+            c = self.nodes[c].skip as usize;
         }
-        if !b.same(&self.node_box[i]) {
-            self.node_box[i] = b;
-            let p = self.parent_pos[i];
-            if p != NO_PARENT {
-                self.queued[p as usize] = true;
+        if !b.same(&self.nodes[i].bounds) {
+            self.nodes[i].bounds = b;
+            if parent != NO_PARENT {
+                self.queued[(parent & !LAST_CHILD) as usize] |= QUEUED_BOX;
             }
         }
     }
@@ -393,14 +425,14 @@ impl BoundsCache {
         self.order_nodes(world, transforms);
         self.list_objects(world);
         let (n, m) = (self.entity.len(), self.object.len());
-        refill(&mut self.node_box, n, Bounds::NULL);
-        refill(&mut self.node_world, n, WorldTransformA::IDENTITY);
-        refill(&mut self.queued, n, false);
-        refill(&mut self.local, m, Bounds::NULL);
-        refill(&mut self.object_box, m, Bounds::NULL);
+        refill(&mut self.queued, n, 0);
+        let none = ObjectRecord {
+            local: PackedBounds::NULL,
+            bounds: PackedBounds::NULL,
+        };
+        refill(&mut self.objects, m, none);
         refill(&mut self.visible, m, true);
         refill(&mut self.mask, m, u32::MAX);
-        refill(&mut self.local_changed, m, true);
         self.store_objects(world);
     }
 
@@ -452,33 +484,50 @@ impl BoundsCache {
             group.sort_by_key(|&s| rank[s as usize]);
         }
         roots.sort_by_key(|&k| entities[k as usize].id());
-        self.slot.clear();
-        self.parent_pos.clear();
+        // Positions keep their top bit for `LAST_CHILD` (2^31 nodes would
+        // take hundreds of gigabytes).
+        assert!(
+            n < LAST_CHILD as usize,
+            "too many nodes for the bounds order"
+        );
+        self.nodes.clear();
         let mut stack: Vec<(u32, u32)> = roots.iter().rev().map(|&r| (r, NO_PARENT)).collect();
         while let Some((k, parent)) = stack.pop() {
-            self.slot.push(k);
-            self.parent_pos.push(parent);
-            let here = (self.slot.len() - 1) as u32;
+            let here = self.nodes.len() as u32;
+            self.nodes.push(NodeRecord {
+                bounds: Bounds::NULL,
+                skip: 1,
+                parent,
+                first_object: 0,
+                slot: k,
+            });
             let group = &kids[first[k as usize] as usize..first[k as usize + 1] as usize];
             stack.extend(group.iter().rev().map(|&c| (c, here)));
         }
         self.entity.clear();
         self.entity
-            .extend(self.slot.iter().map(|&k| entities[k as usize]));
+            .extend(self.nodes.iter().map(|r| entities[r.slot as usize]));
         refill(&mut self.pos_of_slot, n, NO_PARENT);
-        for (i, &k) in self.slot.iter().enumerate() {
-            self.pos_of_slot[k as usize] = i as u32;
+        for (i, r) in self.nodes.iter().enumerate() {
+            self.pos_of_slot[r.slot as usize] = i as u32;
         }
-        // Subtree sizes, children (later in pre-order) before parents.
-        let len = self.slot.len();
-        refill(&mut self.skip, len, 1);
-        for i in (0..len).rev() {
-            if let Some(&p) = self.parent_pos.get(i).filter(|&&p| p != NO_PARENT) {
-                self.skip[p as usize] += self.skip[i];
+
+        // Subtree sizes, children (later in pre-order) before parents, then
+        // the positions after each subtree.
+        for i in (0..self.nodes.len()).rev() {
+            let (p, size) = (self.nodes[i].parent, self.nodes[i].skip);
+            if p != NO_PARENT {
+                self.nodes[p as usize].skip += size;
             }
         }
-        for (i, s) in self.skip.iter_mut().enumerate() {
-            *s += i as u32;
+        for (i, r) in self.nodes.iter_mut().enumerate() {
+            r.skip += i as u32;
+        }
+        for i in 0..self.nodes.len() {
+            let p = self.nodes[i].parent;
+            if p != NO_PARENT && self.nodes[i].skip == self.nodes[p as usize].skip {
+                self.nodes[i].parent |= LAST_CHILD;
+            }
         }
         index_by_id(&mut self.pos_of_id, &self.entity);
     }
@@ -487,9 +536,8 @@ impl BoundsCache {
     fn list_objects(&mut self, world: &World) {
         self.object.clear();
         self.object_node.clear();
-        self.first_object.clear();
         for (i, &node) in self.entity.iter().enumerate() {
-            self.first_object.push(self.object.len() as u32);
+            self.nodes[i].first_object = self.object.len() as u32;
             let Ok(objects) = world.get::<&Objects>(node) else {
                 continue;
             };
@@ -502,14 +550,21 @@ impl BoundsCache {
                 }
             }
         }
-        self.first_object.push(self.object.len() as u32);
+        // The end record closes the last node's range.
+        self.nodes.push(NodeRecord {
+            bounds: Bounds::NULL,
+            skip: 0,
+            parent: NO_PARENT,
+            first_object: self.object.len() as u32,
+            slot: NO_PARENT,
+        });
         index_by_id(&mut self.object_of_id, &self.object);
     }
 
     /// The objects' rows in storage order, and their values.
     fn store_objects(&mut self, world: &World) {
         self.stored_id.clear();
-        self.stored_node.clear();
+        self.stored_link.clear();
         self.stored_j.clear();
         self.stored_local.clear();
         self.stored_visible.clear();
@@ -527,7 +582,7 @@ impl BoundsCache {
                 _ => NO_PARENT,
             };
             self.stored_id.push(e.id());
-            self.stored_node.push(at.key());
+            self.stored_link.push(at.1);
             self.stored_j.push(j);
             self.stored_local.push(NO_BOX);
             self.stored_visible.push(Visible::default());
@@ -560,13 +615,41 @@ fn same_boxes(column: &[LocalBounds], copy: &[[u32; 6]]) -> bool {
         }) == 0
 }
 
-/// Whether two columns agree on `key`, in one branch-free pass.
-fn same_by<T>(a: &[T], b: &[T], key: impl Fn(&T) -> u32) -> bool {
-    a.len() == b.len()
-        && a.iter()
-            .zip(b)
-            .fold(0, |acc, (x, y)| acc | (key(x) ^ key(y)))
+/// Whether a column agrees with its copy on `key`, in one branch-free
+/// pass.
+fn same_by<T, K: Bits>(column: &[T], copy: &[K], key: impl Fn(&T) -> K) -> bool {
+    column.len() == copy.len()
+        && column
+            .iter()
+            .zip(copy)
+            .fold(0, |acc, (x, y)| acc | (key(x).bits() ^ y.bits()))
             == 0
+}
+
+/// What [`same_by`] compares, as bits.
+trait Bits: Copy {
+    fn bits(self) -> u64;
+}
+
+impl Bits for Link {
+    #[inline(always)]
+    fn bits(self) -> u64 {
+        self.get()
+    }
+}
+
+impl Bits for Visible {
+    #[inline(always)]
+    fn bits(self) -> u64 {
+        u64::from(self.0)
+    }
+}
+
+impl Bits for QueryMask {
+    #[inline(always)]
+    fn bits(self) -> u64 {
+        u64::from(self.0)
+    }
 }
 
 /// The copy kept for rows without a `LocalBounds` column: NaN bits, which

@@ -139,6 +139,7 @@ impl WorldTransform {
 
     /// The world matrix `T(Dp) · R(Dq) · S(Ds)`.
     #[must_use]
+    #[inline]
     pub fn matrix(&self) -> Affine3A {
         Affine3A::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
     }
@@ -281,6 +282,16 @@ impl Link {
         let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         // The counter starts at 1 and would take centuries to wrap.
         Self(std::num::NonZeroU64::new(n).unwrap_or(std::num::NonZeroU64::MIN))
+    }
+
+    /// A fresh stamp, unique in the process (never 0).
+    pub(crate) fn stamp() -> u64 {
+        Self::new().get()
+    }
+
+    /// The stamp.
+    pub(crate) fn get(self) -> u64 {
+        self.0.get()
     }
 }
 

@@ -108,4 +108,35 @@ impl Frustum {
             n.dot(center) + p.w >= -n.abs().dot(half)
         })
     }
+
+    /// How the box `center ± half` meets the frustum: outside a plane
+    /// ([`intersects_box`](Self::intersects_box) false), or inside every
+    /// plane by a margin (a millionth of the plane distance's terms, well
+    /// above their rounding), so that every box within it passes
+    /// `intersects_box` too, or neither.
+    #[inline]
+    pub(crate) fn meets_box(&self, center: Vec3A, half: Vec3A) -> Meets {
+        let mut within = true;
+        for p in &self.planes {
+            let n = Vec3A::from_vec4(*p);
+            let (d, r) = (n.dot(center) + p.w, n.abs().dot(half));
+            if d < -r {
+                return Meets::Not;
+            }
+            let scale = n.abs().dot(center.abs()) + p.w.abs() + r;
+            within &= d - r > 1e-6 * scale;
+        }
+        if within { Meets::Within } else { Meets::Partly }
+    }
+}
+
+/// How a box meets a query's region.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Meets {
+    /// Not at all: the box, and every box within it, is out.
+    Not,
+    /// The box is in reach, but a box within it may not be.
+    Partly,
+    /// Every box within the box is in reach too.
+    Within,
 }

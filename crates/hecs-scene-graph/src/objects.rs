@@ -26,11 +26,6 @@ impl AttachedTo {
     pub(crate) fn link(node: Entity) -> Self {
         Self(node, Link::new())
     }
-
-    /// What the bounds pass compares: the node and the link's stamp.
-    pub(crate) fn key(&self) -> (Entity, Link) {
-        (self.0, self.1)
-    }
 }
 
 /// The objects attached to a node, in attach order.

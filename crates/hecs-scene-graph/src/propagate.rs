@@ -480,7 +480,9 @@ pub struct TransformCache {
     relinks: Vec<(u32, Option<(Entity, Link)>)>,
     /// Nodes made roots to cut a loop, around a relink, reused.
     cuts: Vec<u32>,
-    /// Rebuilds so far (the parallel plan is made for one of them).
+    /// A stamp of the last rebuild, unique in the process (0: none yet),
+    /// so that the parallel plan and the bounds know which rebuild of
+    /// which cache they were made for.
     pub(crate) rebuilds: u64,
     /// The last pass did not rebuild.
     stable: bool,
@@ -498,6 +500,8 @@ pub struct TransformCache {
     /// Passes so far: the bounds pass tells from it whether it saw every
     /// pass's `changed`.
     pub(crate) passes: u64,
+    /// Nodes the last pass recomputed.
+    last_updated: usize,
 }
 
 /// The fused walk applies while at most one node in this many has to be
@@ -787,7 +791,7 @@ impl TransformCache {
     /// and the nodes where a parent loop is cut or no longer cut, are
     /// marked dirty.
     fn relink(&mut self) {
-        self.rebuilds += 1;
+        self.rebuilds = Link::stamp();
         // Nodes made roots to cut a parent loop have another parent in the
         // order than in `parent_index`; a relink can close or open a loop
         // elsewhere than at a relinked node, so the cut nodes, before and
@@ -866,6 +870,12 @@ impl TransformCache {
     }
 
     /// The cache position of node `e`, if the last pass saw it.
+    /// Whether the last pass recomputed every node (auto-tracking only
+    /// adds to what it recomputed).
+    pub(crate) fn all_changed(&self) -> bool {
+        self.last_updated == self.entities.len()
+    }
+
     pub(crate) fn slot(&self, e: Entity) -> Option<usize> {
         let k = self.index_of(Some(e));
         (k != NO_PARENT).then_some(k as usize)
@@ -886,7 +896,7 @@ impl TransformCache {
     /// Reads every node afresh and rebuilds the topology; every node is
     /// dirty afterwards.
     fn rebuild(&mut self, world: &mut World) {
-        self.rebuilds += 1;
+        self.rebuilds = Link::stamp();
         self.entities.clear();
         self.parent_links.clear();
         self.rebuild_parents.clear();
@@ -1220,6 +1230,7 @@ pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> Pr
         }
     };
     cache.stable = !rebuilt;
+    cache.last_updated = updated;
     PropagationStats {
         nodes: cache.entities.len(),
         updated,

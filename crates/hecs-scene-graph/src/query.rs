@@ -3,7 +3,8 @@
 //! whose node box is out of reach.
 
 use crate::aabb::Bounds;
-use crate::{Aabb, BoundsCache, Frustum, WorldTransform};
+use crate::frustum::Meets;
+use crate::{Aabb, BoundsCache, Frustum, TransformCache, WorldTransform};
 use glam::{Affine3A, Vec3};
 use hecs::Entity;
 use std::fmt;
@@ -83,6 +84,10 @@ pub enum QueryError {
     NegativeRadius(f32),
     /// A ray's direction has zero length.
     ZeroDirection,
+    /// The transform cache ran a propagation pass the bounds have not
+    /// seen (or is not the cache they were computed from): run
+    /// [`update_bounds`](crate::update_bounds) first.
+    Stale,
 }
 
 impl fmt::Display for QueryError {
@@ -91,6 +96,10 @@ impl fmt::Display for QueryError {
             Self::NonFinite(what) => write!(f, "the query's {what} is not finite"),
             Self::NegativeRadius(r) => write!(f, "the sphere's radius {r} is negative"),
             Self::ZeroDirection => write!(f, "the ray's direction has zero length"),
+            Self::Stale => write!(
+                f,
+                "the world bounds are older than the transforms' last propagation pass: run update_bounds first"
+            ),
         }
     }
 }
@@ -102,7 +111,15 @@ impl BoundsCache {
     /// depth-first order; `out` is cleared first.
     pub fn query_box(&self, b: &Aabb, filter: QueryFilter, out: &mut Vec<QueryHit>) {
         let b = Bounds::of(Some(b));
-        let reach = |x: &Bounds| x.min.cmple(b.max).all() && b.min.cmple(x.max).all();
+        let reach = |x: &Bounds| {
+            if !(x.min.cmple(b.max).all() && b.min.cmple(x.max).all()) {
+                Meets::Not
+            } else if b.min.cmple(x.min).all() && x.max.cmple(b.max).all() {
+                Meets::Within
+            } else {
+                Meets::Partly
+            }
+        };
         out.clear();
         self.walk(reach, filter, |j| out.push(self.hit(j)));
     }
@@ -129,7 +146,7 @@ impl BoundsCache {
         }
         let r2 = radius * radius;
         let c = glam::Vec3A::from(center);
-        let reach = |x: &Bounds| (c.clamp(x.min, x.max) - c).length_squared() <= r2;
+        let reach = |x: &Bounds| partly((c.clamp(x.min, x.max) - c).length_squared() <= r2);
         self.walk(reach, filter, |j| out.push(self.hit(j)));
         Ok(())
     }
@@ -161,10 +178,10 @@ impl BoundsCache {
             .ok_or(QueryError::ZeroDirection)?;
         let entry = |x: &Bounds| x.get().and_then(|b| b.ray_entry(origin, dir));
         self.walk(
-            |x| entry(x).is_some(),
+            |x| partly(entry(x).is_some()),
             filter,
             |j| {
-                if let Some(distance) = entry(&self.object_box[j]) {
+                if let Some(distance) = entry(&self.objects[j].bounds.load()) {
                     let QueryHit { object, node } = self.hit(j);
                     let order = j as u32;
                     out.push(RayHit {
@@ -185,49 +202,84 @@ impl BoundsCache {
     }
 
     /// The render list: the visible objects whose world box is not
-    /// entirely outside a plane of `frustum`, with their world matrices, in
+    /// entirely outside a plane of `frustum`, with their world matrices
+    /// (read from `transforms`, the cache the boxes were computed from), in
     /// depth-first order; a node whose box is outside cuts its whole
     /// subtree. `out` is cleared first.
-    pub fn query_frustum(&self, frustum: &Frustum, mask: u32, out: &mut Vec<RenderItem>) {
-        let reach =
-            |x: &Bounds| frustum.intersects_box((x.min + x.max) * 0.5, (x.max - x.min) * 0.5);
+    ///
+    /// # Errors
+    ///
+    /// [`QueryError::Stale`] when `transforms` ran a propagation pass since
+    /// the last [`update_bounds`](crate::update_bounds) (or is another
+    /// cache): the boxes would not be those of the matrices. `out` is left
+    /// empty.
+    pub fn query_frustum(
+        &self,
+        transforms: &TransformCache,
+        frustum: &Frustum,
+        mask: u32,
+        out: &mut Vec<RenderItem>,
+    ) -> Result<(), QueryError> {
+        out.clear();
+        if self.built_for != Some(transforms.rebuilds) || self.pass_seen != Some(transforms.passes)
+        {
+            return Err(QueryError::Stale);
+        }
+        let reach = |x: &Bounds| frustum.meets_box((x.min + x.max) * 0.5, (x.max - x.min) * 0.5);
         let filter = QueryFilter {
             mask,
             visible_only: true,
         };
-        out.clear();
         self.walk(reach, filter, |j| {
-            let i = self.object_node[j] as usize;
+            let slot = self.nodes[self.object_node[j] as usize].slot as usize;
             let QueryHit { object, node } = self.hit(j);
             out.push(RenderItem {
                 object,
                 node,
-                world: WorldTransform::from(self.node_world[i]).matrix(),
+                world: WorldTransform::from(transforms.worlds[slot]).matrix(),
             });
         });
+        Ok(())
     }
 
     /// The depth-first walk every query makes: a node whose box is null or
     /// out of `reach` is skipped with its subtree; each kept object (a box
-    /// in reach, passing `filter`) goes to `visit`.
+    /// in reach, passing `filter`) goes to `visit`. Below a node whose box
+    /// is [`Meets::Within`] reach, every box is in reach, and is not tested.
     fn walk(
         &self,
-        reach: impl Fn(&Bounds) -> bool,
+        reach: impl Fn(&Bounds) -> Meets,
         filter: QueryFilter,
         mut visit: impl FnMut(usize),
     ) {
         let mut i = 0;
+        // Positions below it are in a subtree wholly within reach.
+        let mut within_until = 0;
         while i < self.entity.len() {
-            let b = &self.node_box[i];
-            if b.is_null() || !reach(b) {
-                i = self.skip[i] as usize;
+            let node = &self.nodes[i];
+            let within = i < within_until;
+            if node.bounds.is_null() {
+                i = node.skip as usize;
                 continue;
             }
-            for j in self.first_object[i] as usize..self.first_object[i + 1] as usize {
+            if !within {
+                match reach(&node.bounds) {
+                    Meets::Not => {
+                        i = node.skip as usize;
+                        continue;
+                    }
+                    Meets::Within => within_until = node.skip as usize,
+                    Meets::Partly => {}
+                }
+            }
+            for j in node.first_object as usize..self.nodes[i + 1].first_object as usize {
                 let kept =
                     self.mask[j] & filter.mask != 0 && (!filter.visible_only || self.visible[j]);
-                let o = &self.object_box[j];
-                if kept && !o.is_null() && reach(o) {
+                if !kept {
+                    continue;
+                }
+                let o = &self.objects[j].bounds.load();
+                if !o.is_null() && (within || reach(o) != Meets::Not) {
                     visit(j);
                 }
             }
@@ -241,6 +293,12 @@ impl BoundsCache {
             node: self.entity[self.object_node[j] as usize],
         }
     }
+}
+
+/// A test that knows in or out only.
+#[inline(always)]
+fn partly(in_reach: bool) -> Meets {
+    if in_reach { Meets::Partly } else { Meets::Not }
 }
 
 fn finite(ok: bool, what: &'static str) -> Result<(), QueryError> {

@@ -4,8 +4,8 @@ use hecs_scene_animation::{
     release_stale_claims, sample_animations,
 };
 use hecs_scene_graph::{
-    BoundsCache, BoundsStats, PropagationStats, TrackingReport, TransformCache,
-    propagate_transforms, track_targets, update_bounds,
+    BoundsCache, BoundsStats, Frustum, PropagationStats, QueryError, RenderItem, TrackingReport,
+    TransformCache, propagate_transforms, track_targets, update_bounds,
 };
 use std::time::{Duration, Instant};
 
@@ -172,6 +172,29 @@ impl Scene {
     #[must_use]
     pub fn bounds(&self) -> &BoundsCache {
         &self.bounds
+    }
+
+    /// The render list of the last frame: the visible objects `frustum`
+    /// sees, with their world matrices ([`BoundsCache::query_frustum`] with
+    /// this scene's transform cache). `out` is cleared first.
+    ///
+    /// # Errors
+    ///
+    /// [`QueryError::Stale`] after a [`propagate`](Self::propagate) that
+    /// [`update_bounds`](Self::update_bounds) has not followed.
+    pub fn render_list(
+        &self,
+        frustum: &Frustum,
+        mask: u32,
+        out: &mut Vec<RenderItem>,
+    ) -> Result<(), QueryError> {
+        self.bounds.query_frustum(&self.cache, frustum, mask, out)
+    }
+
+    /// The propagation cache (the flat order and last world transforms).
+    #[must_use]
+    pub fn transforms(&self) -> &TransformCache {
+        &self.cache
     }
 
     /// Sets how many nodes sampling (bound nodes) and propagation (all
