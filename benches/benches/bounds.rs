@@ -98,7 +98,16 @@ fn bounds_pass(c: &mut Criterion) {
         timed(|| floor.pass(black_box(&worlds)))
     });
     // The floor of the sparse frame: the nodes it moves flagged as
-    // propagation flags them.
+    // propagation flags them, their world transforms moved (every other
+    // frame's set of worlds is shifted), so that their boxes and their
+    // ancestors' change as in the real frame.
+    let shifted: Vec<WorldTransformA> = worlds
+        .iter()
+        .map(|w| WorldTransformA {
+            translation: w.translation + glam::Vec3A::X * 1e-3,
+            ..*w
+        })
+        .collect();
     let mut changed = vec![false; ecs.len()];
     let mut frame = 0;
     frames(&mut group, "humanoids/baseline_sparse/1", || {
@@ -106,7 +115,8 @@ fn bounds_pass(c: &mut Criterion) {
         sparse_flags(&ecs.plan.parents, frame, &mut changed);
         ecs.apply(Workload::Sparse);
         ecs.propagate();
-        timed(|| floor.pass_changed(black_box(&worlds), &changed))
+        let w = if frame % 2 == 0 { &worlds } else { &shifted };
+        timed(|| floor.pass_changed(black_box(w), &changed))
     });
     group.finish();
 }

@@ -463,13 +463,19 @@ impl BoundsBaseline {
     /// them): from the last node to the first, each moved node's object box
     /// and each moved or queued node's box from its object's and its
     /// children's, a changed box queueing the parent. What the real pass
-    /// does on the sparse frame, on plain arrays.
-    pub fn pass_changed(&mut self, worlds: &[WorldTransformA], changed: &[bool]) {
+    /// does on the sparse frame, on plain arrays. Returns how many nodes
+    /// it recomputed (the moved ones and the ancestors their boxes
+    /// changed), so that a bench can check the work matches the real
+    /// pass's: `worlds` must differ from the last pass's where `changed`
+    /// says so.
+    pub fn pass_changed(&mut self, worlds: &[WorldTransformA], changed: &[bool]) -> usize {
+        let mut updated = 0;
         for i in (0..self.parents.len()).rev() {
             let queued = std::mem::take(&mut self.queued[i]);
             if !(changed[i] || queued) {
                 continue;
             }
+            updated += 1;
             if changed[i] {
                 self.object_box[i] = transformed(&self.local[i], &worlds[i]);
             }
@@ -488,6 +494,7 @@ impl BoundsBaseline {
                 }
             }
         }
+        updated
     }
 
     /// The naive render list: every object box tested against `frustum`

@@ -85,8 +85,17 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
     let n = entities.len();
     let warm_up = 5.min(args.frames);
     let mut frame_times: Vec<Duration> = Vec::with_capacity(args.frames);
-    let mut timing = Timing::new(&["frame"]);
+    // The bounds workloads also time the propagation pass of the same
+    // frames, so that one run gives their ratio.
+    let bounds = matches!(measure, Measure::Bounds(_));
+    let mut timing = Timing::new(if bounds {
+        &["bounds", "propagate"]
+    } else {
+        &["frame"]
+    });
+    let mut propagate_times: Vec<Duration> = Vec::with_capacity(args.frames);
     for frame in 0..warm_up + args.frames {
+        let mut propagated = Duration::ZERO;
         let elapsed = match measure {
             Measure::Animated => {
                 let t = Instant::now();
@@ -107,7 +116,9 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
             }
             Measure::Bounds(w) => {
                 w.apply(&mut world, &entities, &mut plan, frame + 1);
+                let t = Instant::now();
                 state.propagate(&mut world);
+                propagated = t.elapsed();
                 let t = Instant::now();
                 state.update_bounds(&world);
                 t.elapsed()
@@ -122,25 +133,46 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
         };
         if frame >= warm_up {
             frame_times.push(elapsed);
-            timing.push(&[elapsed]);
+            propagate_times.push(propagated);
+            timing.push(&[elapsed, propagated]);
         }
     }
     let median = Timing::percentile(&mut frame_times, 0.5);
     let ns_per_node = median.as_secs_f64() * 1e9 / n as f64;
+    let propagate_median = Timing::percentile(&mut propagate_times, 0.5);
     if args.json {
+        let propagate = if bounds {
+            format!(
+                ", \"propagate_ns_per_node\": {:.3}",
+                propagate_median.as_secs_f64() * 1e9 / n as f64
+            )
+        } else {
+            String::new()
+        };
         println!(
-            "{{\"scene\": \"{scene}\", \"workload\": \"{}\", \"nodes\": {n}, \"threads\": {}, \"frames\": {}, \"ns_per_node\": {ns_per_node:.3}}}",
+            "{{\"scene\": \"{scene}\", \"workload\": \"{}\", \"nodes\": {n}, \"threads\": {}, \"frames\": {}, \"ns_per_node\": {ns_per_node:.3}{propagate}}}",
             args.workload, args.threads, args.frames
         );
     } else {
+        let build = if cfg!(debug_assertions) {
+            "debug build: times are not representative"
+        } else {
+            "release build"
+        };
         println!(
-            "{scene}/{} — {n} nodes, {} thread, {} measured frames after {warm_up} warm-up (release build)",
+            "{scene}/{} — {n} nodes, {} thread, {} measured frames after {warm_up} warm-up ({build})",
             args.workload, args.threads, args.frames
         );
         if measure == Measure::Cull {
             println!("render list: {} of {n} objects", render_list.len());
         }
         timing.print(n);
+        if bounds {
+            println!(
+                "bounds / propagation of the same frames (medians): {:.2}",
+                median.as_secs_f64() / propagate_median.as_secs_f64().max(f64::MIN_POSITIVE)
+            );
+        }
     }
     Ok(())
 }

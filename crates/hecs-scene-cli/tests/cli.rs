@@ -363,6 +363,52 @@ fn demo_on_two_threads_draws_the_same_last_frame_as_on_one() {
 }
 
 #[test]
+fn bench_bounds_times_the_propagation_of_the_same_frames_too() {
+    let args = [
+        "bench",
+        "--scene",
+        "humanoids",
+        "--workload",
+        "bounds-sparse",
+        "--frames",
+        "2",
+    ];
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    // The table's rows: a phase name and four numbers.
+    let phases: Vec<&str> = text
+        .lines()
+        .map(|l| l.split_whitespace().collect::<Vec<_>>())
+        .filter(|w| w.len() == 5 && w[1..].iter().all(|x| x.parse::<f64>().is_ok()))
+        .map(|w| w[0])
+        .collect();
+    assert_eq!(phases, ["bounds", "propagate"], "{text}");
+    assert!(
+        text.contains("bounds / propagation of the same frames (medians): "),
+        "{text}"
+    );
+    let o = run(&[&args[..], &["--json"]].concat());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("JSON line");
+    assert!(v["ns_per_node"].as_f64().is_some_and(|x| x > 0.0));
+    assert!(v["propagate_ns_per_node"].as_f64().is_some_and(|x| x > 0.0));
+    // Other workloads time one phase and carry no propagation field.
+    let o = run(&[
+        "bench",
+        "--scene",
+        "chain",
+        "--workload",
+        "static",
+        "--frames",
+        "2",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("JSON line");
+    assert!(v.get("propagate_ns_per_node").is_none(), "{v}");
+}
+
+#[test]
 fn bench_json_reports_the_thread_count_it_ran_with() {
     let o = run(&[
         "bench",

@@ -57,6 +57,9 @@ pub struct BoundsCache {
     pub(crate) entity: Vec<Entity>,
     /// Propagation slot → pre-order position.
     pos_of_slot: Vec<u32>,
+    /// Every node's slot is its position (the propagation order is the
+    /// pre-order, as in a scene spawned depth first).
+    slot_is_position: bool,
     /// Why a node must be visited this pass ([`QUEUED_BOX`],
     /// [`QUEUED_OBJECTS`]; 0: it need not be).
     queued: Vec<u8>,
@@ -313,7 +316,11 @@ impl BoundsCache {
         if moved == Moved::All || (moved == Moved::Changed && transforms.all_changed()) {
             return self.recompute_all(transforms);
         }
-        if moved == Moved::Changed {
+        if moved == Moved::Changed && self.slot_is_position {
+            for (q, &c) in self.queued.iter_mut().zip(&transforms.changed) {
+                *q |= u8::from(c) * QUEUED_OBJECTS;
+            }
+        } else if moved == Moved::Changed {
             for (slot, _) in transforms.changed.iter().enumerate().filter(|(_, c)| **c) {
                 self.queued[self.pos_of_slot[slot] as usize] |= QUEUED_OBJECTS;
             }
@@ -324,8 +331,14 @@ impl BoundsCache {
             if queued != 0 {
                 let objects = if queued & QUEUED_OBJECTS != 0 {
                     counts.0 += self.object_count(i);
-                    let w = &transforms.worlds[self.nodes[i].slot as usize];
-                    self.transform_objects(i, w)
+                    // In the usual order (pre-order = propagation order) the
+                    // world is found without waiting for the record's slot.
+                    let slot = if self.slot_is_position {
+                        i
+                    } else {
+                        self.nodes[i].slot as usize
+                    };
+                    self.transform_objects(i, &transforms.worlds[slot])
                 } else {
                     self.objects_union(i)
                 };
@@ -511,6 +524,11 @@ impl BoundsCache {
         for (i, r) in self.nodes.iter().enumerate() {
             self.pos_of_slot[r.slot as usize] = i as u32;
         }
+        self.slot_is_position = self
+            .nodes
+            .iter()
+            .enumerate()
+            .all(|(i, r)| r.slot as usize == i);
 
         // Subtree sizes, children (later in pre-order) before parents, then
         // the positions after each subtree.

@@ -191,12 +191,6 @@ impl Scene {
         self.bounds.query_frustum(&self.cache, frustum, mask, out)
     }
 
-    /// The propagation cache (the flat order and last world transforms).
-    #[must_use]
-    pub fn transforms(&self) -> &TransformCache {
-        &self.cache
-    }
-
     /// Sets how many nodes sampling (bound nodes) and propagation (all
     /// nodes) need before they split their work over the current thread
     /// pool; `0` splits whenever the pool has several threads. The default
