@@ -149,9 +149,11 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
         } else {
             String::new()
         };
-        println!(
+        outln!(
             "{{\"scene\": \"{scene}\", \"workload\": \"{}\", \"nodes\": {n}, \"threads\": {}, \"frames\": {}, \"ns_per_node\": {ns_per_node:.3}{propagate}}}",
-            args.workload, args.threads, args.frames
+            args.workload,
+            args.threads,
+            args.frames
         );
     } else {
         let build = if cfg!(debug_assertions) {
@@ -159,16 +161,18 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
         } else {
             "release build"
         };
-        println!(
+        outln!(
             "{scene}/{} — {n} nodes, {} thread, {} measured frames after {warm_up} warm-up ({build})",
-            args.workload, args.threads, args.frames
+            args.workload,
+            args.threads,
+            args.frames
         );
         if measure == Measure::Cull {
-            println!("render list: {} of {n} objects", render_list.len());
+            outln!("render list: {} of {n} objects", render_list.len());
         }
-        timing.print(n);
+        timing.print(n)?;
         if bounds {
-            println!(
+            outln!(
                 "bounds / propagation of the same frames (medians): {:.2}",
                 median.as_secs_f64() / propagate_median.as_secs_f64().max(f64::MIN_POSITIVE)
             );

@@ -47,7 +47,7 @@ pub(crate) fn run(input: &Path, output: &Path) -> Result<(), Failure> {
         .map_err(|e| Failure::input(format!("{}: {e}", input.display())))?;
     std::fs::write(output, file.to_json_pretty() + "\n")
         .map_err(|e| Failure::input(format!("{}: cannot write: {e}", output.display())))?;
-    println!(
+    outln!(
         "{}: {} nodes, {} animations",
         output.display(),
         file.nodes.len(),

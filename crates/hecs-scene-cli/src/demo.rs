@@ -79,7 +79,7 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
     // The first pass builds the flat orders; it is not a steady-state frame.
     scene.update(&mut world, 0.0);
     let n = entities.len();
-    println!(
+    outln!(
         "hecs-scene demo: {} rigs × {joints} joints = {n} nodes (+ {} placement nodes), {} boxes, animated workload, {} frames at 60 Hz, {} thread{} (built in {:.0} ms)",
         args.rigs,
         args.rigs,
@@ -133,8 +133,8 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    println!();
-    timing.print(n);
+    outln!();
+    timing.print(n)?;
 
     // The rigs the camera sees: those with an object in the render list
     // (objects[i] hangs from entities[i], rig i / 68).
@@ -158,7 +158,7 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
         }
     }
     let visible_rigs: Vec<usize> = (0..args.rigs).filter(|&r| seen[r]).collect();
-    println!(
+    outln!(
         "\nvisible objects: {} of {} (last frame; camera over ({:.1}, {:.1}), {} of {} rigs in view)",
         render_list.len(),
         objects.len(),
@@ -177,7 +177,7 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
         })
         .collect();
     draw_rigs(&positions, &visible_rigs, args.rigs, &args.out)?;
-    println!("last frame written to {}", args.out.display());
+    outln!("last frame written to {}", args.out.display());
     Ok(())
 }
 

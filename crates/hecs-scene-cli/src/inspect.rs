@@ -94,14 +94,29 @@ fn object_info(
     )
 }
 
+/// Levels of the listing that are indented (two spaces each); deeper nodes
+/// are indented as deep as this and say their depth, so that a chain of
+/// 100,000 nodes prints lines of a bounded length.
+const MAX_INDENTED_DEPTH: usize = 40;
+
+/// The indentation of a node at `depth`, and the depth label of a node
+/// deeper than [`MAX_INDENTED_DEPTH`] (empty otherwise).
+fn indentation(depth: usize) -> (usize, String) {
+    let label = if depth > MAX_INDENTED_DEPTH {
+        format!("(depth {depth}) ")
+    } else {
+        String::new()
+    };
+    (2 * depth.min(MAX_INDENTED_DEPTH), label)
+}
+
 pub(crate) fn run(file: &Path, dot: bool) -> Result<(), Failure> {
     let mut loaded = load(file)?;
     if dot {
-        print_dot(&loaded, file);
-        return Ok(());
+        return print_dot(&loaded, file);
     }
     let count = loaded.nodes.iter().flatten().count();
-    println!(
+    outln!(
         "{}: {count} nodes, {} animations",
         file.display(),
         loaded.animations.len()
@@ -129,7 +144,7 @@ pub(crate) fn run(file: &Path, dot: bool) -> Result<(), Failure> {
         .count();
     let has_objects = !loaded.objects.is_empty();
     if has_objects || trackers > 0 {
-        println!(
+        outln!(
             "{} objects, {trackers} auto-tracking nodes; world boxes at the rest pose, after auto-tracking",
             loaded.objects.len()
         );
@@ -148,8 +163,9 @@ pub(crate) fn run(file: &Path, dot: bool) -> Result<(), Failure> {
         if !inherit.scale {
             flags.push_str(" no-inherit-scale");
         }
-        println!(
-            "{:indent$}[{i}] {}  t={} r=({}, {}, {}, {}) s={}{flags}",
+        let (indent, deep) = indentation(depth);
+        outln!(
+            "{:indent$}{deep}[{i}] {}  t={} r=({}, {}, {}, {}) s={}{flags}",
             "",
             loaded.name(i).unwrap_or_else(|| "(unnamed)".to_owned()),
             v3(l.translation),
@@ -158,25 +174,24 @@ pub(crate) fn run(file: &Path, dot: bool) -> Result<(), Failure> {
             g(q.z),
             g(q.w),
             v3(l.scale),
-            indent = 2 * depth
         );
-        let pad = 2 * depth + 4;
+        let pad = indent + deep.len() + 4;
         for o in objects_of(&loaded, e) {
             let (name, visible, mask, local) = object_info(&loaded, &object_index, o);
-            println!(
+            outln!(
                 "{:pad$}object {name}  visible={visible} mask={mask:#010x} box={}",
                 "",
                 aabb(local)
             );
         }
         if has_objects {
-            println!("{:pad$}world box={}", "", aabb(bounds.node_bounds(e)));
+            outln!("{:pad$}world box={}", "", aabb(bounds.node_bounds(e)));
         }
         if let Ok(t) = loaded.world.get::<&AutoTrack>(e) {
             let target = node_index
                 .get(&t.target())
                 .map_or_else(|| format!("{:?}", t.target()), |&j| loaded.node_label(j));
-            println!(
+            outln!(
                 "{:pad$}tracks {target}  direction={} offset={}",
                 "",
                 v3(t.local_direction()),
@@ -191,7 +206,7 @@ pub(crate) fn run(file: &Path, dot: bool) -> Result<(), Failure> {
         let Some(clip) = loaded.library.get(a.id) else {
             continue;
         };
-        println!(
+        outln!(
             "animation [{k}] {}: length {} s, {} tracks, {} mode",
             a.name,
             g(clip.length()),
@@ -202,7 +217,7 @@ pub(crate) fn run(file: &Path, dot: bool) -> Result<(), Failure> {
             }
         );
         for m in clip.markers() {
-            println!("  marker {} at {} s", m.name, g(m.time));
+            outln!("  marker {} at {} s", m.name, g(m.time));
         }
         for t in clip.tracks() {
             let mode = match t.rotation_mode() {
@@ -217,11 +232,11 @@ pub(crate) fn run(file: &Path, dot: bool) -> Result<(), Failure> {
             .into_iter()
             .flatten()
             .collect();
-            println!("  {}: {}", t.target(), parts.join(", "));
+            outln!("  {}: {}", t.target(), parts.join(", "));
         }
     }
     for note in &loaded.notes {
-        println!("note: {note}");
+        outln!("note: {note}");
     }
     Ok(())
 }
@@ -235,14 +250,14 @@ fn quoted(s: &str) -> String {
 /// labelled by name), their objects `o<index>` (boxes; hidden ones grey),
 /// parent → child and node → object edges, and a dashed edge from each
 /// auto-tracking node to its target.
-fn print_dot(loaded: &Loaded, file: &Path) {
+fn print_dot(loaded: &Loaded, file: &Path) -> Result<(), Failure> {
     let node_index = loaded.node_indices();
     let object_index = loaded.object_indices();
     let (children, roots) = tree(loaded);
     let file_name = file.file_name().and_then(|f| f.to_str()).unwrap_or("scene");
-    println!("digraph {} {{", quoted(file_name));
-    println!("  rankdir=TB;");
-    println!("  node [shape=ellipse];");
+    outln!("digraph {} {{", quoted(file_name));
+    outln!("  rankdir=TB;");
+    outln!("  node [shape=ellipse];");
     // Depth first, in the order of the text listing.
     let mut order = Vec::new();
     let mut stack: Vec<usize> = roots.iter().rev().copied().collect();
@@ -253,7 +268,7 @@ fn print_dot(loaded: &Loaded, file: &Path) {
     let mut tracking = Vec::new();
     for &i in &order {
         let Some(e) = loaded.nodes[i] else { continue };
-        println!("  n{i} [label={}];", quoted(&loaded.node_label(i)));
+        outln!("  n{i} [label={}];", quoted(&loaded.node_label(i)));
         for o in objects_of(loaded, e) {
             let (name, visible, mask, _) = object_info(loaded, &object_index, o);
             let id = object_index
@@ -276,11 +291,11 @@ fn print_dot(loaded: &Loaded, file: &Path) {
             } else {
                 format!("{name} ({})", notes.join(", "))
             };
-            println!("  o{id} [label={}, shape=box{style}];", quoted(&label));
-            println!("  n{i} -> o{id} [arrowhead=none];");
+            outln!("  o{id} [label={}, shape=box{style}];", quoted(&label));
+            outln!("  n{i} -> o{id} [arrowhead=none];");
         }
         for &c in &children[i] {
-            println!("  n{i} -> n{c};");
+            outln!("  n{i} -> n{c};");
         }
         if let Ok(t) = loaded.world.get::<&AutoTrack>(e)
             && let Some(&target) = node_index.get(&t.target())
@@ -289,12 +304,13 @@ fn print_dot(loaded: &Loaded, file: &Path) {
         }
     }
     for (i, target) in tracking {
-        println!(
+        outln!(
             "  n{i} -> n{target} [style=dashed, color=blue, constraint=false, label=\"tracks\"];"
         );
     }
     for note in &loaded.notes {
-        println!("  // note: {}", note.replace('\n', " "));
+        outln!("  // note: {}", note.replace('\n', " "));
     }
-    println!("}}");
+    outln!("}}");
+    Ok(())
 }

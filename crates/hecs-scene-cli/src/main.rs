@@ -27,6 +27,20 @@
 //! Exit status: 0 on success, 2 on bad usage, 1 on bad input (with one line
 //! on stderr naming the file and the problem).
 
+/// `println!` that stops the command instead of panicking when standard
+/// output cannot be written: `outln!(...)?`-style, it returns from the
+/// enclosing function with [`Failure::Closed`] when the reader has gone
+/// (`hecs-scene inspect big.json | head`), or [`Failure::Input`] for any
+/// other write error.
+macro_rules! outln {
+    () => {
+        $crate::write_line(format_args!(""))?
+    };
+    ($($arg:tt)*) => {
+        $crate::write_line(format_args!($($arg)*))?
+    };
+}
+
 mod bench;
 mod convert;
 mod demo;
@@ -256,6 +270,21 @@ pub(crate) enum Failure {
     Usage(String),
     /// Bad input (a file, a name): exit 1.
     Input(String),
+    /// Standard output was closed by its reader (a pipe into `head`): stop
+    /// quietly with status 0, as Unix tools do.
+    Closed,
+}
+
+/// Writes one line to standard output (see `outln!`).
+pub(crate) fn write_line(line: std::fmt::Arguments<'_>) -> Result<(), Failure> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_fmt(line)
+        .and_then(|()| out.write_all(b"\n"))
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::BrokenPipe => Failure::Closed,
+            _ => Failure::input(format!("cannot write to standard output: {e}")),
+        })
 }
 
 impl Failure {
@@ -408,14 +437,29 @@ fn main() -> ExitCode {
             })
         }),
     };
+    // Flushes what is buffered; a reader that has gone is not an error.
+    let flushed = std::io::Write::flush(&mut std::io::stdout());
+    let result = result.and_then(|()| match flushed {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Failure::input(format!(
+            "cannot write to standard output: {e}"
+        ))),
+        _ => Ok(()),
+    });
+    // A closed standard error is not worth a panic either.
+    let report = |msg: &str| {
+        let _ = std::io::Write::write_all(
+            &mut std::io::stderr(),
+            format!("hecs-scene: {msg}\n").as_bytes(),
+        );
+    };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) | Err(Failure::Closed) => ExitCode::SUCCESS,
         Err(Failure::Usage(msg)) => {
-            eprintln!("hecs-scene: {msg}");
+            report(&msg);
             ExitCode::from(2)
         }
         Err(Failure::Input(msg)) => {
-            eprintln!("hecs-scene: {}", msg.replace('\n', " "));
+            report(&msg.replace('\n', " "));
             ExitCode::FAILURE
         }
     }
@@ -451,15 +495,19 @@ impl Timing {
         v[rank - 1]
     }
 
-    pub(crate) fn print(&mut self, nodes: usize) {
-        println!(
+    pub(crate) fn print(&mut self, nodes: usize) -> Result<(), Failure> {
+        outln!(
             "{:<10} {:>12} {:>12} {:>14} {:>14}",
-            "phase", "median ms", "p95 ms", "median ns/node", "p95 ns/node"
+            "phase",
+            "median ms",
+            "p95 ms",
+            "median ns/node",
+            "p95 ns/node"
         );
         for (name, s) in self.names.iter().zip(&mut self.samples) {
             let m = Self::percentile(s, 0.5).as_secs_f64();
             let p = Self::percentile(s, 0.95).as_secs_f64();
-            println!(
+            outln!(
                 "{:<10} {:>12.3} {:>12.3} {:>14.2} {:>14.2}",
                 name,
                 m * 1e3,
@@ -468,5 +516,6 @@ impl Timing {
                 p * 1e9 / nodes as f64
             );
         }
+        Ok(())
     }
 }

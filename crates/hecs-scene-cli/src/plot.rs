@@ -251,7 +251,7 @@ pub(crate) fn run(args: &PlotArgs) -> Result<(), Failure> {
         )));
     }
     render(&prims, (width, height), &args.out, svg)?;
-    println!("plot written to {}", args.out.display());
+    outln!("plot written to {}", args.out.display());
     Ok(())
 }
 
@@ -553,6 +553,6 @@ fn run_scene(args: &PlotArgs, svg: bool) -> Result<(), Failure> {
         HIDDEN,
     ));
     render(&prims, (width, height), &args.out, svg)?;
-    println!("plot written to {}", args.out.display());
+    outln!("plot written to {}", args.out.display());
     Ok(())
 }

@@ -267,7 +267,7 @@ pub(crate) fn run(args: &QueryArgs) -> Result<(), Failure> {
     };
     let json = serde_json::to_string_pretty(&Output { hits })
         .map_err(|e| Failure::input(format!("{}: {e}", args.file.display())))?;
-    println!("{json}");
+    outln!("{json}");
     Ok(())
 }
 

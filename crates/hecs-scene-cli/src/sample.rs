@@ -137,6 +137,6 @@ pub(crate) fn run(args: &SampleArgs) -> Result<(), Failure> {
     }
     let json = serde_json::to_string_pretty(&Output { samples })
         .map_err(|e| Failure::input(format!("{}: {e}", args.file.display())))?;
-    println!("{json}");
+    outln!("{json}");
     Ok(())
 }

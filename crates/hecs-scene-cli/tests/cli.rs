@@ -427,3 +427,63 @@ fn bench_json_reports_the_thread_count_it_ran_with() {
     assert_eq!(v["threads"], 2);
     assert_eq!(v["nodes"], 272_000);
 }
+
+/// A scene file of one chain `depth` nodes deep.
+fn chain_file(name: &str, depth: usize) -> PathBuf {
+    let mut nodes = vec![r#"{"name": "n0"}"#.to_owned()];
+    nodes.extend((1..depth).map(|i| format!(r#"{{"name": "n{i}", "parent": "n{}"}}"#, i - 1)));
+    let path = temp(name);
+    std::fs::write(&path, format!(r#"{{"nodes": [{}]}}"#, nodes.join(", "))).expect("write");
+    path
+}
+
+#[test]
+fn a_reader_that_closes_the_pipe_ends_every_command_quietly() {
+    use std::io::Read;
+    use std::process::Stdio;
+    let file = chain_file("closed-pipe.json", 20_000);
+    let file = file.to_str().expect("utf-8 path");
+    // Each prints far more than a pipe holds, so it is still writing when
+    // the reader goes.
+    for args in [
+        &["inspect", file][..],
+        &["inspect", "--dot", file],
+        &["sample", file],
+    ] {
+        let mut child = bin()
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run hecs-scene");
+        let mut head = [0u8; 64];
+        child
+            .stdout
+            .take()
+            .expect("stdout")
+            .read_exact(&mut head)
+            .expect("the first bytes");
+        // The reader drops its end here, as `head` does when it has enough.
+        let o = child.wait_with_output().expect("wait");
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
+        assert!(
+            err.is_empty(),
+            "{args:?}: a closed pipe is not an error: {err}"
+        );
+    }
+}
+
+#[test]
+fn inspect_indents_a_deep_chain_to_a_bounded_width_and_says_the_depth() {
+    let file = chain_file("deep-chain.json", 3_000);
+    let o = run(&["inspect", file.to_str().expect("utf-8 path")]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = stdout(&o);
+    let longest = text.lines().map(str::len).max().unwrap_or(0);
+    assert!(longest < 200, "a line of {longest} bytes");
+    // Shallow nodes are indented by depth; deep ones say it.
+    assert!(text.contains("\n  [1] n1  "), "{}", &text[..200]);
+    assert!(text.contains("(depth 2999) [2999] n2999  "));
+    assert_eq!(text.lines().count(), 3_001);
+}
