@@ -187,6 +187,9 @@ pub(crate) fn read(
     let size = ct.size();
     let elem = comps * size;
     let count = acc.count.0;
+    // What the floats will take, taken from the budget before they are
+    // allocated.
+    let decoded = count.saturating_mul(comps as u64 * 4);
 
     let mut values = match acc.buffer_view {
         Some(view) => {
@@ -212,6 +215,10 @@ pub(crate) fn read(
                     view.value()
                 )));
             }
+            // Charged once the data is known to be there (the view is
+            // looked up again: the budget is the same borrow).
+            buffers.budget().take(index, decoded)?;
+            let (bytes, _) = view_bytes(root, buffers, view.value(), index)?;
             // `end` fits in `bytes`, so every index below does.
             let (count, offset) = (count as usize, offset as usize);
             let mut out = Vec::with_capacity(count * comps);
@@ -230,6 +237,7 @@ pub(crate) fn read(
                     "it has no buffer view and {count} elements (at most {MAX_SPARSE_ONLY_COUNT} are accepted)"
                 )));
             }
+            buffers.budget().take(index, decoded)?;
             vec![0.0; count as usize * comps]
         }
     };

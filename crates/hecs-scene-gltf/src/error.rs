@@ -142,6 +142,20 @@ pub enum GltfErrorKind {
         /// What is wrong.
         reason: String,
     },
+    /// Decoding an accessor would pass the import's budget
+    /// ([`ImportOptions::max_decoded_bytes`](crate::ImportOptions::max_decoded_bytes)):
+    /// the file declares far more data than it holds, or more than the
+    /// caller allows.
+    OverBudget {
+        /// The accessor.
+        accessor: usize,
+        /// The bytes it would decode to.
+        bytes: u64,
+        /// The bytes earlier accessors of the import decoded to.
+        used: u64,
+        /// The budget.
+        budget: u64,
+    },
     /// A sampler whose output accessor has another count than its input
     /// accessor asks for (the input count, three times that for
     /// `CUBICSPLINE`).
@@ -244,6 +258,15 @@ impl fmt::Display for GltfErrorKind {
                 "buffer {buffer}: byteLength is {declared} but only {actual} bytes were found"
             ),
             Self::BadAccessor { accessor, reason } => write!(f, "accessor {accessor}: {reason}"),
+            Self::OverBudget {
+                accessor,
+                bytes,
+                used,
+                budget,
+            } => write!(
+                f,
+                "accessor {accessor}: decoding it takes {bytes} bytes, past the import's budget of {budget} bytes ({used} already used; ImportOptions::max_decoded_bytes sets it)"
+            ),
             Self::KeyCountMismatch {
                 animation,
                 channel,

@@ -1,6 +1,6 @@
 use crate::accessor::{self, Layout};
 use crate::error::{GltfError, GltfErrorKind};
-use crate::load::{self, Buffers};
+use crate::load::{self, Budget, Buffers};
 use crate::scene::{GltfScene, ImportOptions, NotImported};
 use glam::{Mat4, Quat, Vec3};
 use gltf::json::{
@@ -162,6 +162,16 @@ impl TrsPath {
 /// 23 million). Beyond it the import fails with [`GltfErrorKind::TooLarge`]
 /// rather than exhausting memory.
 pub const MAX_KEY_COMPONENTS: u64 = 1 << 27;
+
+/// The default decoding budget ([`ImportOptions::max_decoded_bytes`]) per
+/// byte read: accessor data decodes to at most 4 bytes per byte it is
+/// stored in (normalised bytes to `f32`), so 16 leaves room for accessors
+/// that share a buffer view.
+pub const DEFAULT_DECODED_BYTES_PER_INPUT_BYTE: u64 = 16;
+
+/// The smallest default decoding budget (16 MiB, four million keyed
+/// vectors), for small files.
+pub const MIN_DEFAULT_DECODED_BYTES: u64 = 16 << 20;
 
 const IDENTITY_MATRIX: [f32; 16] = [
     1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
@@ -726,7 +736,12 @@ impl Plan {
         let labels = target_names(root);
         let mut animations = Animations {
             root,
-            buffers: Buffers::new(root, document.glb_bin, base_dir),
+            buffers: Buffers::new(
+                root,
+                document.glb_bin,
+                base_dir,
+                Budget::new(options.max_decoded_bytes, bytes.len()),
+            ),
             in_scene,
             target_names: labels.clone(),
             not_imported,

@@ -85,5 +85,8 @@ mod load;
 mod scene;
 
 pub use error::{GltfError, GltfErrorKind};
-pub use import::{MAX_KEY_COMPONENTS, import_file, import_slice};
+pub use import::{
+    DEFAULT_DECODED_BYTES_PER_INPUT_BYTE, MAX_KEY_COMPONENTS, MIN_DEFAULT_DECODED_BYTES,
+    import_file, import_slice,
+};
 pub use scene::{GltfScene, ImportOptions, NotImported};

@@ -172,6 +172,63 @@ pub(crate) struct Buffers<'a> {
     base_dir: Option<&'a Path>,
     glb_bin: Option<Option<&'a [u8]>>,
     data: Vec<Option<Cow<'a, [u8]>>>,
+    budget: Budget,
+}
+
+/// How many bytes an import may still decode accessor data into
+/// ([`ImportOptions::max_decoded_bytes`](crate::ImportOptions::max_decoded_bytes)).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Budget {
+    total: u64,
+    used: u64,
+    /// Set for the default budget, which grows with each external buffer
+    /// read.
+    per_input_byte: Option<u64>,
+}
+
+impl Budget {
+    /// The budget `max` (`None`: the default for a file of `file_bytes`).
+    pub(crate) fn new(max: Option<u64>, file_bytes: usize) -> Self {
+        let per = crate::DEFAULT_DECODED_BYTES_PER_INPUT_BYTE;
+        match max {
+            Some(total) => Self {
+                total,
+                used: 0,
+                per_input_byte: None,
+            },
+            None => Self {
+                total: (file_bytes as u64)
+                    .saturating_mul(per)
+                    .max(crate::MIN_DEFAULT_DECODED_BYTES),
+                used: 0,
+                per_input_byte: Some(per),
+            },
+        }
+    }
+
+    /// Takes `bytes` for accessor `accessor`, or refuses past the budget.
+    pub(crate) fn take(&mut self, accessor: usize, bytes: u64) -> Result<(), GltfErrorKind> {
+        match self.used.checked_add(bytes) {
+            Some(used) if used <= self.total => {
+                self.used = used;
+                Ok(())
+            }
+            _ => Err(GltfErrorKind::OverBudget {
+                accessor,
+                bytes,
+                used: self.used,
+                budget: self.total,
+            }),
+        }
+    }
+
+    /// A default budget grows by its share of an external buffer read.
+    fn grow(&mut self, input_bytes: usize) {
+        if let Some(per) = self.per_input_byte {
+            let more = (input_bytes as u64).saturating_mul(per);
+            self.total = self.total.saturating_add(more);
+        }
+    }
 }
 
 impl<'a> Buffers<'a> {
@@ -179,12 +236,19 @@ impl<'a> Buffers<'a> {
         root: &json::Root,
         glb_bin: Option<Option<&'a [u8]>>,
         base_dir: Option<&'a Path>,
+        budget: Budget,
     ) -> Self {
         Self {
             base_dir,
             glb_bin,
             data: vec![None; root.buffers.len()],
+            budget,
         }
+    }
+
+    /// The decoding budget, which every accessor read takes from.
+    pub(crate) fn budget(&mut self) -> &mut Budget {
+        &mut self.budget
     }
 
     /// The bytes of buffer `index` (at least its `byteLength`), loading it
@@ -207,6 +271,14 @@ impl<'a> Buffers<'a> {
                     declared,
                     actual: bytes.len() as u64,
                 });
+            }
+            if buffer
+                .uri
+                .as_deref()
+                .is_some_and(|u| !u.starts_with("data:"))
+            {
+                // An external file: more input, more budget.
+                self.budget.grow(bytes.len());
             }
             self.data[index] = Some(bytes);
         }

@@ -9,6 +9,15 @@ pub struct ImportOptions {
     /// the document's default `scene`, else scene 0, else (a document
     /// without scenes) every root node.
     pub scene: Option<usize>,
+    /// The most bytes the importer may decode accessor data into (every
+    /// key time and value, as `f32`), so that a small file that declares
+    /// millions of elements is refused instead of allocated. `None`: the
+    /// default, [`DEFAULT_DECODED_BYTES_PER_INPUT_BYTE`](crate::DEFAULT_DECODED_BYTES_PER_INPUT_BYTE)
+    /// times the bytes read (the file and its external buffers), and at
+    /// least [`MIN_DEFAULT_DECODED_BYTES`](crate::MIN_DEFAULT_DECODED_BYTES).
+    /// Past it the import fails with [`GltfErrorKind::OverBudget`](crate::GltfErrorKind::OverBudget)
+    /// naming the accessor.
+    pub max_decoded_bytes: Option<u64>,
 }
 
 /// What an import made: the spawned nodes by glTF node index, the root

@@ -219,6 +219,14 @@ fn every_malformed_file_gets_its_error() {
                    "sparse": {"count": 1, "indices": {"bufferView": 2, "componentType": 5121}, "values": {"bufferView": 0}}}"#,
                 &values_ok.replace(r#""count": 2"#, r#""count": 16777217"#)).into_bytes(),
             |k| matches!(k, GltfErrorKind::BadAccessor { accessor: 0, .. }), "no buffer view and 16777217 elements"),
+        ("a small file whose sparse-only accessors claim 2^24 keys",
+            accessor_doc(&bin64, &format!("{views_ok}, {{\"buffer\": 0, \"byteOffset\": 0, \"byteLength\": 4}}"),
+                r#"{"componentType": 5126, "count": 16777216, "type": "SCALAR",
+                   "sparse": {"count": 1, "indices": {"bufferView": 2, "componentType": 5121}, "values": {"bufferView": 0}}}"#,
+                r#"{"componentType": 5126, "count": 16777216, "type": "VEC3",
+                   "sparse": {"count": 1, "indices": {"bufferView": 2, "componentType": 5121}, "values": {"bufferView": 0}}}"#).into_bytes(),
+            |k| matches!(k, GltfErrorKind::OverBudget { accessor: 0, bytes: 67_108_864, used: 0, budget: 16_777_216 }),
+            "accessor 0: decoding it takes 67108864 bytes, past the import's budget of 16777216 bytes"),
         ("more key data than the limit", accessor_doc(&bin64, views_ok, &times_ok.replace(r#""count": 2"#, r#""count": 67108864"#),
                 &values_ok.replace(r#""count": 2"#, r#""count": 67108864"#)).into_bytes(),
             |k| matches!(k, GltfErrorKind::TooLarge { animation: 0, channel: 0 }), "more than 134217728 key components"),
@@ -274,8 +282,41 @@ fn every_malformed_file_gets_its_error() {
 }
 
 #[test]
+fn the_caller_sets_the_decoding_budget() {
+    // One key: 4 bytes of key times, then 12 of values.
+    let doc = channel_doc("translation", "LINEAR", &[0.0], "VEC3", &[1.0, 2.0, 3.0]);
+    let budget = |max| ImportOptions {
+        max_decoded_bytes: Some(max),
+        ..ImportOptions::default()
+    };
+    let err = import_bytes_with(doc.as_bytes(), &budget(15))
+        .err()
+        .unwrap();
+    assert!(
+        matches!(
+            err.kind,
+            GltfErrorKind::OverBudget {
+                accessor: 1,
+                bytes: 12,
+                used: 4,
+                budget: 15
+            }
+        ),
+        "{err}"
+    );
+    assert!(
+        err.to_string().contains("ImportOptions::max_decoded_bytes"),
+        "{err}"
+    );
+    assert!(import_bytes_with(doc.as_bytes(), &budget(16)).is_ok());
+}
+
+#[test]
 fn scene_option_out_of_range_is_an_error() {
-    let options = ImportOptions { scene: Some(2) };
+    let options = ImportOptions {
+        scene: Some(2),
+        ..ImportOptions::default()
+    };
     let err = import_bytes_with(
         br#"{"asset": {"version": "2.0"}, "scenes": [{"nodes": []}]}"#,
         &options,

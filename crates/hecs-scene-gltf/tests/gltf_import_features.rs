@@ -284,7 +284,10 @@ fn the_default_scene_is_imported_and_channels_outside_it_are_reported() {
 
 #[test]
 fn scene_option_picks_another_scene() {
-    let options = ImportOptions { scene: Some(0) };
+    let options = ImportOptions {
+        scene: Some(0),
+        ..ImportOptions::default()
+    };
     let imp = import_bytes_with(two_scene_doc(Some(1), true).as_bytes(), &options).unwrap();
     let s = &imp.scene;
     assert_eq!(s.scene, Some(0));
