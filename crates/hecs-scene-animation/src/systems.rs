@@ -352,7 +352,10 @@ pub fn sample_animations(
     let done = crate::parallel::sample(world, library, scratch, &mut counts);
     #[cfg(not(feature = "parallel"))]
     let done = false;
-    if !done {
+    // Without players there is nothing to sample, and the view (which
+    // hecs allocates) is not made.
+    let any_player = || world.query::<&AnimationPlayer>().iter().next().is_some();
+    if !done && any_player() {
         let world: &World = world;
         let mut nodes = world.view::<(&mut LocalTransform, Option<&InitialTransform>)>();
         let mut players = world.query::<(Entity, &mut AnimationPlayer)>();

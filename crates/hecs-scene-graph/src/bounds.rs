@@ -86,6 +86,21 @@ pub struct BoundsCache {
     /// The propagation rebuild and pass the order and boxes are for.
     pub(crate) built_for: Option<u64>,
     pub(crate) pass_seen: Option<u64>,
+    scratch: OrderScratch,
+}
+
+/// The buffers [`BoundsCache`] orders the nodes with, kept between
+/// rebuilds.
+#[derive(Debug, Default)]
+struct OrderScratch {
+    /// Node `k`'s children are `kids[first[k] .. first[k + 1]]`.
+    first: Vec<u32>,
+    kids: Vec<u32>,
+    fill: Vec<u32>,
+    rank: Vec<u32>,
+    roots: Vec<u32>,
+    /// (slot, parent position) still to visit.
+    stack: Vec<(u32, u32)>,
 }
 
 /// A node of the pre-order: its world box and its links.
@@ -458,9 +473,19 @@ impl BoundsCache {
         let n = entities.len();
         // Children grouped per parent (slot order within a group), then
         // each group put in its parent's `Children` order: `rank[s]` is
-        // slot `s`'s place in its parent's list (unlisted ones last).
-        let mut first = vec![0u32; n + 1];
-        let mut roots = Vec::new();
+        // slot `s`'s place in its parent's list (unlisted ones last, in
+        // slot order). The buffers are kept: a rebuild allocates nothing
+        // once they have grown.
+        let OrderScratch {
+            first,
+            kids,
+            fill,
+            rank,
+            roots,
+            stack,
+        } = &mut self.scratch;
+        refill(first, n + 1, 0);
+        roots.clear();
         for (k, &p) in parents.iter().enumerate() {
             match p {
                 NO_PARENT => roots.push(k as u32),
@@ -470,13 +495,14 @@ impl BoundsCache {
         for k in 0..n {
             first[k + 1] += first[k];
         }
-        let mut kids = vec![0u32; first[n] as usize];
-        let mut fill = first.clone();
+        refill(kids, first[n] as usize, 0);
+        fill.clear();
+        fill.extend_from_slice(first);
         for (k, &p) in parents.iter().enumerate().filter(|&(_, &p)| p != NO_PARENT) {
             kids[fill[p as usize] as usize] = k as u32;
             fill[p as usize] += 1;
         }
-        let mut rank = vec![u32::MAX; n];
+        refill(rank, n, u32::MAX);
         for k in 0..n {
             let group = &mut kids[first[k] as usize..first[k + 1] as usize];
             if group.len() < 2 {
@@ -494,9 +520,10 @@ impl BoundsCache {
                     }
                 }
             }
-            group.sort_by_key(|&s| rank[s as usize]);
+            // Unstable (it allocates nothing), the slot breaking ties.
+            group.sort_unstable_by_key(|&s| (rank[s as usize], s));
         }
-        roots.sort_by_key(|&k| entities[k as usize].id());
+        roots.sort_unstable_by_key(|&k| entities[k as usize].id());
         // Positions keep their top bit for `LAST_CHILD` (2^31 nodes would
         // take hundreds of gigabytes).
         assert!(
@@ -504,7 +531,8 @@ impl BoundsCache {
             "too many nodes for the bounds order"
         );
         self.nodes.clear();
-        let mut stack: Vec<(u32, u32)> = roots.iter().rev().map(|&r| (r, NO_PARENT)).collect();
+        stack.clear();
+        stack.extend(roots.iter().rev().map(|&r| (r, NO_PARENT)));
         while let Some((k, parent)) = stack.pop() {
             let here = self.nodes.len() as u32;
             self.nodes.push(NodeRecord {

@@ -1,0 +1,165 @@
+//! A steady-state frame allocates nothing (docs/PERFORMANCE.md): every
+//! standard scene under every workload, through `Scene::update` (advance →
+//! sample → propagate → track → bounds) and the render list into a reused
+//! buffer, counted by a global allocator that tallies every allocation of
+//! the process. The tests of this binary run one at a time (each counts
+//! the whole process), which a lock in `failures` ensures.
+
+use hecs::{Entity, World};
+use hecs_scene::Scene;
+use hecs_scene::scenes::{
+    ScenePlan, StandardScene, Workload, crowd_frustum, setup_animated, setup_crowd,
+};
+use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
+use std::alloc::System;
+
+#[global_allocator]
+static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
+
+/// What a frame does besides the workload's edit.
+#[derive(Clone, Copy, Debug)]
+enum Setup {
+    Plain,
+    /// The shared clip on every rig (humanoids).
+    Animated,
+    /// A box object on every joint, and the crowd camera's render list.
+    Crowd,
+}
+
+/// The scene spawned, set up and run until its caches have grown.
+struct Run {
+    world: World,
+    entities: Vec<Entity>,
+    plan: ScenePlan,
+    scene: Scene,
+    setup: Setup,
+    render_list: Vec<hecs_scene::RenderItem>,
+    frame: usize,
+}
+
+impl Run {
+    fn new(standard: StandardScene, setup: Setup) -> Self {
+        let mut plan = standard.plan();
+        let mut world = World::new();
+        let entities = plan.spawn(&mut world);
+        let mut scene = Scene::new();
+        match setup {
+            Setup::Plain => {}
+            Setup::Animated => {
+                setup_animated(&mut world, &mut scene.clips, &entities).expect("binds");
+            }
+            Setup::Crowd => drop(setup_crowd(&mut world, &entities, &mut plan)),
+        }
+        Self {
+            world,
+            entities,
+            plan,
+            scene,
+            setup,
+            render_list: Vec::new(),
+            frame: 0,
+        }
+    }
+
+    /// One frame: the workload's edit (the game's own code, not counted),
+    /// then the counted part. Returns the allocations it made, and the
+    /// reallocations (a buffer growing).
+    fn frame(&mut self, workload: Workload) -> (usize, usize) {
+        self.frame += 1;
+        workload.apply(&mut self.world, &self.entities, &mut self.plan, self.frame);
+        let region = Region::new(GLOBAL);
+        self.scene.update(&mut self.world, 1.0 / 60.0);
+        if let Setup::Crowd = self.setup {
+            self.scene
+                .render_list(&crowd_frustum(), u32::MAX, &mut self.render_list)
+                .expect("the bounds are current");
+        }
+        let change = region.change();
+        (change.allocations, change.reallocations)
+    }
+}
+
+/// Runs `workload` on `run` until its buffers have grown, then returns the
+/// allocations and reallocations of the next frames.
+fn counted(run: &mut Run, workload: Workload) -> Vec<(usize, usize)> {
+    // Warm-up: a new workload's first frames may rebuild the flat orders
+    // and grow buffers to their working size.
+    for _ in 0..3 {
+        run.frame(workload);
+    }
+    (0..2).map(|_| run.frame(workload)).collect()
+}
+
+/// Every case on `threads` threads, with the allocations a frame of each
+/// is allowed; returns the cases that made others.
+fn failures(threads: usize) -> Vec<String> {
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    pool.install(|| {
+        let mut failures = Vec::new();
+        // `allowed` allocations a frame, and no reallocation except where
+        // a buffer sized by the hierarchy's shape may still grow to the
+        // largest shape seen (re-parenting changes the shape every frame):
+        // amortised growth, not a cost of every frame.
+        let mut check = |label: String, got: Vec<(usize, usize)>, allowed: usize| {
+            let grows = label.ends_with("/reparent");
+            if got.iter().any(|&(a, r)| a != allowed || (r > 0 && !grows)) {
+                failures.push(format!(
+                    "{label}: {got:?} (allocations, reallocations) a frame (expected {allowed} allocations)"
+                ));
+            }
+        };
+        for scene in StandardScene::ALL {
+            let mut run = Run::new(scene, Setup::Plain);
+            for workload in [
+                Workload::Static,
+                Workload::Dynamic,
+                Workload::Sparse,
+                Workload::Reparent,
+            ] {
+                check(
+                    format!("{scene}/{workload}"),
+                    counted(&mut run, workload),
+                    0,
+                );
+            }
+        }
+        // Sampling makes one `hecs` view of the nodes a frame (`World::view`
+        // allocates its per-archetype state).
+        let mut run = Run::new(StandardScene::Humanoids, Setup::Animated);
+        check(
+            "humanoids/animated".to_owned(),
+            counted(&mut run, Workload::Static),
+            1,
+        );
+        let mut run = Run::new(StandardScene::Humanoids, Setup::Crowd);
+        for workload in [Workload::Static, Workload::Dynamic, Workload::Sparse] {
+            check(
+                format!("crowd/{workload} (bounds and render list)"),
+                counted(&mut run, workload),
+                0,
+            );
+        }
+        failures
+    })
+}
+
+#[test]
+fn a_steady_state_frame_on_one_thread_allocates_nothing() {
+    let failures = failures(1);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Known gap (issue 10): the parallel propagation and sampling passes build
+/// their per-task lists every frame (about 10 allocations a propagation
+/// pass and 90 a sampling pass over the crowd's 4,000 players).
+#[test]
+#[ignore = "the parallel passes allocate their task lists every frame"]
+fn a_steady_state_frame_on_two_threads_allocates_nothing() {
+    let failures = failures(2);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
