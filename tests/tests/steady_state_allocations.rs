@@ -90,13 +90,21 @@ fn counted(run: &mut Run, workload: Workload) -> Vec<(usize, usize)> {
     (0..2).map(|_| run.frame(workload)).collect()
 }
 
-/// Every case on `threads` threads, with the allocations a frame of each
-/// is allowed; returns the cases that made others.
-fn failures(threads: usize) -> Vec<String> {
+/// Which cases a test runs.
+struct Cases {
+    threads: usize,
+    scenes: &'static [StandardScene],
+    animated: bool,
+    crowd: bool,
+}
+
+/// The cases on their threads, with the allocations a frame of each is
+/// allowed; returns those that made others.
+fn failures(cases: &Cases) -> Vec<String> {
     static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
+        .num_threads(cases.threads)
         .build()
         .expect("pool");
     pool.install(|| {
@@ -113,7 +121,7 @@ fn failures(threads: usize) -> Vec<String> {
                 ));
             }
         };
-        for scene in StandardScene::ALL {
+        for &scene in cases.scenes {
             let mut run = Run::new(scene, Setup::Plain);
             for workload in [
                 Workload::Static,
@@ -128,21 +136,25 @@ fn failures(threads: usize) -> Vec<String> {
                 );
             }
         }
-        // Sampling makes one `hecs` view of the nodes a frame (`World::view`
-        // allocates its per-archetype state).
-        let mut run = Run::new(StandardScene::Humanoids, Setup::Animated);
-        check(
-            "humanoids/animated".to_owned(),
-            counted(&mut run, Workload::Static),
-            1,
-        );
-        let mut run = Run::new(StandardScene::Humanoids, Setup::Crowd);
-        for workload in [Workload::Static, Workload::Dynamic, Workload::Sparse] {
+        if cases.animated {
+            // Sampling makes one `hecs` view of the nodes a frame
+            // (`World::view` allocates its per-archetype state).
+            let mut run = Run::new(StandardScene::Humanoids, Setup::Animated);
             check(
-                format!("crowd/{workload} (bounds and render list)"),
-                counted(&mut run, workload),
-                0,
+                "humanoids/animated".to_owned(),
+                counted(&mut run, Workload::Static),
+                1,
             );
+        }
+        if cases.crowd {
+            let mut run = Run::new(StandardScene::Humanoids, Setup::Crowd);
+            for workload in [Workload::Static, Workload::Dynamic, Workload::Sparse] {
+                check(
+                    format!("crowd/{workload} (bounds and render list)"),
+                    counted(&mut run, workload),
+                    0,
+                );
+            }
         }
         failures
     })
@@ -150,16 +162,39 @@ fn failures(threads: usize) -> Vec<String> {
 
 #[test]
 fn a_steady_state_frame_on_one_thread_allocates_nothing() {
-    let failures = failures(1);
+    let failures = failures(&Cases {
+        threads: 1,
+        scenes: &StandardScene::ALL,
+        animated: true,
+        crowd: true,
+    });
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// Known gap (issue 10): the parallel propagation and sampling passes build
-/// their per-task lists every frame (about 10 allocations a propagation
-/// pass and 90 a sampling pass over the crowd's 4,000 players).
+/// The parallel propagation pass (a tree of many roots, and the crowd's
+/// bounds frames on top of it) allocates nothing either.
 #[test]
-#[ignore = "the parallel passes allocate their task lists every frame"]
 fn a_steady_state_frame_on_two_threads_allocates_nothing() {
-    let failures = failures(2);
+    let failures = failures(&Cases {
+        threads: 2,
+        scenes: &[StandardScene::Forest],
+        animated: false,
+        crowd: true,
+    });
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Known gap (issue 10): the parallel sampling pass builds its per-task
+/// lists every frame (22 allocations and 56 reallocations a frame over the
+/// crowd's 4,000 players on two threads).
+#[test]
+#[ignore = "the parallel sampling pass allocates its task lists every frame"]
+fn an_animated_frame_on_two_threads_allocates_nothing() {
+    let failures = failures(&Cases {
+        threads: 2,
+        scenes: &[],
+        animated: true,
+        crowd: false,
+    });
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

@@ -221,7 +221,11 @@ impl TransformCache {
         let mut changed = &mut self.changed[..];
         let mut worlds = &mut self.worlds[..];
         let mut at = 0;
-        let mut tasks: Vec<Vec<Part<'_>>> = (0..self.par.chunks).map(|_| Vec::new()).collect();
+        // Inline lists: a frame allocates nothing for them while the plan
+        // has at most 16 chunks of at most 2 pieces (the standard scenes
+        // have one piece a chunk).
+        let mut tasks: SmallVec<[SmallVec<[Part<'_>; 2]>; 16]> =
+            (0..self.par.chunks).map(|_| SmallVec::new()).collect();
         for piece in &self.par.pieces {
             let a = piece.archetype as usize;
             let (p0, len) = (piece.position as usize, (piece.hi - piece.lo) as usize);
@@ -253,27 +257,25 @@ impl TransformCache {
             tasks[piece.chunk as usize].push(part);
         }
         let trust = self.trust_worlds;
-        let results: Vec<Option<usize>> = tasks
+        // The nodes updated, or `None` at a difference in any task (the
+        // caller relinks or rebuilds, on this thread); summed without a
+        // list of results.
+        let walked: Option<usize> = tasks
             .par_iter_mut()
             .map(|parts| walk(parts, world, trust))
-            .collect();
-        let mut updated = 0;
-        for r in results.iter() {
-            // A difference: the caller relinks or rebuilds, on this thread.
-            match r {
-                Some(u) => updated += u,
-                None => {
-                    self.forget_deferred();
-                    return Some(Fused::Mismatch);
-                }
-            }
-        }
+            .reduce(|| Some(0), |a, b| Some(a? + b?));
+        let task_count = tasks.len();
+        let Some(updated) = walked else {
+            drop((tasks, outs));
+            self.forget_deferred();
+            return Some(Fused::Mismatch);
+        };
         drop((tasks, outs));
         drop(columns);
         let more = self.run_deferred(world);
         match more {
             Some(more) => {
-                self.tasks = results.len();
+                self.tasks = task_count;
                 Some(Fused::Done(updated + more))
             }
             None => Some(Fused::Mismatch),
