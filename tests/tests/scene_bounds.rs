@@ -575,6 +575,42 @@ fn bounds_follow_every_kind_of_edit_in_the_next_frame() {
 }
 
 #[test]
+fn a_scene_without_objects_has_no_boxes_and_no_bounds_work_even_when_everything_moves() {
+    let mut f = Frame::new();
+    let root = f.world.spawn_node(LocalTransform::IDENTITY);
+    let kid = f.world.spawn_child(root, LocalTransform::IDENTITY).unwrap();
+    let o = object(&mut f.world, kid, aabb([0.0; 3], [1.0; 3]));
+    f.run();
+    assert!(f.bounds.node_bounds(root).is_some());
+    // The last object goes: every box is null again, and moving every node
+    // recomputes nothing.
+    f.world.detach_object(o).unwrap();
+    let s = f.run();
+    assert!(s.rebuilt);
+    for n in [root, kid] {
+        assert_eq!(f.bounds.node_bounds(n), None);
+    }
+    for frame in 1..4 {
+        for local in f.world.query_mut::<&mut LocalTransform>() {
+            local.translation.x = frame as f32;
+        }
+        let s = f.run();
+        assert_eq!((s.nodes, s.objects), (2, 0));
+        assert_eq!((s.objects_updated, s.nodes_updated), (0, 0), "{s:?}");
+        assert_eq!(f.bounds.node_bounds(root), None);
+    }
+    // An object again: boxes come back where it is.
+    f.world.attach_object(root, o).unwrap();
+    f.run();
+    assert_aabb_near(
+        f.bounds.node_bounds(root),
+        aabb([3.0, 0.0, 0.0], [4.0, 1.0, 1.0]),
+        "root",
+    );
+    assert_eq!(f.bounds.node_bounds(kid), None);
+}
+
+#[test]
 fn the_first_pass_builds_everything_and_a_frame_where_nothing_changed_recomputes_nothing() {
     let mut f = Frame::new();
     let root = f.world.spawn_node(LocalTransform::IDENTITY);

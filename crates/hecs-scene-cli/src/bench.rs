@@ -6,6 +6,42 @@ use hecs_scene::Scene;
 use hecs_scene::scenes::{StandardScene, Workload, crowd_frustum, setup_animated, setup_crowd};
 use std::time::{Duration, Instant};
 
+/// The bytes of the library's components in `world`'s columns (a
+/// `Children` list past 4 children and a `Name` keep more on the heap,
+/// which this leaves out; so are `hecs`'s own per-entity records).
+fn component_bytes(world: &World) -> usize {
+    use hecs_scene::animation::AnimatedBy;
+    use hecs_scene::{
+        AttachedTo, Children, Inherit, InitialTransform, LocalBounds, LocalTransform, Name,
+        Objects, Parent, QueryMask, Visible, WorldTransform,
+    };
+    fn column<T: hecs::Component>(a: &hecs::Archetype) -> usize {
+        if a.has::<T>() {
+            std::mem::size_of::<T>() * a.len() as usize
+        } else {
+            0
+        }
+    }
+    world
+        .archetypes()
+        .map(|a| {
+            column::<LocalTransform>(a)
+                + column::<WorldTransform>(a)
+                + column::<Parent>(a)
+                + column::<Children>(a)
+                + column::<Inherit>(a)
+                + column::<InitialTransform>(a)
+                + column::<Name>(a)
+                + column::<Objects>(a)
+                + column::<AttachedTo>(a)
+                + column::<LocalBounds>(a)
+                + column::<Visible>(a)
+                + column::<QueryMask>(a)
+                + column::<AnimatedBy>(a)
+        })
+        .sum()
+}
+
 pub(crate) struct BenchArgs {
     pub(crate) scene: String,
     pub(crate) workload: String,
@@ -140,6 +176,12 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
     let median = Timing::percentile(&mut frame_times, 0.5);
     let ns_per_node = median.as_secs_f64() * 1e9 / n as f64;
     let propagate_median = Timing::percentile(&mut propagate_times, 0.5);
+    let per_node = |bytes: usize| bytes as f64 / n as f64;
+    let memory = (
+        per_node(component_bytes(&world)),
+        per_node(state.propagate_cache().heap_bytes()),
+        per_node(state.bounds().heap_bytes()),
+    );
     if args.json {
         let propagate = if bounds {
             format!(
@@ -150,10 +192,13 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
             String::new()
         };
         outln!(
-            "{{\"scene\": \"{scene}\", \"workload\": \"{}\", \"nodes\": {n}, \"threads\": {}, \"frames\": {}, \"ns_per_node\": {ns_per_node:.3}{propagate}}}",
+            "{{\"scene\": \"{scene}\", \"workload\": \"{}\", \"nodes\": {n}, \"threads\": {}, \"frames\": {}, \"ns_per_node\": {ns_per_node:.3}{propagate}, \"bytes_per_node\": {{\"components\": {:.1}, \"propagation_cache\": {:.1}, \"bounds_cache\": {:.1}}}}}",
             args.workload,
             args.threads,
-            args.frames
+            args.frames,
+            memory.0,
+            memory.1,
+            memory.2
         );
     } else {
         let build = if cfg!(debug_assertions) {
@@ -171,6 +216,12 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
             outln!("render list: {} of {n} objects", render_list.len());
         }
         timing.print(n)?;
+        outln!(
+            "memory a node: components {:.1} B, propagation cache {:.1} B, bounds cache {:.1} B",
+            memory.0,
+            memory.1,
+            memory.2
+        );
         if bounds {
             outln!(
                 "bounds / propagation of the same frames (medians): {:.2}",

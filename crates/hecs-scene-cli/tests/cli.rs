@@ -295,6 +295,23 @@ fn bench_json_prints_one_line_with_every_field() {
     assert_eq!(v["threads"], 1);
     assert_eq!(v["frames"], 3);
     assert!(v["ns_per_node"].as_f64().is_some_and(|x| x > 0.0));
+    // A node's components are at least its local and world transforms
+    // (40 bytes each); the caches hold copies of both.
+    let bytes = &v["bytes_per_node"];
+    assert!(
+        bytes["components"].as_f64().is_some_and(|x| x >= 80.0),
+        "{v}"
+    );
+    assert!(
+        bytes["propagation_cache"]
+            .as_f64()
+            .is_some_and(|x| x >= 88.0),
+        "{v}"
+    );
+    assert!(
+        bytes["bounds_cache"].as_f64().is_some_and(|x| x >= 0.0),
+        "{v}"
+    );
 }
 
 #[test]

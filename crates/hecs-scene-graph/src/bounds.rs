@@ -4,7 +4,7 @@
 
 use crate::aabb::{Bounds, PackedBounds};
 use crate::components::Link;
-use crate::propagate::{index_by_id, refill};
+use crate::propagate::{heap, index_by_id, refill};
 use crate::{
     Aabb, AttachedTo, Children, LocalBounds, NO_PARENT, Objects, QueryMask, TransformCache,
     Visible, WorldTransformA,
@@ -175,7 +175,13 @@ pub fn update_bounds(
         _ => Moved::All,
     };
     bounds.pass_seen = Some(transforms.passes);
-    let (objects_updated, nodes_updated) = bounds.recompute(transforms, moved);
+    // Without objects every box is null, as the rebuild left them: a scene
+    // with no objects pays for a bounds pass a look at its columns.
+    let (objects_updated, nodes_updated) = if bounds.object.is_empty() {
+        (0, 0)
+    } else {
+        bounds.recompute(transforms, moved)
+    };
     BoundsStats {
         nodes: bounds.entity.len(),
         objects: bounds.object.len(),
@@ -211,6 +217,40 @@ impl BoundsCache {
         (self.object.get(j) == Some(&object))
             .then(|| self.objects[j].bounds.get())
             .flatten()
+    }
+
+    /// The heap memory the cache holds (the capacities of its buffers), in
+    /// bytes.
+    #[must_use]
+    pub fn heap_bytes(&self) -> usize {
+        let o = &self.scratch;
+        [
+            heap(&self.nodes),
+            heap(&self.entity),
+            heap(&self.pos_of_slot),
+            heap(&self.queued),
+            heap(&self.objects),
+            heap(&self.object),
+            heap(&self.object_node),
+            heap(&self.visible),
+            heap(&self.mask),
+            heap(&self.stored_id),
+            heap(&self.stored_link),
+            heap(&self.stored_j),
+            heap(&self.stored_local),
+            heap(&self.stored_visible),
+            heap(&self.stored_mask),
+            heap(&self.pos_of_id),
+            heap(&self.object_of_id),
+            heap(&o.first),
+            heap(&o.kids),
+            heap(&o.fill),
+            heap(&o.rank),
+            heap(&o.roots),
+            heap(&o.stack),
+        ]
+        .iter()
+        .sum()
     }
 
     /// The nodes in the order queries report them: depth-first, roots by

@@ -225,6 +225,11 @@ pub(crate) struct TopologyScratch {
 }
 
 /// Sets `v` to `n` copies of `value`, keeping its allocation.
+/// The heap bytes `v` holds.
+pub(crate) fn heap<T>(v: &Vec<T>) -> usize {
+    v.capacity() * std::mem::size_of::<T>()
+}
+
 pub(crate) fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
     v.clear();
     v.resize(n, value);
@@ -870,6 +875,48 @@ impl TransformCache {
     }
 
     /// The cache position of node `e`, if the last pass saw it.
+    /// The heap memory the cache holds (the capacities of its buffers), in
+    /// bytes: with the nodes' components, what propagation costs in memory
+    /// (docs/PERFORMANCE.md lists it per standard scene).
+    #[must_use]
+    pub fn heap_bytes(&self) -> usize {
+        let t = &self.topology;
+        let s = &self.topology_scratch;
+        let own = [
+            heap(&self.entities),
+            heap(&self.parent_links),
+            heap(&self.rebuild_parents),
+            heap(&self.locals),
+            heap(&self.inherit),
+            heap(&self.dirty),
+            heap(&self.changed),
+            heap(&self.location),
+            heap(&self.worlds),
+            heap(&self.slot_of_id),
+            heap(&self.parent_index),
+            heap(&self.archetype_lens),
+            heap(&self.deferred),
+            heap(&self.is_deferred),
+            heap(&self.relinks),
+            heap(&self.cuts),
+            heap(&self.refresh_stack),
+            heap(&self.trackers),
+            heap(&t.order),
+            heap(&t.parents),
+            heap(&t.cuts),
+            heap(&s.emitted),
+            heap(&s.first_waiting),
+            heap(&s.next_waiting),
+            heap(&s.stack),
+            heap(&s.stamp),
+        ];
+        #[cfg(feature = "parallel")]
+        let par = self.par.heap_bytes();
+        #[cfg(not(feature = "parallel"))]
+        let par = 0;
+        own.iter().sum::<usize>() + par
+    }
+
     /// Whether the last pass recomputed every node (auto-tracking only
     /// adds to what it recomputed).
     pub(crate) fn all_changed(&self) -> bool {

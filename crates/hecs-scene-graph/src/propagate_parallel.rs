@@ -45,6 +45,14 @@ pub(super) struct ParPlan {
     per_root: Vec<u32>,
 }
 
+impl ParPlan {
+    /// The heap bytes the plan holds.
+    pub(super) fn heap_bytes(&self) -> usize {
+        use super::heap;
+        heap(&self.pieces) + heap(&self.root) + heap(&self.per_root)
+    }
+}
+
 /// Rows `lo..hi` of node archetype `archetype`, walked by chunk `chunk`.
 #[derive(Clone, Copy, Debug)]
 struct PieceSpan {
