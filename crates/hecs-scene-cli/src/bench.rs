@@ -3,7 +3,9 @@
 use crate::{Failure, Timing};
 use hecs::World;
 use hecs_scene::Scene;
-use hecs_scene::scenes::{StandardScene, Workload, crowd_frustum, setup_animated, setup_crowd};
+use hecs_scene::scenes::{
+    StandardScene, Workload, crowd_frustum, random_plan, setup_animated, setup_crowd,
+};
 use std::time::{Duration, Instant};
 
 /// The bytes of the library's components in `world`'s columns (a
@@ -47,8 +49,12 @@ pub(crate) struct BenchArgs {
     pub(crate) workload: String,
     pub(crate) threads: usize,
     pub(crate) frames: usize,
+    pub(crate) nodes: Option<u32>,
     pub(crate) json: bool,
 }
+
+/// The sizes `--nodes` accepts.
+const NODES: std::ops::RangeInclusive<u32> = 1_000..=16_000_000;
 
 /// What a bench run measures each frame.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -101,7 +107,22 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
             crate::MAX_FRAMES
         )));
     }
-    let mut plan = scene.plan();
+    let mut plan = match (args.nodes, scene) {
+        (None, _) => scene.plan(),
+        (Some(n), StandardScene::Random) if NODES.contains(&n) => random_plan(n),
+        (Some(n), StandardScene::Random) => {
+            return Err(Failure::usage(format!(
+                "--nodes {n}: must be {} to {}",
+                NODES.start(),
+                NODES.end()
+            )));
+        }
+        (Some(_), _) => {
+            return Err(Failure::usage(format!(
+                "--nodes: only the random scene has a size to choose, not {scene}"
+            )));
+        }
+    };
     let mut world = World::new();
     let entities = plan.spawn(&mut world);
     let mut state = Scene::new();

@@ -254,6 +254,11 @@ enum Command {
         /// Measured frames (after 5 warm-up frames).
         #[arg(long, default_value_t = 100)]
         frames: usize,
+        /// With `--scene random`: its generator at this many nodes (1,000 to
+        /// 16,000,000) instead of 1,000,000, to see how the cost per node
+        /// scales.
+        #[arg(long)]
+        nodes: Option<u32>,
         /// Print one JSON line.
         #[arg(long)]
         json: bool,
@@ -426,6 +431,7 @@ fn main() -> ExitCode {
             workload,
             threads,
             frames,
+            nodes,
             json,
         } => with_threads(threads, || {
             bench::run(&bench::BenchArgs {
@@ -433,6 +439,7 @@ fn main() -> ExitCode {
                 workload,
                 threads,
                 frames,
+                nodes,
                 json,
             })
         }),

@@ -82,6 +82,34 @@ fn bad_usage_exits_2() {
             "18446744073709551615",
         ],
         &["demo", "--rigs", "70000000"],
+        // Only the random scene has a size; and within limits.
+        &[
+            "bench",
+            "--scene",
+            "chain",
+            "--workload",
+            "static",
+            "--nodes",
+            "5000",
+        ],
+        &[
+            "bench",
+            "--scene",
+            "random",
+            "--workload",
+            "static",
+            "--nodes",
+            "999",
+        ],
+        &[
+            "bench",
+            "--scene",
+            "random",
+            "--workload",
+            "static",
+            "--nodes",
+            "16000001",
+        ],
     ] {
         let o = run(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
@@ -423,6 +451,25 @@ fn bench_bounds_times_the_propagation_of_the_same_frames_too() {
     ]);
     let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("JSON line");
     assert!(v.get("propagate_ns_per_node").is_none(), "{v}");
+}
+
+#[test]
+fn bench_runs_the_random_scene_at_the_size_asked() {
+    let o = run(&[
+        "bench",
+        "--scene",
+        "random",
+        "--workload",
+        "dynamic",
+        "--nodes",
+        "2500",
+        "--frames",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("JSON line");
+    assert_eq!(v["nodes"], 2_500);
 }
 
 #[test]

@@ -264,6 +264,16 @@ impl Default for XorShift64 {
     }
 }
 
+/// The `random` scene's generator at another size: `nodes` nodes in trees
+/// of 1,000 (the last one shorter), each node's parent one of the 64 nodes
+/// before it in its tree. `random_plan(1_000_000)` is
+/// [`StandardScene::Random`]'s plan; the other sizes show how the cost per
+/// node scales (docs/PERFORMANCE.md).
+#[must_use]
+pub fn random_plan(nodes: u32) -> ScenePlan {
+    ScenePlan::from_parents(random_parents(nodes))
+}
+
 fn random_parents(n: u32) -> Vec<u32> {
     let mut rng = XorShift64::new();
     (0..n)
