@@ -365,15 +365,17 @@ fn run_kernel<S: WorldSink + ?Sized>(
         ($i:expr) => {{
             let i = $i;
             let p = parents[i];
-            let recompute = dirty[i] || (p != NO_PARENT && changed[p as usize]);
-            changed[i] = recompute;
-            if recompute {
+            let recomputed = node_step(
+                dirty[i],
+                p == NO_PARENT,
+                || changed[p as usize],
+                || worlds.get(p as usize),
+                &locals[i],
+                inherit[i],
+            );
+            changed[i] = recomputed.is_some();
+            if let Some(w) = recomputed {
                 updated += 1;
-                let w = if p == NO_PARENT {
-                    WorldTransformA::from(locals[i])
-                } else {
-                    worlds.get(p as usize).compose(&locals[i], inherit[i])
-                };
                 worlds.set(i, w);
             }
         }};
@@ -580,19 +582,77 @@ impl Flat<'_> {
             (local, inherit, out),
             self.trust_worlds,
         );
-        let recompute = dirty || (p != NO_PARENT && self.changed[p as usize]);
-        self.changed[k] = recompute;
-        if recompute {
-            let w = if p == NO_PARENT {
-                WorldTransformA::from(*local)
-            } else {
-                self.worlds[p as usize].compose(local, inherit)
-            };
+        let (changed, worlds) = (&*self.changed, &*self.worlds);
+        let recomputed = node_step(
+            dirty,
+            p == NO_PARENT,
+            || changed[p as usize],
+            || &worlds[p as usize],
+            local,
+            inherit,
+        );
+        self.changed[k] = recomputed.is_some();
+        if let Some(w) = recomputed {
             *out = w.into();
             self.worlds[k] = w;
         }
-        recompute
+        recomputed.is_some()
     }
+}
+
+/// The per-node step of every pass (the kernel, the fused walks on one
+/// thread or many): a node whose own values changed (`dirty`) or whose
+/// parent was recomputed this pass (`parent_changed`, asked only for a
+/// clean node that is not a `root`) gets its world transform from its
+/// parent's (`parent_world`, asked only then), else keeps the one it has
+/// (`None`). The parent is read lazily so that the usual frame, where a
+/// node is dirty or its parent is clean, reads no more than it needs.
+#[inline(always)]
+pub(crate) fn node_step<'w>(
+    dirty: bool,
+    root: bool,
+    parent_changed: impl FnOnce() -> bool,
+    parent_world: impl FnOnce() -> &'w WorldTransformA,
+    local: &LocalTransform,
+    inherit: Inherit,
+) -> Option<WorldTransformA> {
+    let recompute = dirty || (!root && parent_changed());
+    recompute.then(|| {
+        if root {
+            WorldTransformA::from(*local)
+        } else {
+            parent_world().compose(local, inherit)
+        }
+    })
+}
+
+/// What a walk knows of a storage row's entity.
+#[derive(Clone, Copy)]
+pub(crate) enum Row<'w> {
+    /// The whole entity (a query yields it).
+    Entity(Entity),
+    /// Its id in the archetype, and the world to ask whether an entity is
+    /// alive.
+    Id(u32, &'w World),
+}
+
+/// The structure check of every fused walk: the storage row holds the
+/// node the cache has at this position (`cached`, alive), linked to the
+/// parent it was (`now_link`, `cached_link`: the `Parent` stamps).
+#[inline(always)]
+pub(crate) fn same_node(
+    row: Row<'_>,
+    cached: Entity,
+    now_link: Option<Link>,
+    cached_link: Option<Link>,
+) -> bool {
+    let alive = match row {
+        Row::Entity(entity) => entity == cached,
+        // One live entity per id: same id and `cached` alive is the same
+        // entity.
+        Row::Id(id, world) => id == cached.id() && world.contains(cached),
+    };
+    alive && now_link == cached_link
 }
 
 /// Whether an archetype holds nodes (the set `hecs` queries over nodes
@@ -1056,10 +1116,10 @@ impl TransformCache {
             let (a, row) = (a as usize, row as usize);
             let entity = self.entities[d];
             let parent = parent_columns[a].as_ref().map(|c| c[row].1);
-            if archetypes[a].ids().get(row) != Some(&entity.id())
-                || !world.contains(entity)
-                || parent != self.parent_links[d]
-            {
+            let same = archetypes[a].ids().get(row).is_some_and(|&id| {
+                same_node(Row::Id(id, world), entity, parent, self.parent_links[d])
+            });
+            if !same {
                 for &rest in &self.deferred[m..] {
                     flat.changed[rest as usize] = false;
                 }
@@ -1104,7 +1164,14 @@ impl TransformCache {
             Option<&Inherit>,
             &mut WorldTransform,
         )>() {
-            if k >= n || self.entities[k] != entity || self.parent_links[k] != parent.map(|p| p.1) {
+            let same = k < n
+                && same_node(
+                    Row::Entity(entity),
+                    self.entities[k],
+                    parent.map(|p| p.1),
+                    self.parent_links[k],
+                );
+            if !same {
                 self.forget_from(k);
                 return Fused::Mismatch;
             }

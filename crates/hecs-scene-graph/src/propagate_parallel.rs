@@ -18,7 +18,10 @@
 //! order, and only once the order has survived a pass unchanged (a
 //! hierarchy edited every frame is rebuilt every frame anyway).
 
-use super::{Fused, NO_PARENT, NodeColumns, TransformCache, WorldTransformA, refresh};
+use super::{
+    Fused, NO_PARENT, NodeColumns, Row, TransformCache, WorldTransformA, node_step, refresh,
+    same_node,
+};
 use crate::components::Link;
 use crate::{Inherit, LocalTransform, Parent, WorldTransform};
 use hecs::{Entity, World};
@@ -316,12 +319,9 @@ fn walk(parts: &mut [Part<'_>], world: &World, trust: bool) -> Option<usize> {
                 // checked and walked by the second pass.
                 continue;
             }
-            let entity = part.entities[i];
-            let parent = part.now_parents.map(|c| c[i].1);
-            if part.ids[i] != entity.id()
-                || !world.contains(entity)
-                || parent != part.parent_links[i]
-            {
+            let now_link = part.now_parents.map(|c| c[i].1);
+            let row = Row::Id(part.ids[i], world);
+            if !same_node(row, part.entities[i], now_link, part.parent_links[i]) {
                 return stop(rest, i);
             }
             let local = &part.now_locals[i];
@@ -356,17 +356,20 @@ fn walk(parts: &mut [Part<'_>], world: &World, trust: bool) -> Option<usize> {
                 let j = (p - part.position) as usize;
                 Some((part.changed[j], &part.worlds[j]))
             };
-            let recompute = dirty || parent.is_some_and(|(c, _)| c);
-            if recompute {
+            let recomputed = node_step(
+                dirty,
+                parent.is_none(),
+                || parent.is_some_and(|(changed, _)| changed),
+                || parent.map_or(&part.worlds[i], |(_, w)| w),
+                local,
+                inherit,
+            );
+            part.changed[i] = recomputed.is_some();
+            if let Some(w) = recomputed {
                 updated += 1;
-                let w = match parent {
-                    None => WorldTransformA::from(*local),
-                    Some((_, pw)) => pw.compose(local, inherit),
-                };
                 part.out[i] = w.into();
                 part.worlds[i] = w;
             }
-            part.changed[i] = recompute;
         }
     }
     Some(updated)
