@@ -433,61 +433,44 @@ fn bench_bounds_times_the_propagation_of_the_same_frames_too() {
         text.contains("bounds / propagation of the same frames (medians): "),
         "{text}"
     );
-    let o = run(&[&args[..], &["--json"]].concat());
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("JSON line");
+    let v = bench_json(&["--scene", "humanoids", "--workload", "bounds-sparse"]);
     assert!(v["ns_per_node"].as_f64().is_some_and(|x| x > 0.0));
     assert!(v["propagate_ns_per_node"].as_f64().is_some_and(|x| x > 0.0));
     // Other workloads time one phase and carry no propagation field.
-    let o = run(&[
-        "bench",
-        "--scene",
-        "chain",
-        "--workload",
-        "static",
-        "--frames",
-        "2",
-        "--json",
-    ]);
-    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("JSON line");
+    let v = bench_json(&["--scene", "chain", "--workload", "static"]);
     assert!(v.get("propagate_ns_per_node").is_none(), "{v}");
+}
+
+/// `hecs-scene bench ARGS --frames 2 --json`, which must succeed, as JSON.
+fn bench_json(args: &[&str]) -> serde_json::Value {
+    let o = run(&[&["bench"], args, &["--frames", "2", "--json"]].concat());
+    assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+    serde_json::from_str(stdout(&o).trim()).expect("JSON line")
 }
 
 #[test]
 fn bench_runs_the_random_scene_at_the_size_asked() {
-    let o = run(&[
-        "bench",
+    let v = bench_json(&[
         "--scene",
         "random",
         "--workload",
         "dynamic",
         "--nodes",
         "2500",
-        "--frames",
-        "2",
-        "--json",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("JSON line");
     assert_eq!(v["nodes"], 2_500);
 }
 
 #[test]
 fn bench_json_reports_the_thread_count_it_ran_with() {
-    let o = run(&[
-        "bench",
+    let v = bench_json(&[
         "--scene",
         "humanoids",
         "--workload",
         "animated",
         "--threads",
         "2",
-        "--frames",
-        "2",
-        "--json",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).expect("JSON line");
     assert_eq!(v["threads"], 2);
     assert_eq!(v["nodes"], 272_000);
 }
