@@ -53,7 +53,7 @@ mod raster;
 mod sample;
 
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -278,6 +278,26 @@ pub(crate) enum Failure {
     /// Standard output was closed by its reader (a pipe into `head`): stop
     /// quietly with status 0, as Unix tools do.
     Closed,
+}
+
+/// Writes `value` as pretty JSON and a newline to standard output,
+/// streamed rather than built as one string first (the sample of a
+/// million-node file is over a gigabyte of text), with `outln!`'s rule for
+/// a closed pipe. `file` names the input in the (unexpected) error of a
+/// value JSON cannot hold.
+pub(crate) fn write_json(value: &impl serde::Serialize, file: &Path) -> Result<(), Failure> {
+    use std::io::Write;
+    let io = |e: std::io::Error| match e.kind() {
+        std::io::ErrorKind::BrokenPipe => Failure::Closed,
+        _ => Failure::input(format!("cannot write to standard output: {e}")),
+    };
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    serde_json::to_writer_pretty(&mut out, value).map_err(|e| match e.io_error_kind() {
+        Some(kind) => io(kind.into()),
+        None => Failure::input(format!("{}: {e}", file.display())),
+    })?;
+    out.write_all(b"\n").map_err(io)?;
+    out.flush().map_err(io)
 }
 
 /// Writes one line to standard output (see `outln!`).

@@ -265,10 +265,7 @@ pub(crate) fn run(args: &QueryArgs) -> Result<(), Failure> {
                 .collect()
         }
     };
-    let json = serde_json::to_string_pretty(&Output { hits })
-        .map_err(|e| Failure::input(format!("{}: {e}", args.file.display())))?;
-    outln!("{json}");
-    Ok(())
+    crate::write_json(&Output { hits }, &args.file)
 }
 
 /// Entity → the name a hit reports.

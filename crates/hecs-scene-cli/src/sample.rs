@@ -135,8 +135,5 @@ pub(crate) fn run(args: &SampleArgs) -> Result<(), Failure> {
         }
         samples.push(Sample { time, nodes });
     }
-    let json = serde_json::to_string_pretty(&Output { samples })
-        .map_err(|e| Failure::input(format!("{}: {e}", args.file.display())))?;
-    outln!("{json}");
-    Ok(())
+    crate::write_json(&Output { samples }, &args.file)
 }
