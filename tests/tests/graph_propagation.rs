@@ -1180,12 +1180,53 @@ fn trusting_world_transforms_skips_the_compare_until_the_cache_is_cleared() {
         .unwrap();
     assert_eq!(propagate_transforms(&mut world, &mut cache).updated, 1);
     assert_eq!(world_translation(&world, child), Vec3::new(1.0, 0.0, 1.0));
-    // and `clear` recomputes everything, as documented for World::clear.
-    world.clear();
-    let (_, again) = two_level(&mut world);
+    // and `clear` recomputes everything.
     cache.clear();
     propagate_transforms(&mut world, &mut cache);
+    assert_eq!(world_translation(&world, child), Vec3::new(1.0, 0.0, 1.0));
+}
+
+#[test]
+fn a_trusting_cache_sees_world_clear_and_another_world_by_its_sentinel() {
+    let mut world = World::new();
+    let mut cache = TransformCache::new();
+    cache.trust_world_transforms(true);
+    let (_, child) = two_level(&mut world);
+    world
+        .node_mut(child)
+        .unwrap()
+        .set_position(Vec3::Z)
+        .unwrap();
+    propagate_transforms(&mut world, &mut cache);
+    assert_eq!(world_translation(&world, child), Vec3::new(1.0, 0.0, 1.0));
+    // The cache keeps one entity of its own in the world while it trusts.
+    assert_eq!(world.len(), 3);
+    // `World::clear` resets generations: the reload gets the same handles,
+    // storage positions and parent-less roots, and its world transforms
+    // are fresh components the trusted pass would not look at. The
+    // sentinel went with the clear, so the pass starts over, unasked.
+    world.clear();
+    let (_, again) = two_level(&mut world);
+    assert_eq!(again, child);
+    propagate_transforms(&mut world, &mut cache);
     assert_eq!(world_translation(&world, again), Vec3::new(1.0, 1.0, 0.0));
+    assert_eq!(world.len(), 3);
+    // Another world with the same handles is seen too.
+    let mut other = World::new();
+    let (_, there) = two_level(&mut other);
+    assert_eq!(there, child);
+    other
+        .node_mut(there)
+        .unwrap()
+        .set_position(Vec3::new(0.0, 5.0, 0.0))
+        .unwrap();
+    propagate_transforms(&mut other, &mut cache);
+    assert_eq!(world_translation(&other, there), Vec3::new(1.0, 5.0, 0.0));
+    // No longer trusting: the next pass takes the sentinel out.
+    cache.trust_world_transforms(false);
+    propagate_transforms(&mut other, &mut cache);
+    assert_eq!(other.len(), 2);
+    assert_eq!(world_translation(&other, there), Vec3::new(1.0, 5.0, 0.0));
 }
 
 /// Trees of `size` nodes spawned one after another (parents first in

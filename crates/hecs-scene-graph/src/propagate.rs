@@ -469,6 +469,9 @@ pub struct TransformCache {
     any_dirty: bool,
     /// Skip the world-transform compare (see `trust_world_transforms`).
     trust_worlds: bool,
+    /// This pass skips it: `trust_worlds`, and the sentinel is as the
+    /// cache left it (`watch_for_clear`).
+    trust_pass: bool,
     /// Buffers of the topology rebuild.
     topology_scratch: TopologyScratch,
     /// Length of each node archetype at the last rebuild: with the entity
@@ -509,7 +512,15 @@ pub struct TransformCache {
     pub(crate) passes: u64,
     /// Nodes the last pass recomputed.
     last_updated: usize,
+    /// While world transforms are trusted: the entity this cache keeps in
+    /// the world, and its stamp, to see `World::clear` (which removes it).
+    sentinel: Option<(Entity, u64)>,
 }
+
+/// The component of a trusting cache's sentinel entity
+/// ([`TransformCache::trust_world_transforms`]): the cache's stamp for it.
+#[derive(Debug)]
+struct ClearSentinel(u64);
 
 /// The fused walk applies while at most one node in this many has to be
 /// deferred (its parent comes later in storage); beyond that the gather and
@@ -735,9 +746,15 @@ impl TransformCache {
     /// transforms, a cache shared by two worlds. It costs one more read per
     /// node per pass, which is most of what a frame where nothing moved
     /// costs (see `docs/PERFORMANCE.md`). With it skipped, changes to
-    /// `LocalTransform`, `Inherit` and the hierarchy are still all seen;
-    /// call [`clear`](Self::clear) after `World::clear`, after `spawn_at` on
-    /// a node's old handle, and when switching worlds.
+    /// `LocalTransform`, `Inherit` and the hierarchy are still all seen.
+    ///
+    /// A trusting cache keeps one entity of its own in the world (with a
+    /// private component, so no query of yours sees it unless it asks for
+    /// every entity): `World::clear` removes it, so the next pass knows
+    /// and recomputes everything, and so does a pass on another world. The
+    /// entity goes with the next pass that does not trust. Call
+    /// [`clear`](Self::clear) yourself after `spawn_at` on a node's old
+    /// handle.
     pub fn trust_world_transforms(&mut self, trust: bool) {
         self.trust_worlds = trust;
     }
@@ -830,12 +847,20 @@ impl TransformCache {
             if relinked {
                 self.relinks.push((k as u32, parent.map(Parent::key)));
             }
+            // Relinked to the parent it had (detached and attached again,
+            // perhaps at another place among its siblings): its world
+            // transform does not change.
+            let new_parent = relinked && {
+                let old = self.parent_index.get(k).copied().unwrap_or(NO_PARENT);
+                let old = (old != NO_PARENT).then(|| self.entities[old as usize]);
+                parent.map(|p| p.0) != old
+            };
             let inherit = inherit.copied().unwrap_or_default();
             let changed = refresh(
                 (old_local, old_inherit, old_world),
                 (local, inherit, world_now),
-                self.trust_worlds,
-            ) || relinked;
+                self.trust_pass,
+            ) || new_parent;
             *dirty = changed;
             self.any_dirty |= changed;
             k += 1;
@@ -852,9 +877,9 @@ impl TransformCache {
 
     /// Patches the parent links the gather found changed into the flat
     /// arrays and re-derives the order (the nodes and their places are
-    /// unchanged, so the rest of the cache stays valid); the relinked nodes,
-    /// and the nodes where a parent loop is cut or no longer cut, are
-    /// marked dirty.
+    /// unchanged, so the rest of the cache stays valid); the nodes where a
+    /// parent loop is cut or no longer cut are marked dirty (the gather
+    /// marked the relinked nodes whose parent is another node).
     fn relink(&mut self) {
         self.rebuilds = Link::stamp();
         // Nodes made roots to cut a parent loop have another parent in the
@@ -975,6 +1000,34 @@ impl TransformCache {
         #[cfg(not(feature = "parallel"))]
         let par = 0;
         own.iter().sum::<usize>() + par
+    }
+
+    /// A trusting cache's guard against `World::clear` and against another
+    /// world (`trust_world_transforms`): its sentinel entity must still be
+    /// there with its stamp, else this pass compares every world transform
+    /// (which catches what a clear or another world left) and a new
+    /// sentinel goes in. A cache that does not trust takes its sentinel
+    /// out.
+    fn watch_for_clear(&mut self, world: &mut World) {
+        let ours =
+            |(e, stamp): (Entity, u64)| world.get::<&ClearSentinel>(e).is_ok_and(|s| s.0 == stamp);
+        self.trust_pass = false;
+        match (self.trust_worlds, self.sentinel) {
+            (true, Some(s)) if ours(s) => self.trust_pass = true,
+            (true, _) => {
+                // A first trusting pass cannot know what happened before
+                // it either: it compares too.
+                let stamp = Link::stamp();
+                self.sentinel = Some((world.spawn((ClearSentinel(stamp),)), stamp));
+            }
+            (false, Some(s)) => {
+                if ours(s) {
+                    let _ = world.despawn(s.0);
+                }
+                self.sentinel = None;
+            }
+            (false, None) => {}
+        }
     }
 
     /// Whether the last pass recomputed every node (auto-tracking only
@@ -1107,7 +1160,7 @@ impl TransformCache {
             inherit: &mut self.inherit,
             worlds: &mut self.worlds,
             changed: &mut self.changed,
-            trust_worlds: self.trust_worlds,
+            trust_worlds: self.trust_pass,
         };
         let mut updated = 0;
         for (m, &d) in self.deferred.iter().enumerate() {
@@ -1153,7 +1206,7 @@ impl TransformCache {
             inherit: &mut self.inherit,
             worlds: &mut self.worlds,
             changed: &mut self.changed,
-            trust_worlds: self.trust_worlds,
+            trust_worlds: self.trust_pass,
         };
         let mut updated = 0;
         let mut k = 0;
@@ -1302,6 +1355,7 @@ impl TransformCache {
 pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> PropagationStats {
     cache.tasks = 1;
     cache.passes += 1;
+    cache.watch_for_clear(world);
     #[cfg(feature = "parallel")]
     let fused = match cache.fused_parallel(world) {
         Some(fused) => fused,

@@ -267,7 +267,7 @@ impl TransformCache {
             at = piece.position + piece.hi - piece.lo;
             tasks[piece.chunk as usize].push(part);
         }
-        let trust = self.trust_worlds;
+        let trust = self.trust_pass;
         // The nodes updated, or `None` at a difference in any task (the
         // caller relinks or rebuilds, on this thread); summed without a
         // list of results.
