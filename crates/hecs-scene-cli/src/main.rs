@@ -287,17 +287,13 @@ pub(crate) enum Failure {
 /// value JSON cannot hold.
 pub(crate) fn write_json(value: &impl serde::Serialize, file: &Path) -> Result<(), Failure> {
     use std::io::Write;
-    let io = |e: std::io::Error| match e.kind() {
-        std::io::ErrorKind::BrokenPipe => Failure::Closed,
-        _ => Failure::input(format!("cannot write to standard output: {e}")),
-    };
     let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
     serde_json::to_writer_pretty(&mut out, value).map_err(|e| match e.io_error_kind() {
-        Some(kind) => io(kind.into()),
+        Some(kind) => stdout_failure(kind.into()),
         None => Failure::input(format!("{}: {e}", file.display())),
     })?;
-    out.write_all(b"\n").map_err(io)?;
-    out.flush().map_err(io)
+    out.write_all(b"\n").map_err(stdout_failure)?;
+    out.flush().map_err(stdout_failure)
 }
 
 /// Writes one line to standard output (see `outln!`).
@@ -306,10 +302,16 @@ pub(crate) fn write_line(line: std::fmt::Arguments<'_>) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
     out.write_fmt(line)
         .and_then(|()| out.write_all(b"\n"))
-        .map_err(|e| match e.kind() {
-            std::io::ErrorKind::BrokenPipe => Failure::Closed,
-            _ => Failure::input(format!("cannot write to standard output: {e}")),
-        })
+        .map_err(stdout_failure)
+}
+
+/// What a failed write to standard output means: a reader that has gone
+/// ([`Failure::Closed`]), or an error to report.
+fn stdout_failure(e: std::io::Error) -> Failure {
+    match e.kind() {
+        std::io::ErrorKind::BrokenPipe => Failure::Closed,
+        _ => Failure::input(format!("cannot write to standard output: {e}")),
+    }
 }
 
 impl Failure {
@@ -464,14 +466,9 @@ fn main() -> ExitCode {
             })
         }),
     };
-    // Flushes what is buffered; a reader that has gone is not an error.
-    let flushed = std::io::Write::flush(&mut std::io::stdout());
-    let result = result.and_then(|()| match flushed {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(Failure::input(format!(
-            "cannot write to standard output: {e}"
-        ))),
-        _ => Ok(()),
-    });
+    // Flushes what is buffered (a reader that has gone is not an error).
+    let result =
+        result.and_then(|()| std::io::Write::flush(&mut std::io::stdout()).map_err(stdout_failure));
     // A closed standard error is not worth a panic either.
     let report = |msg: &str| {
         let _ = std::io::Write::write_all(

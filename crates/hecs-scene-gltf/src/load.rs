@@ -181,27 +181,23 @@ pub(crate) struct Buffers<'a> {
 pub(crate) struct Budget {
     total: u64,
     used: u64,
-    /// Set for the default budget, which grows with each external buffer
-    /// read.
-    per_input_byte: Option<u64>,
+    /// The default budget grows with each external buffer read.
+    grows: bool,
 }
 
 impl Budget {
     /// The budget `max` (`None`: the default for a file of `file_bytes`).
     pub(crate) fn new(max: Option<u64>, file_bytes: usize) -> Self {
-        let per = crate::DEFAULT_DECODED_BYTES_PER_INPUT_BYTE;
         match max {
             Some(total) => Self {
                 total,
                 used: 0,
-                per_input_byte: None,
+                grows: false,
             },
             None => Self {
-                total: (file_bytes as u64)
-                    .saturating_mul(per)
-                    .max(crate::MIN_DEFAULT_DECODED_BYTES),
+                total: share(file_bytes).max(crate::MIN_DEFAULT_DECODED_BYTES),
                 used: 0,
-                per_input_byte: Some(per),
+                grows: true,
             },
         }
     }
@@ -224,11 +220,15 @@ impl Budget {
 
     /// A default budget grows by its share of an external buffer read.
     fn grow(&mut self, input_bytes: usize) {
-        if let Some(per) = self.per_input_byte {
-            let more = (input_bytes as u64).saturating_mul(per);
-            self.total = self.total.saturating_add(more);
+        if self.grows {
+            self.total = self.total.saturating_add(share(input_bytes));
         }
     }
+}
+
+/// The default budget's share for `input_bytes` bytes read.
+fn share(input_bytes: usize) -> u64 {
+    (input_bytes as u64).saturating_mul(crate::DEFAULT_DECODED_BYTES_PER_INPUT_BYTE)
 }
 
 impl<'a> Buffers<'a> {

@@ -98,22 +98,14 @@ impl Frustum {
     /// centre is farther behind a plane than the box reaches towards it).
     #[must_use]
     pub fn intersects(&self, b: &Aabb) -> bool {
-        self.intersects_box(b.center().into(), b.half_extents().into())
+        self.meets_box(b.center().into(), b.half_extents().into()) != Meets::Not
     }
 
-    #[inline]
-    pub(crate) fn intersects_box(&self, center: Vec3A, half: Vec3A) -> bool {
-        self.planes.iter().all(|p| {
-            let n = Vec3A::from_vec4(*p);
-            n.dot(center) + p.w >= -n.abs().dot(half)
-        })
-    }
-
-    /// How the box `center ± half` meets the frustum: outside a plane
-    /// ([`intersects_box`](Self::intersects_box) false), or inside every
-    /// plane by a margin (a millionth of the plane distance's terms, well
-    /// above their rounding), so that every box within it passes
-    /// `intersects_box` too, or neither.
+    /// How the box `center ± half` meets the frustum: outside a plane (its
+    /// centre farther behind it than the box reaches towards it), or inside
+    /// every plane by a margin (a millionth of the plane distance's terms,
+    /// well above their rounding), so that every box within it is in too,
+    /// or neither.
     #[inline]
     pub(crate) fn meets_box(&self, center: Vec3A, half: Vec3A) -> Meets {
         let mut within = true;

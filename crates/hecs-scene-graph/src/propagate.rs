@@ -365,14 +365,9 @@ fn run_kernel<S: WorldSink + ?Sized>(
         ($i:expr) => {{
             let i = $i;
             let p = parents[i];
-            let recomputed = node_step(
-                dirty[i],
-                p == NO_PARENT,
-                || changed[p as usize],
-                || worlds.get(p as usize),
-                &locals[i],
-                inherit[i],
-            );
+            let parent =
+                (p != NO_PARENT).then_some((|| changed[p as usize], || worlds.get(p as usize)));
+            let recomputed = node_step(dirty[i], parent, &locals[i], inherit[i]);
             changed[i] = recomputed.is_some();
             if let Some(w) = recomputed {
                 updated += 1;
@@ -594,14 +589,8 @@ impl Flat<'_> {
             self.trust_worlds,
         );
         let (changed, worlds) = (&*self.changed, &*self.worlds);
-        let recomputed = node_step(
-            dirty,
-            p == NO_PARENT,
-            || changed[p as usize],
-            || &worlds[p as usize],
-            local,
-            inherit,
-        );
+        let parent = (p != NO_PARENT).then_some((|| changed[p as usize], || &worlds[p as usize]));
+        let recomputed = node_step(dirty, parent, local, inherit);
         self.changed[k] = recomputed.is_some();
         if let Some(w) = recomputed {
             *out = w.into();
@@ -613,28 +602,27 @@ impl Flat<'_> {
 
 /// The per-node step of every pass (the kernel, the fused walks on one
 /// thread or many): a node whose own values changed (`dirty`) or whose
-/// parent was recomputed this pass (`parent_changed`, asked only for a
-/// clean node that is not a `root`) gets its world transform from its
-/// parent's (`parent_world`, asked only then), else keeps the one it has
-/// (`None`). The parent is read lazily so that the usual frame, where a
-/// node is dirty or its parent is clean, reads no more than it needs.
+/// parent was recomputed this pass gets its world transform from its
+/// parent's, else keeps the one it has (`None`). `parent` (`None` for a
+/// root) reads whether the parent was recomputed (asked only for a clean
+/// node) and its world transform (asked only when recomputing): lazily, so
+/// that the usual frame, where a node is dirty or its parent is clean,
+/// reads no more than it needs.
 #[inline(always)]
-pub(crate) fn node_step<'w>(
+pub(crate) fn node_step<'w, C, W>(
     dirty: bool,
-    root: bool,
-    parent_changed: impl FnOnce() -> bool,
-    parent_world: impl FnOnce() -> &'w WorldTransformA,
+    parent: Option<(C, W)>,
     local: &LocalTransform,
     inherit: Inherit,
-) -> Option<WorldTransformA> {
-    let recompute = dirty || (!root && parent_changed());
-    recompute.then(|| {
-        if root {
-            WorldTransformA::from(*local)
-        } else {
-            parent_world().compose(local, inherit)
-        }
-    })
+) -> Option<WorldTransformA>
+where
+    C: FnOnce() -> bool,
+    W: FnOnce() -> &'w WorldTransformA,
+{
+    match parent {
+        None => dirty.then(|| WorldTransformA::from(*local)),
+        Some((changed, world)) => (dirty || changed()).then(|| world().compose(local, inherit)),
+    }
 }
 
 /// What a walk knows of a storage row's entity.

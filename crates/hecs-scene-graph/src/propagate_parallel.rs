@@ -356,14 +356,8 @@ fn walk(parts: &mut [Part<'_>], world: &World, trust: bool) -> Option<usize> {
                 let j = (p - part.position) as usize;
                 Some((part.changed[j], &part.worlds[j]))
             };
-            let recomputed = node_step(
-                dirty,
-                parent.is_none(),
-                || parent.is_some_and(|(changed, _)| changed),
-                || parent.map_or(&part.worlds[i], |(_, w)| w),
-                local,
-                inherit,
-            );
+            let parent = parent.map(|(changed, world)| (move || changed, move || world));
+            let recomputed = node_step(dirty, parent, local, inherit);
             part.changed[i] = recomputed.is_some();
             if let Some(w) = recomputed {
                 updated += 1;
