@@ -2,8 +2,14 @@
 //! standard scene under every workload, through `Scene::update` (advance →
 //! sample → propagate → track → bounds) and the render list into a reused
 //! buffer, counted by a global allocator that tallies every allocation of
-//! the process. The tests of this binary run one at a time (each counts
-//! the whole process), which a lock in `failures` ensures.
+//! the process.
+//!
+//! Because the count is the whole process's, this binary has no test
+//! harness (`harness = false` in `Cargo.toml`): the harness's own threads
+//! allocate now and then (to say that a test has run for 60 seconds, to
+//! run tests side by side), which once made a frame count three
+//! allocations it did not make. `main` runs the cases one after another;
+//! `--ignored` (or `--include-ignored`) adds the known gap.
 
 use hecs::{Entity, World};
 use hecs_scene::Scene;
@@ -101,8 +107,6 @@ struct Cases {
 /// The cases on their threads, with the allocations a frame of each is
 /// allowed; returns those that made others.
 fn failures(cases: &Cases) -> Vec<String> {
-    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(cases.threads)
         .build()
@@ -160,41 +164,71 @@ fn failures(cases: &Cases) -> Vec<String> {
     })
 }
 
-#[test]
-fn a_steady_state_frame_on_one_thread_allocates_nothing() {
-    let failures = failures(&Cases {
-        threads: 1,
-        scenes: &StandardScene::ALL,
-        animated: true,
-        crowd: true,
-    });
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+/// A named case: its threads, scenes and setups.
+struct Check {
+    name: &'static str,
+    cases: Cases,
+    /// Why it is skipped unless `--ignored` is given, if it is.
+    ignored: Option<&'static str>,
 }
 
-/// The parallel propagation pass (a tree of many roots, and the crowd's
-/// bounds frames on top of it) allocates nothing either.
-#[test]
-fn a_steady_state_frame_on_two_threads_allocates_nothing() {
-    let failures = failures(&Cases {
-        threads: 2,
-        scenes: &[StandardScene::Forest],
-        animated: false,
-        crowd: true,
-    });
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
-}
+const CHECKS: [Check; 3] = [
+    Check {
+        name: "a steady-state frame on one thread allocates nothing",
+        cases: Cases {
+            threads: 1,
+            scenes: &StandardScene::ALL,
+            animated: true,
+            crowd: true,
+        },
+        ignored: None,
+    },
+    // The parallel propagation pass (a tree of many roots, and the crowd's
+    // bounds frames on top of it) allocates nothing either.
+    Check {
+        name: "a steady-state frame on two threads allocates nothing",
+        cases: Cases {
+            threads: 2,
+            scenes: &[StandardScene::Forest],
+            animated: false,
+            crowd: true,
+        },
+        ignored: None,
+    },
+    // Known gap (issue 10): the parallel sampling pass builds its per-task
+    // lists every frame (22 allocations and 56 reallocations a frame over
+    // the crowd's 4,000 players on two threads).
+    Check {
+        name: "an animated frame on two threads allocates nothing",
+        cases: Cases {
+            threads: 2,
+            scenes: &[],
+            animated: true,
+            crowd: false,
+        },
+        ignored: Some("the parallel sampling pass allocates its task lists every frame"),
+    },
+];
 
-/// Known gap (issue 10): the parallel sampling pass builds its per-task
-/// lists every frame (22 allocations and 56 reallocations a frame over the
-/// crowd's 4,000 players on two threads).
-#[test]
-#[ignore = "the parallel sampling pass allocates its task lists every frame"]
-fn an_animated_frame_on_two_threads_allocates_nothing() {
-    let failures = failures(&Cases {
-        threads: 2,
-        scenes: &[],
-        animated: true,
-        crowd: false,
-    });
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+fn main() -> std::process::ExitCode {
+    let with_ignored = std::env::args().any(|a| a == "--ignored" || a == "--include-ignored");
+    let mut failed = 0;
+    for check in &CHECKS {
+        if let (Some(why), false) = (check.ignored, with_ignored) {
+            println!("{} ... ignored, {why}", check.name);
+            continue;
+        }
+        let failures = failures(&check.cases);
+        if failures.is_empty() {
+            println!("{} ... ok", check.name);
+        } else {
+            failed += 1;
+            println!("{} ... FAILED\n{}", check.name, failures.join("\n"));
+        }
+    }
+    if failed == 0 {
+        std::process::ExitCode::SUCCESS
+    } else {
+        std::process::ExitCode::FAILURE
+    }
 }
