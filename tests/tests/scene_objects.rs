@@ -905,8 +905,10 @@ fn validate_reports_stray_and_unlisted_objects_when_attached_to_or_objects_chang
         );
     }
     assert_eq!(found.len(), 4, "{found:?}");
-    // The queries skip what only one side claims.
-    assert_eq!(everything_fresh(&mut world), Vec::<Entity>::new());
+    // The queries follow the objects' side: a and b still name n, which
+    // no longer lists them (so they come after its listed objects, by id);
+    // m's list claims them in vain.
+    assert_eq!(everything_fresh(&mut world), vec![a, b]);
     // Detaching through the API repairs both sides.
     world.detach_object(a).unwrap();
     world.detach_object(b).unwrap();
@@ -914,12 +916,11 @@ fn validate_reports_stray_and_unlisted_objects_when_attached_to_or_objects_chang
     assert_eq!(validate(&world), Vec::new());
 }
 
-/// Bug: `update_bounds` rebuilds its object lists only when the rows of the
-/// objects' `AttachedTo` change, so an `Objects` list replaced behind the
-/// API's back (here emptied) is not seen: a warm cache still reports the
-/// object, a fresh cache (and `validate`) does not.
+/// An object whose node's `Objects` list was replaced behind the API's
+/// back (here emptied) still names its node, and the object's side decides
+/// (as `Parent` does for children): a warm cache and a fresh one both
+/// report it, and `validate` names the disagreement.
 #[test]
-#[ignore = "bug: a warm BoundsCache keeps an object whose node's Objects list was replaced behind the API; a fresh cache drops it"]
 fn queries_after_an_objects_list_is_replaced_behind_the_api_agree_with_a_fresh_cache() {
     let mut world = World::new();
     let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
@@ -933,8 +934,38 @@ fn queries_after_an_objects_list_is_replaced_behind_the_api_agree_with_a_fresh_c
         vec![Inconsistency::UnlistedObject { node: n, object: o }]
     );
     let fresh = everything_fresh(&mut world);
-    assert_eq!(fresh, Vec::<Entity>::new());
+    assert_eq!(fresh, vec![o]);
     assert_eq!(everything(&mut world, &mut cache, &mut bounds), fresh);
+}
+
+/// Two nodes' lists swapped behind the API's back: membership follows the
+/// objects' side in a warm cache as in a fresh one (the order within a
+/// node comes from its list as of the last rebuild, docs/GUIDE.md).
+#[test]
+fn swapped_objects_lists_keep_each_object_on_the_node_it_names() {
+    let mut world = World::new();
+    let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+    let n = node_at(&mut world, 0.0);
+    let m = node_at(&mut world, 100.0);
+    let (a, b) = (boxed(&mut world), boxed(&mut world));
+    world.attach_object(n, a).unwrap();
+    world.attach_object(m, b).unwrap();
+    assert_eq!(everything(&mut world, &mut cache, &mut bounds), vec![a, b]);
+    // In place (no archetype move, so nothing else tells the caches).
+    {
+        let mut query = world.query::<&mut Objects>();
+        let mut lists: Vec<&mut Objects> = query.iter().collect();
+        let [first, second] = &mut lists[..] else {
+            panic!("two lists")
+        };
+        std::mem::swap(*first, *second);
+    }
+    assert_eq!(objects_of(&world, n), vec![b]);
+    assert_eq!(everything(&mut world, &mut cache, &mut bounds), vec![a, b]);
+    assert_eq!(everything_fresh(&mut world), vec![a, b]);
+    // a's box is still n's (around 0), b's m's (around 100).
+    let near = |e| bounds.object_bounds(e).map(|b| b.center().x);
+    assert_eq!((near(a), near(b)), (Some(0.5), Some(100.5)));
 }
 
 // ---------------------------------------------------------------------------
@@ -1141,4 +1172,26 @@ proptest! {
             }
         }
     }
+}
+
+/// An `AttachedTo` removed by hand, then the object attached again to the
+/// same node: the node lists it twice (which `validate` reports), and it is
+/// one object to the queries, warm or fresh.
+#[test]
+fn an_object_listed_twice_is_one_hit() {
+    let mut world = World::new();
+    let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+    let n = node_at(&mut world, 0.0);
+    let o = boxed(&mut world);
+    world.attach_object(n, o).unwrap();
+    assert_eq!(everything(&mut world, &mut cache, &mut bounds), vec![o]);
+    world.remove_one::<AttachedTo>(o).unwrap();
+    world.attach_object(n, o).unwrap();
+    assert_eq!(objects_of(&world, n), vec![o, o]);
+    assert_eq!(
+        validate(&world),
+        vec![Inconsistency::StrayObject { node: n, object: o }]
+    );
+    assert_eq!(everything(&mut world, &mut cache, &mut bounds), vec![o]);
+    assert_eq!(everything_fresh(&mut world), vec![o]);
 }

@@ -4,7 +4,7 @@
 
 use crate::aabb::{Bounds, PackedBounds};
 use crate::components::Link;
-use crate::propagate::{heap, index_by_id, refill};
+use crate::propagate::{heap, index_by_id, refill, set_index};
 use crate::{
     Aabb, AttachedTo, Children, LocalBounds, NO_PARENT, Objects, QueryMask, TransformCache,
     Visible, WorldTransformA,
@@ -101,6 +101,8 @@ struct OrderScratch {
     roots: Vec<u32>,
     /// (slot, parent position) still to visit.
     stack: Vec<(u32, u32)>,
+    /// (node position, id, object) of the objects their node does not list.
+    unlisted: Vec<(u32, u32, Entity)>,
 }
 
 /// A node of the pre-order: its world box and its links.
@@ -202,10 +204,8 @@ impl BoundsCache {
     /// no box, or not a node the pass saw).
     #[must_use]
     pub fn node_bounds(&self, node: Entity) -> Option<Aabb> {
-        let i = *self.pos_of_id.get(node.id() as usize)? as usize;
-        (self.entity.get(i) == Some(&node))
-            .then(|| self.nodes[i].bounds.get())
-            .flatten()
+        let i = self.position(node)? as usize;
+        self.nodes[i].bounds.get()
     }
 
     /// The world box of the attached `object` after the last
@@ -248,6 +248,7 @@ impl BoundsCache {
             heap(&o.rank),
             heap(&o.roots),
             heap(&o.stack),
+            heap(&o.unlisted),
         ]
         .iter()
         .sum()
@@ -523,6 +524,7 @@ impl BoundsCache {
             rank,
             roots,
             stack,
+            ..
         } = &mut self.scratch;
         refill(first, n + 1, 0);
         roots.clear();
@@ -618,19 +620,26 @@ impl BoundsCache {
         index_by_id(&mut self.pos_of_id, &self.entity);
     }
 
-    /// Each node's objects that name it back, in [`Objects`] order.
+    /// Each node's objects: those whose [`AttachedTo`] names it (the
+    /// object's side decides, as [`Parent`](crate::Parent) does for
+    /// children), in the node's [`Objects`] order, then any the node does
+    /// not list (left by edits behind the API's back) by entity id.
     fn list_objects(&mut self, world: &World) {
         self.object.clear();
         self.object_node.clear();
+        self.object_of_id.clear();
         for (i, &node) in self.entity.iter().enumerate() {
             self.nodes[i].first_object = self.object.len() as u32;
             let Ok(objects) = world.get::<&Objects>(node) else {
                 continue;
             };
-            // An object names one node, and the API never lists it twice.
             for &o in objects.iter() {
+                // An object names one node; a list may hold it twice (an
+                // `AttachedTo` removed by hand, then the object attached
+                // again), and it counts once.
                 let ours = world.get::<&AttachedTo>(o).is_ok_and(|a| a.0 == node);
-                if ours {
+                if ours && !self.is_listed(o) {
+                    set_index(&mut self.object_of_id, o, self.object.len());
                     self.object.push(o);
                     self.object_node.push(i as u32);
                 }
@@ -644,7 +653,61 @@ impl BoundsCache {
             first_object: self.object.len() as u32,
             slot: NO_PARENT,
         });
+        self.add_unlisted(world);
+    }
+
+    /// Puts the objects that name a node of the order but are missing
+    /// from its [`Objects`] after the listed ones, by entity id. A look at
+    /// the `AttachedTo` column when there are none.
+    fn add_unlisted(&mut self, world: &World) {
+        let mut unlisted = std::mem::take(&mut self.scratch.unlisted);
+        unlisted.clear();
+        for (o, at) in world.query::<(Entity, &AttachedTo)>().iter() {
+            match self.position(at.0) {
+                Some(i) if !self.is_listed(o) => unlisted.push((i, o.id(), o)),
+                _ => {}
+            }
+        }
+        if !unlisted.is_empty() {
+            unlisted.sort_unstable_by_key(|&(i, id, _)| (i, id));
+            self.merge_unlisted(&unlisted);
+        }
+        self.scratch.unlisted = unlisted;
+    }
+
+    /// Rebuilds the object ranges with `unlisted` (sorted by node position)
+    /// after each node's listed objects.
+    fn merge_unlisted(&mut self, unlisted: &[(u32, u32, Entity)]) {
+        let listed = std::mem::take(&mut self.object);
+        self.object_node.clear();
+        let mut extra = unlisted.iter().peekable();
+        for i in 0..self.entity.len() {
+            let range =
+                self.nodes[i].first_object as usize..self.nodes[i + 1].first_object as usize;
+            self.nodes[i].first_object = self.object.len() as u32;
+            self.object.extend_from_slice(&listed[range]);
+            while let Some(&(_, _, o)) = extra.next_if(|&&(n, _, _)| n as usize == i) {
+                self.object.push(o);
+            }
+            let count = self.object.len() - self.object_node.len();
+            self.object_node
+                .extend(std::iter::repeat_n(i as u32, count));
+        }
+        let end = self.entity.len();
+        self.nodes[end].first_object = self.object.len() as u32;
         index_by_id(&mut self.object_of_id, &self.object);
+    }
+
+    /// Whether `object` has a place among the objects.
+    fn is_listed(&self, object: Entity) -> bool {
+        matches!(self.object_of_id.get(object.id() as usize),
+            Some(&j) if self.object.get(j as usize) == Some(&object))
+    }
+
+    /// The pre-order position of `node`, if the order has it.
+    fn position(&self, node: Entity) -> Option<u32> {
+        let i = *self.pos_of_id.get(node.id() as usize)?;
+        (self.entity.get(i as usize) == Some(&node)).then_some(i)
     }
 
     /// The objects' rows in storage order, and their values.

@@ -239,13 +239,18 @@ pub(crate) fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
 /// elsewhere. Keeps the allocation.
 pub(crate) fn index_by_id(index: &mut Vec<u32>, entities: &[Entity]) {
     index.clear();
-    for (i, e) in entities.iter().enumerate() {
-        let id = e.id() as usize;
-        if id >= index.len() {
-            index.resize(id + 1, NO_PARENT);
-        }
-        index[id] = i as u32;
+    for (i, &e) in entities.iter().enumerate() {
+        set_index(index, e, i);
     }
+}
+
+/// `index[e.id()] = i`, growing `index` with [`NO_PARENT`] as needed.
+pub(crate) fn set_index(index: &mut Vec<u32>, e: Entity, i: usize) {
+    let id = e.id() as usize;
+    if id >= index.len() {
+        index.resize(id + 1, NO_PARENT);
+    }
+    index[id] = i as u32;
 }
 
 /// Slice lengths given to [`propagate_slices`] that do not match the
