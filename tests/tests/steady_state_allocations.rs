@@ -8,8 +8,7 @@
 //! harness (`harness = false` in `Cargo.toml`): the harness's own threads
 //! allocate now and then (to say that a test has run for 60 seconds, to
 //! run tests side by side), which once made a frame count three
-//! allocations it did not make. `main` runs the cases one after another;
-//! `--ignored` (or `--include-ignored`) adds the known gap.
+//! allocations it did not make. `main` runs the cases one after another.
 
 use hecs::{Entity, World};
 use hecs_scene::Scene;
@@ -141,13 +140,15 @@ fn failures(cases: &Cases) -> Vec<String> {
             }
         }
         if cases.animated {
-            // Sampling makes one `hecs` view of the nodes a frame
-            // (`World::view` allocates its per-archetype state).
+            // On one thread sampling makes one `hecs` view of the nodes a
+            // frame (`World::view` allocates its per-archetype state); the
+            // parallel pass writes through column pieces and keeps its
+            // task lists.
             let mut run = Run::new(StandardScene::Humanoids, Setup::Animated);
             check(
                 "humanoids/animated".to_owned(),
                 counted(&mut run, Workload::Static),
-                1,
+                usize::from(cases.threads == 1),
             );
         }
         if cases.crowd {
@@ -168,11 +169,9 @@ fn failures(cases: &Cases) -> Vec<String> {
 struct Check {
     name: &'static str,
     cases: Cases,
-    /// Why it is skipped unless `--ignored` is given, if it is.
-    ignored: Option<&'static str>,
 }
 
-const CHECKS: [Check; 3] = [
+const CHECKS: [Check; 2] = [
     Check {
         name: "a steady-state frame on one thread allocates nothing",
         cases: Cases {
@@ -181,43 +180,24 @@ const CHECKS: [Check; 3] = [
             animated: true,
             crowd: true,
         },
-        ignored: None,
     },
-    // The parallel propagation pass (a tree of many roots, and the crowd's
-    // bounds frames on top of it) allocates nothing either.
+    // The parallel passes (propagation over a tree of many roots, sampling
+    // the crowd's 4,000 players, the crowd's bounds frames) allocate
+    // nothing either.
     Check {
         name: "a steady-state frame on two threads allocates nothing",
         cases: Cases {
             threads: 2,
             scenes: &[StandardScene::Forest],
-            animated: false,
+            animated: true,
             crowd: true,
         },
-        ignored: None,
-    },
-    // Known gap (issue 10): the parallel sampling pass builds its per-task
-    // lists every frame (22 allocations and 56 reallocations a frame over
-    // the crowd's 4,000 players on two threads).
-    Check {
-        name: "an animated frame on two threads allocates nothing",
-        cases: Cases {
-            threads: 2,
-            scenes: &[],
-            animated: true,
-            crowd: false,
-        },
-        ignored: Some("the parallel sampling pass allocates its task lists every frame"),
     },
 ];
 
 fn main() -> std::process::ExitCode {
-    let with_ignored = std::env::args().any(|a| a == "--ignored" || a == "--include-ignored");
     let mut failed = 0;
     for check in &CHECKS {
-        if let (Some(why), false) = (check.ignored, with_ignored) {
-            println!("{} ... ignored, {why}", check.name);
-            continue;
-        }
         let failures = failures(&check.cases);
         if failures.is_empty() {
             println!("{} ... ok", check.name);

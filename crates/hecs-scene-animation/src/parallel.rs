@@ -32,6 +32,7 @@ use crate::systems::{Buffers, Counts, NodeAccess, SampleScratch, Skipped, sample
 use hecs::{Entity, World};
 use hecs_scene_graph::{InitialTransform, LocalTransform};
 use rayon::prelude::*;
+use smallvec::SmallVec;
 
 /// Marks "no place" in [`Plan`] tables.
 const NONE: u32 = u32::MAX;
@@ -74,6 +75,9 @@ pub(crate) struct Plan {
     owner: Vec<u32>,
     /// Per-task buffers and results, reused.
     tasks: Vec<TaskOut>,
+    /// (query index, removed state) gathered from the tasks, reused.
+    removed: Vec<(u32, (Entity, StateId, ClipId))>,
+    spare: Spare,
 }
 
 /// One task's share: its ranges in `chunk_spans` and `chunk_players`.
@@ -95,6 +99,8 @@ struct TaskOut {
     redo: Vec<u32>,
     /// Where the slots of the player being sampled are.
     resolved: Vec<(u32, u32)>,
+    /// How many players the task was dealt this frame.
+    dealt: usize,
 }
 
 /// One task's piece of one archetype's `LocalTransform` column: rows
@@ -201,7 +207,8 @@ pub(crate) fn sample(
     if nodes < scratch.min_parallel_nodes.max(1) {
         return false;
     }
-    let mut players: Vec<Option<(Entity, &mut AnimationPlayer)>> = query.iter().map(Some).collect();
+    let mut players = recycle(std::mem::take(&mut scratch.plan.spare.players));
+    players.extend(query.iter().map(Some));
     let plan = &mut scratch.plan;
     let current = plan.threads == threads
         && plan.key.len() == players.len()
@@ -214,16 +221,18 @@ pub(crate) fn sample(
         plan.rebuild(world, &players, threads);
     }
 
-    // Column guards, by archetype number; the parts borrow from them.
-    let mut local_guards: Vec<Option<hecs::ArchetypeColumnMut<'_, LocalTransform>>> =
-        Vec::with_capacity(world.archetypes().len());
-    let mut initial_guards: Vec<Option<hecs::ArchetypeColumn<'_, InitialTransform>>> =
-        Vec::with_capacity(world.archetypes().len());
-    for archetype in world.archetypes() {
-        local_guards.push(archetype.get::<&mut LocalTransform>());
-        initial_guards.push(archetype.get::<&InitialTransform>());
-    }
-    let mut remaining: Vec<Remaining<'_>> = local_guards
+    // Column guards, by archetype number; the parts borrow from them. On
+    // the stack (hecs's guards cannot be kept between frames): a world of
+    // more archetypes than `GUARDS` allocates here.
+    let mut local_guards: Guards<'_, hecs::ArchetypeColumnMut<'_, LocalTransform>> = world
+        .archetypes()
+        .map(|a| a.get::<&mut LocalTransform>())
+        .collect();
+    let initial_guards: Guards<'_, hecs::ArchetypeColumn<'_, InitialTransform>> = world
+        .archetypes()
+        .map(|a| a.get::<&InitialTransform>())
+        .collect();
+    let mut remaining: SmallVec<[Remaining<'_>; GUARDS]> = local_guards
         .iter_mut()
         .zip(&initial_guards)
         .zip(world.archetypes())
@@ -236,45 +245,40 @@ pub(crate) fn sample(
         .collect();
 
     // Cut the parts (each archetype's spans follow each other up the
-    // column, chunk after chunk). A span that does not fit its archetype as
-    // it is now (it shrank since the plan was built) sends the whole frame
-    // to the caller, before anything was written.
-    let mut tasks = Vec::with_capacity(plan.chunks.len());
-    for chunk in &plan.chunks {
-        let mut parts = Vec::with_capacity((chunk.spans.1 - chunk.spans.0) as usize);
-        for span in &plan.chunk_spans[chunk.spans.0 as usize..chunk.spans.1 as usize] {
-            let part = remaining.get_mut(span.archetype as usize).and_then(|r| {
-                let rest = r.locals.take()?;
-                let skip = span.lo.checked_sub(r.base)? as usize;
-                let (_, rest) = rest.split_at_mut_checked(skip)?;
-                let (locals, rest) = rest.split_at_mut_checked((span.hi - span.lo) as usize)?;
-                r.locals = Some(rest);
-                r.base = span.hi;
-                Some(Part {
-                    archetype: span.archetype,
-                    base: span.lo,
-                    locals,
-                    initial: r.initial,
-                    ids: r.ids,
-                })
-            });
-            let Some(part) = part else {
-                plan.key.clear();
-                return false;
-            };
-            parts.push(part);
-        }
-        tasks.push((parts, Vec::new()));
+    // column, chunk after chunk), and deal the players: one run of each
+    // per chunk. A span that does not fit its archetype as it is now (it
+    // shrank since the plan was built) sends the whole frame to the
+    // caller, before anything was written.
+    let mut parts = recycle(std::mem::take(&mut plan.spare.parts));
+    let mut dealt = recycle(std::mem::take(&mut plan.spare.dealt));
+    for span in &plan.chunk_spans {
+        let Some(part) = cut(&mut remaining, span) else {
+            plan.key.clear();
+            plan.spare.players = recycle(players);
+            plan.spare.parts = recycle(parts);
+            plan.spare.dealt = recycle(dealt);
+            return false;
+        };
+        parts.push(part);
     }
-    // Deal the players.
-    for ((_, dealt), chunk) in tasks.iter_mut().zip(&plan.chunks) {
+    plan.tasks.resize_with(plan.chunks.len(), TaskOut::default);
+    for (chunk, out) in plan.chunks.iter().zip(&mut plan.tasks) {
+        let before = dealt.len();
         for &i in &plan.chunk_players[chunk.players.0 as usize..chunk.players.1 as usize] {
             if let Some((e, p)) = players[i as usize].take() {
                 dealt.push((i, e, p));
             }
         }
+        out.dealt = dealt.len() - before;
     }
-    plan.tasks.resize_with(plan.chunks.len(), TaskOut::default);
+    let mut tasks = recycle(std::mem::take(&mut plan.spare.tasks));
+    let (mut parts_left, mut dealt_left) = (&mut parts[..], &mut dealt[..]);
+    for (chunk, out) in plan.chunks.iter().zip(&plan.tasks) {
+        let (mine, rest) = parts_left.split_at_mut((chunk.spans.1 - chunk.spans.0) as usize);
+        let (theirs, others) = dealt_left.split_at_mut(out.dealt);
+        (parts_left, dealt_left) = (rest, others);
+        tasks.push((mine, theirs));
+    }
     scratch.tasks = tasks.len();
     let (place_ranges, places) = (&plan.place_ranges, &plan.places);
     tasks
@@ -324,11 +328,16 @@ pub(crate) fn sample(
                 }
             }
         });
+    plan.spare.tasks = recycle(tasks);
+    drop(remaining);
+    plan.spare.parts = recycle(parts);
 
     // Gather; the players to redo come back from their chunks.
-    let mut removed: Vec<(u32, (Entity, StateId, ClipId))> = Vec::new();
-    let mut rest: Vec<(u32, Entity, &mut AnimationPlayer)> = Vec::new();
-    for ((_, dealt), out) in tasks.into_iter().zip(&plan.tasks) {
+    let removed = &mut plan.removed;
+    removed.clear();
+    let mut rest = recycle(std::mem::take(&mut plan.spare.rest));
+    let mut dealt_left = dealt.drain(..);
+    for out in &plan.tasks {
         counts.tracks += out.counts.tracks;
         counts.nodes += out.counts.nodes;
         removed.extend(
@@ -337,45 +346,102 @@ pub(crate) fn sample(
                 .copied()
                 .zip(out.skipped.removed.iter().copied()),
         );
-        if !out.redo.is_empty() {
-            rest.extend(dealt.into_iter().filter(|(i, ..)| out.redo.contains(i)));
+        let theirs = dealt_left.by_ref().take(out.dealt);
+        if out.redo.is_empty() {
+            theirs.for_each(drop);
+        } else {
+            rest.extend(theirs.filter(|(i, ..)| out.redo.contains(i)));
         }
     }
+    drop(dealt_left);
+    plan.spare.dealt = recycle(dealt);
     let stale = !rest.is_empty();
     for &i in &plan.sequential {
         if let Some((e, p)) = players[i as usize].take() {
             rest.push((i, e, p));
         }
     }
-    drop(remaining);
+    plan.spare.players = recycle(players);
     drop(local_guards);
     drop(initial_guards);
 
-    // The rest on this thread, in query order, through the view.
-    rest.sort_by_key(|&(i, ..)| i);
-    let mut view = world.view::<(&mut LocalTransform, Option<&InitialTransform>)>();
-    let skipped = &mut scratch.skipped;
-    for (i, entity, player) in rest {
-        let removed_before = skipped.removed.len();
-        sample_player(
-            entity,
-            player,
-            library,
-            &mut view,
-            &mut scratch.buffers,
-            skipped,
-            counts,
-        );
-        removed.extend(skipped.removed.drain(removed_before..).map(|r| (i, r)));
+    // The rest on this thread, in query order, through the view (which
+    // hecs allocates: made only when there is a rest).
+    if !rest.is_empty() {
+        rest.sort_by_key(|&(i, ..)| i);
+        let mut view = world.view::<(&mut LocalTransform, Option<&InitialTransform>)>();
+        let skipped = &mut scratch.skipped;
+        for (i, entity, player) in rest.drain(..) {
+            let removed_before = skipped.removed.len();
+            sample_player(
+                entity,
+                player,
+                library,
+                &mut view,
+                &mut scratch.buffers,
+                skipped,
+                counts,
+            );
+            removed.extend(skipped.removed.drain(removed_before..).map(|r| (i, r)));
+        }
     }
+    plan.spare.rest = recycle(rest);
     // Report in query order, as one thread would.
     removed.sort_by_key(|&(i, _)| i);
-    skipped.removed.extend(removed.into_iter().map(|(_, r)| r));
+    let skipped = &mut scratch.skipped;
+    skipped.removed.extend(removed.drain(..).map(|(_, r)| r));
     if stale {
         // Something moved: find the places afresh next frame.
         plan.key.clear();
     }
     true
+}
+
+/// Cuts `span` from the front of what is left of its archetype's columns.
+fn cut<'a>(remaining: &mut [Remaining<'a>], span: &Span) -> Option<Part<'a>> {
+    let r = remaining.get_mut(span.archetype as usize)?;
+    let rest = r.locals.take()?;
+    let skip = span.lo.checked_sub(r.base)? as usize;
+    let (_, rest) = rest.split_at_mut_checked(skip)?;
+    let (locals, rest) = rest.split_at_mut_checked((span.hi - span.lo) as usize)?;
+    r.locals = Some(rest);
+    r.base = span.hi;
+    Some(Part {
+        archetype: span.archetype,
+        base: span.lo,
+        locals,
+        initial: r.initial,
+        ids: r.ids,
+    })
+}
+
+/// Archetypes whose column guards a frame keeps on the stack.
+const GUARDS: usize = 16;
+
+/// Column guards by archetype number.
+type Guards<'a, G> = SmallVec<[Option<G>; GUARDS]>;
+
+/// A player dealt to a task (or to the calling thread): its query index.
+type Dealt<'a> = (u32, Entity, &'a mut AnimationPlayer);
+
+/// The per-frame vectors of borrowed values, empty between frames, so that
+/// a frame reuses their memory instead of allocating (see [`recycle`]).
+#[derive(Debug, Default)]
+struct Spare {
+    players: Vec<Option<(Entity, &'static mut AnimationPlayer)>>,
+    parts: Vec<Part<'static>>,
+    dealt: Vec<Dealt<'static>>,
+    tasks: Vec<(&'static mut [Part<'static>], &'static mut [Dealt<'static>])>,
+    rest: Vec<Dealt<'static>>,
+}
+
+/// `v`'s memory as an empty vector of another type of the same layout (the
+/// same type with another lifetime, here): the standard library collects
+/// a vector's `into_iter` in place when the layouts match, so nothing is
+/// allocated or freed (the steady-state allocation test checks it).
+fn recycle<T, U>(mut v: Vec<T>) -> Vec<U> {
+    v.clear();
+    v.into_iter().filter_map(|_| None).collect()
 }
 
 impl Plan {
