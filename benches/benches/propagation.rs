@@ -175,17 +175,17 @@ fn propagate(c: &mut Criterion) {
                 });
             }
         }
-        // The same frames with `trust_world_transforms(true)`: what the
+        // The same frames with `trust_world_transforms(false)`: what the
         // world-transform compare costs.
         if matches!(scene, StandardScene::Forest | StandardScene::Humanoids) {
-            let mut trusted: Option<EcsScene> = None;
+            let mut verified: Option<EcsScene> = None;
             for workload in [Workload::Dynamic, Workload::Static] {
                 for threads in THREADS {
                     let pool = pool(threads);
-                    group.bench_function(format!("{scene}/{workload}_trusted/{threads}"), |b| {
-                        let ecs = trusted.get_or_insert_with(|| {
+                    group.bench_function(format!("{scene}/{workload}_verified/{threads}"), |b| {
+                        let ecs = verified.get_or_insert_with(|| {
                             let mut ecs = build(scene, &plan);
-                            ecs.cache.trust_world_transforms(true);
+                            ecs.cache.trust_world_transforms(false);
                             ecs
                         });
                         b.iter_custom(|iters| pool.install(|| time_frames(ecs, workload, iters)));

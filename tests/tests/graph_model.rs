@@ -321,7 +321,13 @@ fn assert_close(actual: &WorldTransform, expected: &WorldTransform, magnitude: f
 /// Checks the world against the model after a step.
 fn check(world: &mut World, model: &mut Model, cache: &mut TransformCache, propagate: bool) {
     // Hierarchy components are what the model predicts.
-    assert_eq!(world.len() as usize, model.nodes.len(), "entity count");
+    // Besides the nodes, the world holds the cache's sentinel (an entity
+    // with one private component) once a trusting pass has put it in.
+    let is_sentinel = |e: &hecs::EntityRef| {
+        Some(e.entity()) == cache.sentinel() && e.component_types().count() == 1
+    };
+    let entities = world.iter().filter(|e| !is_sentinel(e)).count();
+    assert_eq!(entities, model.nodes.len(), "entity count");
     for (&e, n) in &model.nodes {
         assert!(is_live_node(world, e), "{e:?} should be a live node");
         assert_eq!(raw_parent(world, e), n.parent, "Parent of {e:?}");

@@ -4,7 +4,7 @@
 //! statistics, and the edges (orphans, hand-made cycles, empty world).
 
 use glam::{Quat, Vec3};
-use hecs::{Entity, World};
+use hecs::{Entity, With, World};
 use hecs_scene::{
     Inherit, LengthMismatch, LocalTransform, NO_PARENT, Parent, SceneGraphExt, Topology,
     TransformCache, TransformSpace, WorldTransform, WorldTransformA, node_bundle, propagate_slices,
@@ -1079,9 +1079,11 @@ fn cache_topology_describes_the_live_hierarchy() {
         .iter()
         .filter(|&&p| p == NO_PARENT)
         .count();
+    // Nodes only (the world holds the cache's sentinel too).
     let world_roots = world
+        .query::<With<Entity, &LocalTransform>>()
         .iter()
-        .filter(|e| hecs_scene_tests::reference_parent(&world, e.entity()).is_none())
+        .filter(|&e| hecs_scene_tests::reference_parent(&world, e).is_none())
         .count();
     assert_eq!(roots, world_roots);
 }
@@ -1114,10 +1116,14 @@ fn clearing_and_rebuilding_the_world_is_propagated_although_handles_repeat() {
     assert_eq!(world_translation(&world, again), Vec3::new(1.0, 1.0, 0.0));
 }
 
+/// `spawn_at` on a despawned node's handle, with the same local transform
+/// and in the same storage row: a cache that verifies world transforms
+/// sees it by itself.
 #[test]
-fn a_node_respawned_at_its_old_handle_is_propagated() {
+fn a_node_respawned_at_its_old_handle_is_propagated_by_a_verifying_cache() {
     let mut world = World::new();
     let mut cache = TransformCache::new();
+    cache.trust_world_transforms(false);
     let (root, child) = two_level(&mut world);
     propagate_transforms(&mut world, &mut cache);
     world.despawn(child).unwrap();
@@ -1130,10 +1136,29 @@ fn a_node_respawned_at_its_old_handle_is_propagated() {
     assert_eq!(world_translation(&world, child), Vec3::new(1.0, 1.0, 0.0));
 }
 
+/// The same with the default (trusting) cache, told with `clear`.
 #[test]
-fn a_hand_written_world_transform_is_replaced_by_the_next_pass() {
+fn a_node_respawned_at_its_old_handle_is_propagated_after_clear() {
     let mut world = World::new();
     let mut cache = TransformCache::new();
+    let (root, child) = two_level(&mut world);
+    propagate_transforms(&mut world, &mut cache);
+    world.despawn(child).unwrap();
+    world.spawn_at(
+        child,
+        node_bundle(LocalTransform::from_translation(Vec3::Y)),
+    );
+    world.set_parent(child, root).unwrap();
+    cache.clear();
+    propagate_transforms(&mut world, &mut cache);
+    assert_eq!(world_translation(&world, child), Vec3::new(1.0, 1.0, 0.0));
+}
+
+#[test]
+fn a_hand_written_world_transform_is_replaced_by_the_next_pass_of_a_verifying_cache() {
+    let mut world = World::new();
+    let mut cache = TransformCache::new();
+    cache.trust_world_transforms(false);
     let (_, child) = two_level(&mut world);
     propagate_transforms(&mut world, &mut cache);
     world.get::<&mut WorldTransform>(child).unwrap().translation = Vec3::splat(9.0);
@@ -1161,11 +1186,11 @@ fn two_worlds_sharing_one_cache_both_get_their_own_transforms() {
     assert_eq!(world_translation(&b, child_b), Vec3::new(1.0, 0.0, 1.0));
 }
 
+/// The default.
 #[test]
 fn trusting_world_transforms_skips_the_compare_until_the_cache_is_cleared() {
     let mut world = World::new();
     let mut cache = TransformCache::new();
-    cache.trust_world_transforms(true);
     let (_, child) = two_level(&mut world);
     propagate_transforms(&mut world, &mut cache);
     world.get::<&mut WorldTransform>(child).unwrap().translation = Vec3::splat(9.0);
@@ -1190,7 +1215,6 @@ fn trusting_world_transforms_skips_the_compare_until_the_cache_is_cleared() {
 fn a_trusting_cache_sees_world_clear_and_another_world_by_its_sentinel() {
     let mut world = World::new();
     let mut cache = TransformCache::new();
-    cache.trust_world_transforms(true);
     let (_, child) = two_level(&mut world);
     world
         .node_mut(child)
@@ -1227,6 +1251,24 @@ fn a_trusting_cache_sees_world_clear_and_another_world_by_its_sentinel() {
     propagate_transforms(&mut other, &mut cache);
     assert_eq!(other.len(), 2);
     assert_eq!(world_translation(&other, there), Vec3::new(1.0, 5.0, 0.0));
+}
+
+/// Caches made for one pass each leave one sentinel between them: a new
+/// cache takes over the entity of one that was dropped.
+#[test]
+fn one_pass_caches_share_one_sentinel() {
+    let mut world = World::new();
+    two_level(&mut world);
+    for _ in 0..5 {
+        propagate_transforms(&mut world, &mut TransformCache::new());
+    }
+    assert_eq!(world.len(), 3);
+    // A live cache keeps its own: a second one alongside adds one.
+    let mut kept = TransformCache::new();
+    propagate_transforms(&mut world, &mut kept);
+    propagate_transforms(&mut world, &mut TransformCache::new());
+    assert_eq!(world.len(), 4);
+    assert!(kept.sentinel().is_some_and(|s| world.contains(s)));
 }
 
 /// Trees of `size` nodes spawned one after another (parents first in

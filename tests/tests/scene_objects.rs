@@ -851,6 +851,10 @@ fn validate_reports_a_stray_object_when_the_object_is_despawned_behind_the_api()
         vec![a, b, c]
     );
     world.despawn(b).unwrap();
+    // An entity that takes the dead object's id is a stranger.
+    let newcomer = boxed(&mut world);
+    assert_eq!(newcomer.id(), b.id());
+    assert_eq!(attached_node(&world, newcomer), None);
     assert_eq!(
         validate(&world),
         vec![Inconsistency::StrayObject { node: n, object: b }]
@@ -859,10 +863,6 @@ fn validate_reports_a_stray_object_when_the_object_is_despawned_behind_the_api()
     assert_eq!(everything_fresh(&mut world), vec![a, c]);
     // The listing still names the dead entity; the node's calls skip it.
     assert_eq!(objects_of(&world, n), vec![a, b, c]);
-    // An entity that takes the dead object's id is a stranger.
-    let newcomer = boxed(&mut world);
-    assert_eq!(newcomer.id(), b.id());
-    assert_eq!(attached_node(&world, newcomer), None);
     assert_eq!(everything(&mut world, &mut cache, &mut bounds), vec![a, c]);
     world.set_visible(n, false, true).unwrap();
     assert!(!visible(&world, a) && !visible(&world, c));

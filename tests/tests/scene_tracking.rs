@@ -881,9 +881,15 @@ fn the_subtree_of_a_tracker_is_current_right_after_track_targets() {
     // A full propagation from scratch changes no world transform.
     propagate_transforms(&mut f.world, &mut TransformCache::new());
     let full = snapshot(&f.world);
-    let worlds = |s: &[EntityState]| s.iter().map(|e| (e.entity, e.world)).collect::<Vec<_>>();
+    // The nodes' (the caches' sentinels have no world transform).
+    let worlds = |s: &[EntityState]| {
+        s.iter()
+            .filter_map(|e| Some((e.entity, e.world?)))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(worlds(&after_tracking).len(), 5 + 1);
     for ((e, a), (_, b)) in worlds(&after_tracking).iter().zip(worlds(&full)) {
-        let (a, b) = (a.unwrap(), b.unwrap());
+        let (a, b) = (*a, b);
         assert!(
             hecs_scene_tests::transform_near(&a, &b, 1e-6),
             "{e:?}: {a:?} after tracking, {b:?} after a full propagation"

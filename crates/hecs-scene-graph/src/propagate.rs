@@ -3,6 +3,7 @@ use crate::node::{derived, live_parent};
 use crate::{Children, Inherit, LocalTransform, Parent, WorldTransform, WorldTransformA};
 use hecs::{ArchetypeColumnMut, Entity, With, World};
 use smallvec::SmallVec;
+use std::sync::{Arc, Weak};
 
 #[cfg(feature = "parallel")]
 #[path = "propagate_parallel.rs"]
@@ -467,8 +468,9 @@ pub struct TransformCache {
     parent_index: Vec<u32>,
     /// Some node is dirty (else the kernel has nothing to do).
     any_dirty: bool,
-    /// Skip the world-transform compare (see `trust_world_transforms`).
-    trust_worlds: bool,
+    /// Compare every world transform with the one the cache wrote (see
+    /// `trust_world_transforms`; off by default: trusting).
+    verify_worlds: bool,
     /// This pass skips it: `trust_worlds`, and the sentinel is as the
     /// cache left it (`watch_for_clear`).
     trust_pass: bool,
@@ -515,12 +517,20 @@ pub struct TransformCache {
     /// While world transforms are trusted: the entity this cache keeps in
     /// the world, and its stamp, to see `World::clear` (which removes it).
     sentinel: Option<(Entity, u64)>,
+    /// Alive as long as the cache: a sentinel whose owner is gone is taken
+    /// over by the next cache that needs one, so caches made for one pass
+    /// leave at most one entity behind, not one each.
+    owner: Arc<()>,
 }
 
 /// The component of a trusting cache's sentinel entity
-/// ([`TransformCache::trust_world_transforms`]): the cache's stamp for it.
+/// ([`TransformCache::trust_world_transforms`]): the cache's stamp for it,
+/// and its owner.
 #[derive(Debug)]
-struct ClearSentinel(u64);
+struct ClearSentinel {
+    stamp: u64,
+    owner: Weak<()>,
+}
 
 /// The fused walk applies while at most one node in this many has to be
 /// deferred (its parent comes later in storage); beyond that the gather and
@@ -730,26 +740,27 @@ impl TransformCache {
         self.entities.clear();
     }
 
-    /// Skips (`true`) or keeps (`false`, the default) comparing every
+    /// Skips (`true`, the default) or makes (`false`) a compare of every
     /// node's `WorldTransform` with the one this cache last wrote.
     ///
-    /// The compare is what catches world transforms the cache did not
-    /// write: entities respawned at reused handles (`World::clear` resets
-    /// generations, `World::spawn_at` reuses a handle), hand-written world
-    /// transforms, a cache shared by two worlds. It costs one more read per
-    /// node per pass, which is most of what a frame where nothing moved
-    /// costs (see `docs/PERFORMANCE.md`). With it skipped, changes to
-    /// `LocalTransform`, `Inherit` and the hierarchy are still all seen.
+    /// Changes to `LocalTransform`, `Inherit` and the hierarchy are seen
+    /// either way, whatever wrote them. A trusting cache sees `World::clear`
+    /// and a switch to another world in O(1): it keeps one entity of its own
+    /// in the world (a private component, so no query of yours sees it
+    /// unless it asks for every entity), which `World::clear` removes, and
+    /// a pass that does not find it recomputes everything once.
     ///
-    /// A trusting cache keeps one entity of its own in the world (with a
-    /// private component, so no query of yours sees it unless it asks for
-    /// every entity): `World::clear` removes it, so the next pass knows
-    /// and recomputes everything, and so does a pass on another world. The
-    /// entity goes with the next pass that does not trust. Call
-    /// [`clear`](Self::clear) yourself after `spawn_at` on a node's old
-    /// handle.
+    /// What only the compare catches: a `WorldTransform` written by hand
+    /// (it is derived data: the next change above it overwrites it), and a
+    /// node despawned and spawned again at the same handle with
+    /// `World::spawn_at` between two passes with the same local transform
+    /// (call [`clear`](Self::clear) after such a `spawn_at`, or keep the
+    /// compare). It costs one more read per node per pass, about a third
+    /// of a frame where nothing moved (see `docs/PERFORMANCE.md`). A cache
+    /// that does not trust takes its entity out of the world at its next
+    /// pass.
     pub fn trust_world_transforms(&mut self, trust: bool) {
-        self.trust_worlds = trust;
+        self.verify_worlds = !trust;
     }
 
     /// Sets how many nodes a pass needs before it splits its work over
@@ -1002,16 +1013,18 @@ impl TransformCache {
     /// sentinel goes in. A cache that does not trust takes its sentinel
     /// out.
     fn watch_for_clear(&mut self, world: &mut World) {
-        let ours =
-            |(e, stamp): (Entity, u64)| world.get::<&ClearSentinel>(e).is_ok_and(|s| s.0 == stamp);
+        let ours = |(e, stamp): (Entity, u64)| {
+            world
+                .get::<&ClearSentinel>(e)
+                .is_ok_and(|s| s.stamp == stamp)
+        };
         self.trust_pass = false;
-        match (self.trust_worlds, self.sentinel) {
+        match (!self.verify_worlds, self.sentinel) {
             (true, Some(s)) if ours(s) => self.trust_pass = true,
             (true, _) => {
                 // A first trusting pass cannot know what happened before
                 // it either: it compares too.
-                let stamp = Link::stamp();
-                self.sentinel = Some((world.spawn((ClearSentinel(stamp),)), stamp));
+                self.sentinel = Some(self.place_sentinel(world));
             }
             (false, Some(s)) => {
                 if ours(s) {
@@ -1021,6 +1034,34 @@ impl TransformCache {
             }
             (false, None) => {}
         }
+    }
+
+    /// Puts a sentinel with a new stamp in `world`: one this cache or a
+    /// dropped cache left there if there is one, else a new entity.
+    fn place_sentinel(&self, world: &mut World) -> (Entity, u64) {
+        let stamp = Link::stamp();
+        let owner = Arc::downgrade(&self.owner);
+        let sentinels = world.query_mut::<(Entity, &mut ClearSentinel)>();
+        let free = sentinels
+            .into_iter()
+            .find(|(_, s)| s.owner.strong_count() == 0 || s.owner.ptr_eq(&owner));
+        let entity = match free {
+            Some((e, s)) => {
+                *s = ClearSentinel { stamp, owner };
+                e
+            }
+            None => world.spawn((ClearSentinel { stamp, owner },)),
+        };
+        (entity, stamp)
+    }
+
+    /// The entity a trusting cache keeps in the world to see
+    /// `World::clear` (see [`trust_world_transforms`](Self::trust_world_transforms)),
+    /// once a pass has put it there: leave it out when you count or save
+    /// your entities.
+    #[must_use]
+    pub fn sentinel(&self) -> Option<Entity> {
+        self.sentinel.map(|(e, _)| e)
     }
 
     /// Whether the last pass recomputed every node (auto-tracking only

@@ -237,10 +237,12 @@ impl Scene {
         &self.events
     }
 
-    /// See [`TransformCache::trust_world_transforms`]: skip the
-    /// per-node compare of world transforms (faster static frames; then
-    /// [`clear_cache`](Self::clear_cache) after `World::clear` or
-    /// `spawn_at` on a node's handle).
+    /// See [`TransformCache::trust_world_transforms`]: `true` (the
+    /// default) skips the per-node compare of world transforms (which
+    /// costs a third of a static frame; then call
+    /// [`clear_cache`](Self::clear_cache) after `spawn_at` on a node's
+    /// handle, `World::clear` being seen by itself); `false` keeps it, for
+    /// a game that writes `WorldTransform` by hand.
     pub fn trust_world_transforms(&mut self, trust: bool) {
         self.cache.trust_world_transforms(trust);
     }
