@@ -84,17 +84,27 @@ enum Layout {
     /// The same, but the trees grow in turns, one node each, so that their
     /// nodes interleave in storage.
     Interleaved { trees: usize, size: usize },
+    /// One root with `children` leaf children (the `wide` scene's shape).
+    Wide { children: usize },
+    /// One root with the trees of `TreeAfterTree` as its children's
+    /// subtrees (a level that holds everything).
+    UnderOneRoot { trees: usize, size: usize },
 }
 
 impl Layout {
     fn spawn(self, world: &mut World, rng: &mut Rng) -> Vec<Entity> {
-        let (trees, size, interleaved) = match self {
-            Self::TreeAfterTree { trees, size } => (trees, size, false),
-            Self::Interleaved { trees, size } => (trees, size, true),
+        let (trees, size, interleaved, top) = match self {
+            Self::TreeAfterTree { trees, size } => (trees, size, false, None),
+            Self::Interleaved { trees, size } => (trees, size, true, None),
+            Self::Wide { children } => (children, 1, false, Some(world.spawn_node(rng.local()))),
+            Self::UnderOneRoot { trees, size } => {
+                (trees, size, false, Some(world.spawn_node(rng.local())))
+            }
         };
-        let mut members: Vec<Vec<Entity>> = (0..trees)
-            .map(|_| vec![world.spawn_node(rng.local())])
-            .collect();
+        let spawn_top = |world: &mut World, rng: &mut Rng| match top {
+            None => world.spawn_node(rng.local()),
+            Some(top) => world.spawn_child(top, rng.local()).expect("a node"),
+        };
         let grow = |world: &mut World, tree: &mut Vec<Entity>, rng: &mut Rng| {
             let parent = tree[rng.below(tree.len())];
             let child = world
@@ -108,20 +118,27 @@ impl Layout {
             }
             tree.push(child);
         };
+        let mut members: Vec<Vec<Entity>> = Vec::with_capacity(trees);
         if interleaved {
+            members.extend((0..trees).map(|_| vec![spawn_top(world, rng)]));
             for _ in 1..size {
                 for tree in &mut members {
                     grow(world, tree, rng);
                 }
             }
         } else {
-            for tree in &mut members {
+            // Each tree whole before the next: its top, then the rest.
+            for _ in 0..trees {
+                let mut tree = vec![spawn_top(world, rng)];
                 for _ in 1..size {
-                    grow(world, tree, rng);
+                    grow(world, &mut tree, rng);
                 }
+                members.push(tree);
             }
         }
-        members.into_iter().flatten().collect()
+        top.into_iter()
+            .chain(members.into_iter().flatten())
+            .collect()
     }
 }
 
@@ -318,6 +335,52 @@ fn one_tree_stays_on_one_thread_and_matches() {
     assert_eq!(compare(layout, 13, 2, &frames), 0);
 }
 
+/// One root with many leaf children: the root is walked first, then its
+/// children split into chunks.
+#[test]
+fn one_wide_tree_splits_below_its_root_and_matches_one_thread() {
+    let layout = Layout::Wide { children: 800 };
+    let frames = vec![
+        vec![Edit::Move(0, [0.0, 0.0, 1.0])],
+        vec![Edit::Move(400, [1.0, 0.0, 0.0])],
+        vec![],
+        vec![Edit::ToggleInherit(0), Edit::SetLocal(799, 4)],
+        vec![Edit::Scribble(10), Edit::Trust(false)],
+        vec![Edit::Move(0, [0.0, 1.0, 0.0])],
+    ];
+    // Every pass after the first two (which build and check the order).
+    assert_eq!(compare(layout, 19, 2, &frames), frames.len() - 1);
+    let mut side = Side::new(2, layout, 19);
+    side.propagate();
+    side.propagate();
+    side.propagate();
+    assert_eq!(side.cache.last_pass_tasks(), 8, "four tasks a thread");
+}
+
+/// Trees under one level root, spawned one after another: cut below the
+/// root, they split as separate trees do, with edits that reach across
+/// (the root moves, a subtree is re-parented, a node despawned).
+#[test]
+fn trees_under_one_root_split_and_match_one_thread() {
+    let layout = Layout::UnderOneRoot {
+        trees: 24,
+        size: 40,
+    };
+    let frames = vec![
+        vec![Edit::Move(0, [0.0, 0.0, 1.0])],
+        vec![Edit::Move(300, [1.0, 0.0, 0.0])],
+        vec![Edit::SetLocal(0, 2), Edit::Move(900, [0.0, 2.0, 0.0])],
+        vec![Edit::Reparent(321, 281)],
+        vec![],
+        vec![],
+        vec![Edit::Despawn(77), Edit::Move(0, [1.0, 1.0, 1.0])],
+        vec![],
+        vec![Edit::Move(5, [0.0, 0.0, 1.0])],
+    ];
+    let split = compare(layout, 23, 2, &frames);
+    assert!(split >= frames.len() - 5, "{split}");
+}
+
 #[test]
 fn the_default_threshold_keeps_small_scenes_on_one_thread() {
     let mut side = Side::new(2, TREES, 17);
@@ -342,20 +405,20 @@ fn edit() -> impl Strategy<Value = Edit> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    #![proptest_config(ProptestConfig::with_cases(36))]
 
     #[test]
     fn random_edits_give_the_same_bits_on_two_threads(
         seed in any::<u64>(),
         trees in 1usize..16,
         size in 1usize..40,
-        interleaved in any::<bool>(),
+        shape in 0..3,
         frames in prop::collection::vec(prop::collection::vec(edit(), 0..4), 1..8),
     ) {
-        let layout = if interleaved {
-            Layout::Interleaved { trees, size }
-        } else {
-            Layout::TreeAfterTree { trees, size }
+        let layout = match shape {
+            0 => Layout::Interleaved { trees, size },
+            1 => Layout::TreeAfterTree { trees, size },
+            _ => Layout::UnderOneRoot { trees, size },
         };
         compare(layout, seed, 2, &frames);
     }

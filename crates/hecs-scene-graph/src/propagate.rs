@@ -1174,20 +1174,41 @@ impl TransformCache {
     }
 
     /// The second pass of the fused walks: checks, compares and recomputes
-    /// the deferred nodes, in parents-first order, reading and writing the
-    /// archetype columns at their recorded places. `None` at a structural
-    /// difference from the cache.
+    /// the deferred nodes (see [`walk_positions`](Self::walk_positions)).
+    /// `None` at a structural difference from the cache, with `changed`
+    /// cleared from there on.
     fn run_deferred(&mut self, world: &World) -> Option<usize> {
         if self.deferred.is_empty() {
             return Some(0);
         }
-        let NodeColumns {
+        let deferred = std::mem::take(&mut self.deferred);
+        let walked = self.walk_positions(world, &deferred);
+        if let Err(m) = walked {
+            for &rest in &deferred[m..] {
+                self.changed[rest as usize] = false;
+            }
+        }
+        self.deferred = deferred;
+        walked.ok()
+    }
+
+    /// Checks, compares and recomputes the nodes at `positions`, in that
+    /// (parents-first) order, reading and writing the archetype columns at
+    /// their recorded places: the deferred nodes of a fused walk, and the
+    /// tops of big trees before a parallel walk. Returns how many were
+    /// recomputed, or the index in `positions` of the first node whose row
+    /// holds something else than the cache has there.
+    fn walk_positions(&mut self, world: &World, positions: &[u32]) -> Result<usize, usize> {
+        let Some(NodeColumns {
             archetypes,
             mut outs,
             locals,
             parents: parent_columns,
             inherit: inherit_columns,
-        } = NodeColumns::borrow(world)?;
+        }) = NodeColumns::borrow(world)
+        else {
+            return Err(0);
+        };
         let parents = self.topology.parents();
         let mut flat = Flat {
             locals: &mut self.locals,
@@ -1197,7 +1218,7 @@ impl TransformCache {
             trust_worlds: self.trust_pass,
         };
         let mut updated = 0;
-        for (m, &d) in self.deferred.iter().enumerate() {
+        for (m, &d) in positions.iter().enumerate() {
             let d = d as usize;
             let (a, row) = self.location[d];
             let (a, row) = (a as usize, row as usize);
@@ -1207,10 +1228,7 @@ impl TransformCache {
                 same_node(Row::Id(id, world), entity, parent, self.parent_links[d])
             });
             if !same {
-                for &rest in &self.deferred[m..] {
-                    flat.changed[rest as usize] = false;
-                }
-                return None;
+                return Err(m);
             }
             let inherit = inherit_columns[a]
                 .as_ref()
@@ -1219,7 +1237,7 @@ impl TransformCache {
                 updated += 1;
             }
         }
-        Some(updated)
+        Ok(updated)
     }
 
     /// The fused pass, for the common case where storage order is

@@ -1,14 +1,22 @@
 //! The parallel fused pass of [`propagate_transforms`](super::propagate_transforms).
 //!
 //! Trees are independent, so a pass can walk several at once, provided each
-//! thread can write its trees' nodes and no other. Safe Rust gets that from
-//! disjoint pieces of the archetype columns and of the cache's arrays: a
-//! [`ParPlan`] deals the trees, by root position, into chunks of about a
-//! quarter of a thread's share of the nodes, and records the rows each
-//! chunk covers in each node archetype. The plan applies when, in every
+//! thread can write its trees' nodes and no other; and once a node is done,
+//! so are its children's subtrees. Safe Rust gets that from disjoint pieces
+//! of the archetype columns and of the cache's arrays: a [`ParPlan`] pins
+//! the top of every tree bigger than a chunk (each node whose subtree holds
+//! more than a chunk's share: one root with 100,000 children pins the
+//! root), which the calling thread walks first; the rest falls into units,
+//! whole small trees and the subtrees hanging from pinned nodes, which it
+//! deals, by top position, into chunks of about a quarter of a thread's
+//! share of the nodes, recording the rows each chunk covers in each node
+//! archetype. Tasks read a pinned parent from the values the first walk
+//! left (`pinned_values`). The plan applies when, in every
 //! archetype, the chunks' row intervals follow each other up the column
 //! without overlapping, which is what spawning tree after tree gives (roots
-//! in one archetype, the other nodes in another, say). Each task then walks
+//! in one archetype, the other nodes in another, say), or subtree after
+//! subtree under one root; when the cut trees' units interleave, whole
+//! trees are dealt instead. Each task then walks
 //! its pieces in storage order, parents before children, with the same
 //! checks, change test and arithmetic as the sequential fused walk; any
 //! structural difference from the cache sends the pass to the relink or
@@ -19,8 +27,8 @@
 //! hierarchy edited every frame is rebuilt every frame anyway).
 
 use super::{
-    Fused, NO_PARENT, NodeColumns, Row, TransformCache, WorldTransformA, node_step, refresh,
-    same_node,
+    Fused, NO_PARENT, NodeColumns, Row, TransformCache, WorldTransformA, node_step, refill,
+    refresh, same_node,
 };
 use crate::components::Link;
 use crate::{Inherit, LocalTransform, Parent, WorldTransform};
@@ -42,17 +50,34 @@ pub(super) struct ParPlan {
     chunks: usize,
     /// Every piece, in storage (position) order.
     pieces: Vec<PieceSpan>,
-    /// Root position of every node, reused.
-    root: Vec<u32>,
-    /// Nodes per tree (indexed by root position), then chunk per root.
-    per_root: Vec<u32>,
+    /// The unit of every node: the position of the top of the piece of
+    /// its tree that goes to one task whole (the tree's root, or a child of
+    /// a pinned node); [`NO_PARENT`] for pinned and deferred nodes. Reused.
+    unit: Vec<u32>,
+    /// Nodes per unit (indexed by its top's position), then its chunk;
+    /// first the size of each node's subtree. Reused.
+    per_unit: Vec<u32>,
+    /// The pinned nodes, in position (parents-first) order: those whose
+    /// subtree holds more than a chunk's share. They are walked on the
+    /// calling thread before the tasks, whose units hang below them.
+    pinned: Vec<u32>,
+    /// Per position: a task passes over the node (deferred or pinned).
+    skip: Vec<bool>,
+    /// Each pinned node's position, `changed` and world transform after
+    /// this pass's walk of them, for the tasks to read. Reused.
+    pinned_values: Vec<(u32, bool, WorldTransformA)>,
 }
 
 impl ParPlan {
     /// The heap bytes the plan holds.
     pub(super) fn heap_bytes(&self) -> usize {
         use super::heap;
-        heap(&self.pieces) + heap(&self.root) + heap(&self.per_root)
+        heap(&self.pieces)
+            + heap(&self.unit)
+            + heap(&self.per_unit)
+            + heap(&self.pinned)
+            + heap(&self.skip)
+            + heap(&self.pinned_values)
     }
 }
 
@@ -68,52 +93,85 @@ struct PieceSpan {
 }
 
 impl ParPlan {
+    /// Deals the nodes out: with big trees cut below their tops if that
+    /// gives a layout the tasks can split, else whole trees.
     fn rebuild(&mut self, cache: &Cache<'_>, threads: usize) {
+        self.deal(cache, threads, true);
+        if !self.usable && !self.pinned.is_empty() {
+            self.deal(cache, threads, false);
+        }
+    }
+
+    /// Pins the tops of big trees (if `pin`), groups the other nodes into
+    /// units, deals the units into chunks and records the chunks' rows.
+    fn deal(&mut self, cache: &Cache<'_>, threads: usize, pin: bool) {
         let parents = cache.parents;
         let n = parents.len();
         self.pieces.clear();
         self.usable = false;
-        self.root.clear();
-        self.per_root.clear();
-        self.per_root.resize(n, 0);
-        self.root.resize(n, NO_PARENT);
-        for &k in cache.order {
+        // Subtree sizes (a deferred node's subtree is deferred, and walked
+        // by the second pass: it counts for nothing).
+        refill(&mut self.per_unit, n, 0);
+        for &k in cache.order.iter().rev() {
+            if cache.deferred[k as usize] {
+                continue;
+            }
+            self.per_unit[k as usize] += 1;
             let p = parents[k as usize];
-            let r = if p == NO_PARENT {
-                k
-            } else {
-                self.root[p as usize]
-            };
-            self.root[k as usize] = r;
-            if !cache.deferred[k as usize] {
-                self.per_root[r as usize] += 1;
+            if p != NO_PARENT {
+                self.per_unit[p as usize] += self.per_unit[k as usize];
             }
         }
-        // Deal the trees, by root position, into chunks of about `target`
-        // nodes; `per_root` becomes the chunk of each root.
+        // A node whose subtree is bigger than a chunk's share is pinned
+        // (its parent then is too); each other node belongs to the unit
+        // topped by its highest ancestor that is not pinned.
         let target = (n as u64).div_ceil(threads as u64 * 4).max(1);
+        self.pinned.clear();
+        refill(&mut self.unit, n, NO_PARENT);
+        refill(&mut self.skip, n, true);
+        for &k in cache.order {
+            let (k, p) = (k as usize, parents[k as usize]);
+            if cache.deferred[k] {
+                continue;
+            }
+            if pin && u64::from(self.per_unit[k]) > target {
+                self.pinned.push(k as u32);
+                continue;
+            }
+            self.skip[k] = false;
+            self.unit[k] = match p {
+                NO_PARENT => k as u32,
+                p if self.unit[p as usize] == NO_PARENT => k as u32,
+                p => self.unit[p as usize],
+            };
+        }
+        // Parents first is position order for nodes that are not deferred.
+        self.pinned.sort_unstable();
+        // Deal the units, by top position, into chunks of about `target`
+        // nodes; `per_unit` becomes the chunk of each unit's top.
         let (mut chunk, mut filled) = (0u32, 0u64);
         for k in 0..n {
-            if self.root[k] != k as u32 {
+            if self.unit[k] != k as u32 {
                 continue;
             }
             if filled >= target {
                 chunk += 1;
                 filled = 0;
             }
-            filled += u64::from(self.per_root[k]);
-            self.per_root[k] = chunk;
+            filled += u64::from(self.per_unit[k]);
+            self.per_unit[k] = chunk;
         }
         self.chunks = chunk as usize + 1;
         // Each chunk's interval in each archetype.
         let archetypes = cache.archetype_lens.len();
         let mut spans = vec![EMPTY; self.chunks * archetypes];
         for (k, &(a, row)) in cache.location.iter().enumerate() {
-            if cache.deferred[k] {
-                // Walked by the second pass, wherever it lies.
+            if self.skip[k] {
+                // Walked before the tasks (pinned) or after them
+                // (deferred), wherever it lies.
                 continue;
             }
-            let c = self.per_root[self.root[k] as usize] as usize;
+            let c = self.per_unit[self.unit[k] as usize] as usize;
             let s = &mut spans[c * archetypes + a as usize];
             s.0 = s.0.min(row);
             s.1 = s.1.max(row + 1);
@@ -162,7 +220,8 @@ struct Part<'a> {
     entities: &'a [Entity],
     parent_links: &'a [Option<Link>],
     parents: &'a [u32],
-    deferred: &'a [bool],
+    /// Nodes another pass walks (pinned or deferred).
+    skip: &'a [bool],
     locals: &'a mut [LocalTransform],
     inherit: &'a mut [Inherit],
     changed: &'a mut [bool],
@@ -215,6 +274,28 @@ impl TransformCache {
             return None;
         }
         let world: &World = world;
+        // The tops of big trees first, on this thread; the tasks read
+        // their results from `pinned_values`.
+        let pinned = std::mem::take(&mut self.par.pinned);
+        let top = self.walk_positions(world, &pinned);
+        let mut pinned_values = std::mem::take(&mut self.par.pinned_values);
+        pinned_values.clear();
+        let walked = top.map_or_else(|m| m, |_| pinned.len());
+        pinned_values.extend(
+            pinned[..walked]
+                .iter()
+                .map(|&k| (k, self.changed[k as usize], self.worlds[k as usize])),
+        );
+        self.par.pinned = pinned;
+        let Ok(top_updated) = top else {
+            // Only what was walked keeps its `changed`.
+            self.changed.fill(false);
+            for &(k, changed, _) in &pinned_values {
+                self.changed[k as usize] = changed;
+            }
+            self.par.pinned_values = pinned_values;
+            return Some(Fused::Mismatch);
+        };
         let mut columns = NodeColumns::borrow(world)?;
         let NodeColumns {
             archetypes,
@@ -248,7 +329,7 @@ impl TransformCache {
                 entities: &self.entities[p0..p0 + len],
                 parent_links: &self.parent_links[p0..p0 + len],
                 parents: &self.topology.parents[p0..p0 + len],
-                deferred: &self.is_deferred[p0..p0 + len],
+                skip: &self.par.skip[p0..p0 + len],
                 locals: cut(&mut locals, skip, len),
                 inherit: cut(&mut inherit, skip, len),
                 changed: cut(&mut changed, skip, len),
@@ -273,15 +354,15 @@ impl TransformCache {
         // list of results.
         let walked: Option<usize> = tasks
             .par_iter_mut()
-            .map(|parts| walk(parts, world, trust))
+            .map(|parts| walk(parts, &pinned_values, world, trust))
             .reduce(|| Some(0), |a, b| Some(a? + b?));
         let task_count = tasks.len();
-        let Some(updated) = walked else {
-            drop((tasks, outs));
+        drop((tasks, outs));
+        self.par.pinned_values = pinned_values;
+        let Some(updated) = walked.map(|u| u + top_updated) else {
             self.forget_deferred();
             return Some(Fused::Mismatch);
         };
-        drop((tasks, outs));
         drop(columns);
         let more = self.run_deferred(world);
         match more {
@@ -306,17 +387,24 @@ fn stop(rest: &mut [Part<'_>], i: usize) -> Option<usize> {
     None
 }
 
-/// Walks one task's parts in storage order; `None` at the first structural
-/// difference from the cache, with `changed` cleared from there on.
-fn walk(parts: &mut [Part<'_>], world: &World, trust: bool) -> Option<usize> {
+/// Walks one task's parts in storage order, parents that are in none of
+/// them read from `pinned` (position, `changed`, world transform, by
+/// position); `None` at the first structural difference from the cache,
+/// with `changed` cleared from there on.
+fn walk(
+    parts: &mut [Part<'_>],
+    pinned: &[(u32, bool, WorldTransformA)],
+    world: &World,
+    trust: bool,
+) -> Option<usize> {
     let mut updated = 0;
     for current in 0..parts.len() {
         let (earlier, rest) = parts.split_at_mut(current);
         let part = &mut rest[0];
         for i in 0..part.locals.len() {
-            if part.deferred[i] {
-                // Another tree's node, or one whose parent comes later:
-                // checked and walked by the second pass.
+            if part.skip[i] {
+                // Another unit's node, the top of a big tree (walked
+                // before), or one whose parent comes later (walked after).
                 continue;
             }
             let now_link = part.now_parents.map(|c| c[i].1);
@@ -332,29 +420,25 @@ fn walk(parts: &mut [Part<'_>], world: &World, trust: bool) -> Option<usize> {
                 trust,
             );
             let p = part.parents[i];
-            // The parent is in this task: in this part (before `i`) or in
-            // an earlier one (the plan makes sure of it). Read by reference
-            // (see `WorldSink`).
-            let earlier_part = if p == NO_PARENT || p >= part.position {
+            // The parent is pinned, or in this task: in this part (before
+            // `i`) or in an earlier one (the plan makes sure of it). Read
+            // by reference (see `WorldSink`).
+            let parent: Option<(bool, &WorldTransformA)> = if p == NO_PARENT {
                 None
+            } else if let Ok(j) = pinned.binary_search_by_key(&p, |v| v.0) {
+                Some((pinned[j].1, &pinned[j].2))
+            } else if p >= part.position {
+                let j = (p - part.position) as usize;
+                Some((part.changed[j], &part.worlds[j]))
             } else {
                 let found = earlier
                     .iter()
-                    .rposition(|e| p >= e.position && ((p - e.position) as usize) < e.worlds.len());
-                if found.is_none() {
+                    .rfind(|e| p >= e.position && ((p - e.position) as usize) < e.worlds.len());
+                let Some(e) = found else {
                     return stop(rest, i);
-                }
-                found
-            };
-            let parent: Option<(bool, &WorldTransformA)> = if p == NO_PARENT {
-                None
-            } else if let Some(e) = earlier_part {
-                let e = &earlier[e];
+                };
                 let j = (p - e.position) as usize;
                 Some((e.changed[j], &e.worlds[j]))
-            } else {
-                let j = (p - part.position) as usize;
-                Some((part.changed[j], &part.worlds[j]))
             };
             let parent = parent.map(|(changed, world)| (move || changed, move || world));
             let recomputed = node_step(dirty, parent, local, inherit);
