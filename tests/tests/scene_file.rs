@@ -1287,3 +1287,45 @@ proptest! {
         let _ = SceneFile::from_json(&text, "random");
     }
 }
+
+/// Hostile shapes a small file can take (docs/RELIABILITY.md): nesting far
+/// deeper than any scene needs, numbers out of `f32` range, a name of a
+/// megabyte, keys that hold what they claim. Each ends in a clear error,
+/// or loads; none panics, overflows the stack or allocates beyond the
+/// file's own size.
+#[test]
+fn hostile_shapes_of_a_scene_file_end_in_an_error_or_load() {
+    // 100,000 nested arrays where a node list is expected: the parser's
+    // recursion limit refuses it, naming a place in the file.
+    let deep = format!(
+        "{{\"nodes\": {}{}}}",
+        "[".repeat(100_000),
+        "]".repeat(100_000)
+    );
+    let err = reject(&deep);
+    assert!(err.to_string().contains("bad.json"), "{err}");
+    // The same depth inside a node's field.
+    let deep_field = format!(
+        "{{\"nodes\": [{{\"name\": \"a\", \"translation\": {}{}}}]}}",
+        "[".repeat(50_000),
+        "]".repeat(50_000)
+    );
+    reject(&deep_field);
+    // A translation beyond f32: refused as not finite, not rounded to inf.
+    let err = reject(r#"{"nodes": [{"name": "a", "translation": [1e39, 0, 0]}]}"#);
+    assert!(err.to_string().contains("translation"), "{err}");
+    // A name of a megabyte is a name.
+    let long = "n".repeat(1 << 20);
+    let (world, _, loaded) = load_ok(&format!(r#"{{"nodes": [{{"name": "{long}"}}]}}"#));
+    assert_eq!(loaded.nodes.len(), 1);
+    assert_eq!(world.len(), 1);
+    // Unclosed input of every kind ends in an error at its end.
+    for cut in [
+        r#"{"nodes": [{"name": "a""#,
+        r#"{"nodes": ["#,
+        r#"{"nod"#,
+        "{",
+    ] {
+        reject(cut);
+    }
+}
