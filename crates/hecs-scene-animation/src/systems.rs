@@ -1,9 +1,7 @@
 use crate::clip::{Clip, RotationMode};
 use crate::library::{ClipId, ClipLibrary};
 use crate::playback::MarkerHit;
-use crate::player::{
-    AnimationPlayer, ApplyMode, BlendMode, NO_SLOT, StateId, release_claim, unbind_clip,
-};
+use crate::player::{AnimationPlayer, ApplyMode, BlendMode, StateId, release_claim, unbind_clip};
 use crate::quat::weighted;
 use crate::sample::{ClipEnd, Segment, TrackSample, sample_track, sample_track_at, segment};
 use glam::{Quat, Vec3, Vec4};
@@ -135,6 +133,9 @@ struct Acc {
     /// An absolute state has the translation, rotation, scale channel
     /// (whatever its weight: weight 0 blends to the rest pose).
     present: [bool; 3],
+    /// More than one absolute rotation was added (the sum then needs
+    /// normalising even at weight 1).
+    blended: bool,
     relative: bool,
     dp: Vec3,
     dq: Quat,
@@ -154,12 +155,112 @@ impl Default for Acc {
             s: Vec3::ZERO,
             sw: 0.0,
             present: [false; 3],
+            blended: false,
             relative: false,
             dp: Vec3::ZERO,
             dq: Quat::IDENTITY,
             ds: Vec3::ONE,
             sums: [0.0; 6],
         }
+    }
+}
+
+impl Acc {
+    /// Adds one state's sample of a track, `w` its weight per channel
+    /// (translation, rotation, scale; already divided by the channel's sum
+    /// under `BlendMode::Average`): absolute states into the weighted sums
+    /// (rotations sign-aligned to what is there), relative states into the
+    /// delta, in the order they come.
+    #[inline(always)]
+    fn add(&mut self, sample: &TrackSample, mode: ApplyMode, w: [f32; 3], spherical: bool) {
+        match mode {
+            ApplyMode::Absolute => {
+                if let Some(v) = sample.translation {
+                    self.t += w[0] * v;
+                    self.tw += w[0];
+                    self.present[0] = true;
+                }
+                if let Some(v) = sample.rotation {
+                    let q = Vec4::from(v);
+                    let q = if self.present[1] {
+                        self.blended = true;
+                        align(q, self.r)
+                    } else {
+                        q
+                    };
+                    self.r += w[1] * q;
+                    self.rw += w[1];
+                    self.present[1] = true;
+                }
+                if let Some(v) = sample.scale {
+                    self.s += w[2] * v;
+                    self.sw += w[2];
+                    self.present[2] = true;
+                }
+            }
+            ApplyMode::Relative => {
+                self.relative = true;
+                let mut delta = LocalTransform {
+                    translation: self.dp,
+                    rotation: self.dq,
+                    scale: self.ds,
+                };
+                add_delta(&mut delta, sample, w, spherical);
+                self.dp = delta.translation;
+                self.dq = delta.rotation;
+                self.ds = delta.scale;
+            }
+        }
+    }
+
+    /// Writes the node's new local transform (docs/SEMANTICS.md §5): each
+    /// absolute channel `Σ wᵢ vᵢ + (1 − Σ wᵢ) · rest`, the others as they
+    /// are (or the rest pose, under a relative state), then the relative
+    /// delta on top. `rest` is asked only when a weight sum is not 1 or a
+    /// relative state is there (not for the usual single full-weight
+    /// absolute state). Returns whether anything was written.
+    #[inline(always)]
+    fn apply(&self, local: &mut LocalTransform, rest: impl FnOnce() -> LocalTransform) -> bool {
+        if !self.relative && !self.present.contains(&true) {
+            return false;
+        }
+        let needs_rest = self.relative
+            || (self.present[0] && self.tw != 1.0)
+            || (self.present[1] && self.rw != 1.0)
+            || (self.present[2] && self.sw != 1.0);
+        let rest = if needs_rest { rest() } else { *local };
+        let mut base = if self.relative { rest } else { *local };
+        if self.present[0] {
+            base.translation = if self.tw == 1.0 {
+                self.t
+            } else {
+                self.t + (1.0 - self.tw) * rest.translation
+            };
+        }
+        if self.present[1] {
+            base.rotation = if self.rw == 1.0 && !self.blended {
+                // One rotation at full weight: the sample itself.
+                Quat::from_vec4(self.r)
+            } else {
+                let r = align(Vec4::from(rest.rotation), self.r);
+                let q = self.r + (1.0 - self.rw) * r;
+                Quat::from_vec4(q.normalize_or(r))
+            };
+        }
+        if self.present[2] {
+            base.scale = if self.sw == 1.0 {
+                self.s
+            } else {
+                self.s + (1.0 - self.sw) * rest.scale
+            };
+        }
+        if self.relative {
+            base.translation += self.dp;
+            base.rotation = (base.rotation * self.dq).normalize();
+            base.scale *= self.ds;
+        }
+        *local = base;
+        true
     }
 }
 
@@ -421,9 +522,7 @@ pub(crate) fn sample_player<A: NodeAccess>(
     skipped: &mut Skipped,
     counts: &mut Counts,
 ) {
-    let scratch = buffers;
-
-    scratch.order.clear();
+    buffers.order.clear();
     for (i, s) in player.states.iter().enumerate() {
         if !s.enabled {
             continue;
@@ -432,120 +531,133 @@ pub(crate) fn sample_player<A: NodeAccess>(
             skipped.removed.push((entity, s.id, s.clip));
             continue;
         }
-        scratch.order.push(i);
+        buffers.order.push(i);
     }
-    if scratch.order.is_empty() {
-        return;
+    let sink = Sink {
+        entity,
+        nodes,
+        skipped,
+        counts,
+    };
+    match buffers.order[..] {
+        [] => {}
+        [only] => sample_one_state(player, only, library, sink),
+        _ => sample_states(player, library, buffers, sink),
     }
-    let average = player.blend == BlendMode::Average;
-    if scratch.order.len() == 1 {
-        let s = &mut player.states[scratch.order[0]];
-        let Some(clip) = library.get(s.clip) else {
+}
+
+/// Where a player's samples go: its nodes, and what it reports.
+struct Sink<'a, A> {
+    entity: Entity,
+    nodes: &'a mut A,
+    skipped: &'a mut Skipped,
+    counts: &'a mut Counts,
+}
+
+impl<A: NodeAccess> Sink<'_, A> {
+    /// Sets the channels `sample` has on node `node` (slot `slot`).
+    #[inline(always)]
+    fn set(&mut self, slot: u32, node: Entity, sample: &TrackSample) {
+        let Some((local, _)) = self.nodes.node(slot, node) else {
+            self.skipped.missing.push((self.entity, node));
             return;
         };
-        let t = s.playback.time();
-        let mut w = s.playback.weight;
-        if average && w > 1.0 {
-            w = 1.0;
+        if let Some(v) = sample.translation {
+            local.translation = v;
         }
-        let end = clip.end(s.mode);
-        let shared = shared_segment(clip, t, end, &mut s.cursors);
-        for (((track, target), &slot), cursors) in clip
-            .tracks()
-            .iter()
-            .zip(&s.targets)
-            .zip(&s.slots)
-            .zip(&mut s.cursors)
-        {
-            let Some(node) = *target else { continue };
-            let sample = match shared {
-                Some(seg) => sample_track_at(track, seg),
-                None => sample_track(track, t, end, cursors),
-            };
-            counts.tracks += 1;
-            let Some((local, initial)) = nodes.node(slot, node) else {
-                skipped.missing.push((entity, node));
-                continue;
-            };
-            // Read the rest pose only where it is used (not for full-weight
-            // absolute states, the common case).
-            let rest = || initial.map_or(LocalTransform::IDENTITY, |i| i.0);
-            match s.mode {
-                ApplyMode::Absolute if w == 1.0 => {
-                    if let Some(v) = sample.translation {
-                        local.translation = v;
-                    }
-                    if let Some(v) = sample.rotation {
-                        local.rotation = v;
-                    }
-                    if let Some(v) = sample.scale {
-                        local.scale = v;
-                    }
-                }
-                ApplyMode::Absolute => {
-                    let rest = rest();
-                    if let Some(v) = sample.translation {
-                        local.translation = w * v + (1.0 - w) * rest.translation;
-                    }
-                    if let Some(v) = sample.rotation {
-                        let r = Vec4::from(rest.rotation);
-                        let q = w * align(Vec4::from(v), r) + (1.0 - w) * r;
-                        local.rotation = Quat::from_vec4(q.normalize_or(r));
-                    }
-                    if let Some(v) = sample.scale {
-                        local.scale = w * v + (1.0 - w) * rest.scale;
-                    }
-                }
-                ApplyMode::Relative => {
-                    *local = rest();
-                    add_delta(
-                        local,
-                        &sample,
-                        [w; 3],
-                        track.rotation_mode() == RotationMode::Slerp,
-                    );
-                }
-            }
-            counts.nodes += 1;
+        if let Some(v) = sample.rotation {
+            local.rotation = v;
         }
-        return;
+        if let Some(v) = sample.scale {
+            local.scale = v;
+        }
+        self.counts.nodes += 1;
     }
 
-    // Several states: accumulate per node slot, then write once.
-    let order = &mut scratch.order;
-    order.sort_by_key(|&i| player.states[i].enable_stamp);
-    scratch.acc.clear();
-    scratch.acc.resize(player.targets.len(), Acc::default());
-    let acc = &mut scratch.acc;
-    if average {
-        for &i in order.iter() {
-            let s = &player.states[i];
-            let Some(clip) = library.get(s.clip) else {
-                continue;
-            };
-            let w = s.playback.weight;
-            for (track, &slot) in clip.tracks().iter().zip(&s.slots) {
-                let Some(a) = acc.get_mut(slot as usize) else {
-                    continue;
-                };
-                let base = match s.mode {
-                    ApplyMode::Absolute => 0,
-                    ApplyMode::Relative => 3,
-                };
-                for (k, present) in [
-                    track.translation().is_some(),
-                    track.rotation().is_some(),
-                    track.scale().is_some(),
-                ]
-                .into_iter()
-                .enumerate()
-                {
-                    if present {
-                        a.sums[base + k] += w;
-                    }
-                }
-            }
+    /// Writes what `a` holds into node `node` (the player's slot `slot`).
+    #[inline(always)]
+    fn write(&mut self, slot: u32, node: Entity, a: &Acc) {
+        let Some((local, initial)) = self.nodes.node(slot, node) else {
+            self.skipped.missing.push((self.entity, node));
+            return;
+        };
+        if a.apply(local, || initial.map_or(LocalTransform::IDENTITY, |i| i.0)) {
+            self.counts.nodes += 1;
         }
+    }
+}
+
+/// The sample of `track` at the state's time (`shared`: the segment all
+/// its channels share, if they do).
+#[inline(always)]
+fn sample_at(
+    track: &crate::Track,
+    shared: Option<Segment>,
+    t: f32,
+    end: ClipEnd,
+    cursors: &mut [u32; 3],
+) -> TrackSample {
+    match shared {
+        Some(seg) => sample_track_at(track, seg),
+        None => sample_track(track, t, end, cursors),
+    }
+}
+
+/// One enabled state (the usual case): each node's accumulator lives only
+/// while its track is written, with the arithmetic of several states and
+/// no buffer.
+fn sample_one_state<A: NodeAccess>(
+    player: &mut AnimationPlayer,
+    only: usize,
+    library: &ClipLibrary,
+    mut sink: Sink<'_, A>,
+) {
+    let average = player.blend == BlendMode::Average;
+    let s = &mut player.states[only];
+    let Some(clip) = library.get(s.clip) else {
+        return;
+    };
+    let t = s.playback.time();
+    // Divided by its own sum under `Average`: at most 1.
+    let w = s.playback.weight;
+    let w = if average && w > 1.0 { 1.0 } else { w };
+    let end = clip.end(s.mode);
+    let shared = shared_segment(clip, t, end, &mut s.cursors);
+    let full_weight_absolute = s.mode == ApplyMode::Absolute && w == 1.0;
+    let tracks = clip.tracks().iter().zip(&s.targets).zip(&s.slots);
+    for (((track, target), &slot), cursors) in tracks.zip(&mut s.cursors) {
+        let Some(node) = *target else { continue };
+        let sample = sample_at(track, shared, t, end, cursors);
+        sink.counts.tracks += 1;
+        if full_weight_absolute {
+            // Σ wᵢ vᵢ + (1 − Σ wᵢ) · rest with one weight of 1 is the
+            // sample itself: written as it is, without the sums.
+            sink.set(slot, node, &sample);
+        } else {
+            let mut a = Acc::default();
+            let spherical = track.rotation_mode() == RotationMode::Slerp;
+            a.add(&sample, s.mode, [w; 3], spherical);
+            sink.write(slot, node, &a);
+        }
+    }
+}
+
+/// Several enabled states: accumulated per node slot in enable order,
+/// then written once.
+fn sample_states<A: NodeAccess>(
+    player: &mut AnimationPlayer,
+    library: &ClipLibrary,
+    buffers: &mut Buffers,
+    mut sink: Sink<'_, A>,
+) {
+    let order = &mut buffers.order;
+    order.sort_by_key(|&i| player.states[i].enable_stamp);
+    buffers.acc.clear();
+    buffers.acc.resize(player.targets.len(), Acc::default());
+    let acc = &mut buffers.acc;
+    let average = player.blend == BlendMode::Average;
+    if average {
+        weight_sums(player, order, library, acc);
     }
     let norm = |sum: f32, w: f32| if average && sum > 1.0 { w / sum } else { w };
     for &i in order.iter() {
@@ -553,93 +665,64 @@ pub(crate) fn sample_player<A: NodeAccess>(
         let Some(clip) = library.get(s.clip) else {
             continue;
         };
-        let t = s.playback.time();
-        let w = s.playback.weight;
-        let end = clip.end(s.mode);
+        let (t, w, end) = (s.playback.time(), s.playback.weight, clip.end(s.mode));
         let shared = shared_segment(clip, t, end, &mut s.cursors);
-        for ((track, &slot), cursors) in clip.tracks().iter().zip(&s.slots).zip(&mut s.cursors) {
-            if slot == NO_SLOT {
-                continue;
-            }
+        let tracks = clip.tracks().iter().zip(&s.slots);
+        for ((track, &slot), cursors) in tracks.zip(&mut s.cursors) {
             let Some(a) = acc.get_mut(slot as usize) else {
                 continue;
             };
-            let sample = match shared {
-                Some(seg) => sample_track_at(track, seg),
-                None => sample_track(track, t, end, cursors),
-            };
-            counts.tracks += 1;
-            match s.mode {
-                ApplyMode::Absolute => {
-                    if let Some(v) = sample.translation {
-                        let w = norm(a.sums[0], w);
-                        a.t += w * v;
-                        a.tw += w;
-                        a.present[0] = true;
-                    }
-                    if let Some(v) = sample.rotation {
-                        let w = norm(a.sums[1], w);
-                        let q = Vec4::from(v);
-                        let q = if a.rw > 0.0 { align(q, a.r) } else { q };
-                        a.r += w * q;
-                        a.rw += w;
-                        a.present[1] = true;
-                    }
-                    if let Some(v) = sample.scale {
-                        let w = norm(a.sums[2], w);
-                        a.s += w * v;
-                        a.sw += w;
-                        a.present[2] = true;
-                    }
-                }
-                ApplyMode::Relative => {
-                    let w = [norm(a.sums[3], w), norm(a.sums[4], w), norm(a.sums[5], w)];
-                    a.relative = true;
-                    let mut delta = LocalTransform {
-                        translation: a.dp,
-                        rotation: a.dq,
-                        scale: a.ds,
-                    };
-                    add_delta(
-                        &mut delta,
-                        &sample,
-                        w,
-                        track.rotation_mode() == RotationMode::Slerp,
-                    );
-                    a.dp = delta.translation;
-                    a.dq = delta.rotation;
-                    a.ds = delta.scale;
-                }
-            }
+            let sample = sample_at(track, shared, t, end, cursors);
+            sink.counts.tracks += 1;
+            let sums = &a.sums[sums_base(s.mode)..];
+            let w = [norm(sums[0], w), norm(sums[1], w), norm(sums[2], w)];
+            a.add(
+                &sample,
+                s.mode,
+                w,
+                track.rotation_mode() == RotationMode::Slerp,
+            );
         }
     }
     for (slot, (a, &node)) in acc.iter().zip(&player.targets).enumerate() {
-        let touched = a.relative || a.present.contains(&true);
-        if !touched {
-            continue;
+        if a.relative || a.present.contains(&true) {
+            sink.write(slot as u32, node, a);
         }
-        let Some((local, initial)) = nodes.node(slot as u32, node) else {
-            skipped.missing.push((entity, node));
+    }
+}
+
+/// Where a state's mode keeps its channels' weight sums in [`Acc::sums`].
+fn sums_base(mode: ApplyMode) -> usize {
+    match mode {
+        ApplyMode::Absolute => 0,
+        ApplyMode::Relative => 3,
+    }
+}
+
+/// Each node slot's weight sum per mode and channel, over the states in
+/// `order` (for `BlendMode::Average`).
+fn weight_sums(player: &AnimationPlayer, order: &[usize], library: &ClipLibrary, acc: &mut [Acc]) {
+    for &i in order {
+        let s = &player.states[i];
+        let Some(clip) = library.get(s.clip) else {
             continue;
         };
-        let rest = initial.map_or(LocalTransform::IDENTITY, |i| i.0);
-        let mut base = if a.relative { rest } else { *local };
-        if a.present[0] {
-            base.translation = a.t + (1.0 - a.tw) * rest.translation;
+        let w = s.playback.weight;
+        for (track, &slot) in clip.tracks().iter().zip(&s.slots) {
+            let Some(a) = acc.get_mut(slot as usize) else {
+                continue;
+            };
+            let present = [
+                track.translation().is_some(),
+                track.rotation().is_some(),
+                track.scale().is_some(),
+            ];
+            let sums = &mut a.sums[sums_base(s.mode)..];
+            for (sum, present) in sums.iter_mut().zip(present) {
+                if present {
+                    *sum += w;
+                }
+            }
         }
-        if a.present[1] {
-            let r = align(Vec4::from(rest.rotation), a.r);
-            base.rotation = Quat::from_vec4((a.r + (1.0 - a.rw) * r).normalize_or(r));
-        }
-        if a.present[2] {
-            base.scale = a.s + (1.0 - a.sw) * rest.scale;
-        }
-        if a.relative {
-            base.translation += a.dp;
-            base.rotation = (base.rotation * a.dq).normalize();
-            base.scale *= a.ds;
-        }
-        *local = base;
-        counts.nodes += 1;
     }
 }
