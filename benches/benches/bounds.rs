@@ -21,8 +21,8 @@
 use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, Criterion, Throughput, criterion_group, criterion_main};
 use hecs_scene::scenes::{JOINT_BOX_HALF, StandardScene, Workload, crowd_frustum, setup_crowd};
-use hecs_scene::{BoundsCache, NO_PARENT, WorldTransformA, update_bounds};
-use hecs_scene_benches::{Baseline, BoundsBaseline, EcsScene};
+use hecs_scene::{BoundsCache, WorldTransformA, update_bounds};
+use hecs_scene_benches::{Baseline, BoundsBaseline, EcsScene, sparse_flags};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -119,19 +119,6 @@ fn bounds_pass(c: &mut Criterion) {
         timed(|| floor.pass_changed(black_box(w), &changed))
     });
     group.finish();
-}
-
-/// The nodes the `sparse` workload's `frame` moves (`i mod 100 = frame mod
-/// 100`) and their descendants, as propagation flags them.
-fn sparse_flags(parents: &[u32], frame: usize, changed: &mut [bool]) {
-    for (i, c) in changed.iter_mut().enumerate() {
-        *c = i % 100 == frame % 100;
-    }
-    for (i, &p) in parents.iter().enumerate() {
-        if p != NO_PARENT && changed[p as usize] {
-            changed[i] = true;
-        }
-    }
 }
 
 fn propagation_with_objects(c: &mut Criterion) {

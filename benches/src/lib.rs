@@ -533,3 +533,16 @@ fn transformed(l: &FlatBox, w: &WorldTransformA) -> FlatBox {
         max: center + half,
     }
 }
+
+/// The nodes the `sparse` workload's `frame` moves (`i mod 100 = frame mod
+/// 100`) and their descendants, as propagation flags them.
+pub fn sparse_flags(parents: &[u32], frame: usize, changed: &mut [bool]) {
+    for (i, c) in changed.iter_mut().enumerate() {
+        *c = i % 100 == frame % 100;
+    }
+    for (i, &p) in parents.iter().enumerate() {
+        if p != NO_PARENT && changed[p as usize] {
+            changed[i] = true;
+        }
+    }
+}

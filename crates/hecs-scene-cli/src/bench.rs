@@ -3,9 +3,12 @@
 use crate::{Failure, Timing};
 use hecs::World;
 use hecs_scene::Scene;
+use hecs_scene::WorldTransformA;
 use hecs_scene::scenes::{
-    StandardScene, Workload, crowd_frustum, random_plan, setup_animated, setup_crowd,
+    HUMANOID68, JOINT_BOX_HALF, ScenePlan, StandardScene, Workload, animated_clip, crowd_frustum,
+    random_plan, setup_animated, setup_crowd,
 };
+use hecs_scene_benches::{AnimatedBaseline, Baseline, BoundsBaseline, sparse_flags};
 use std::time::{Duration, Instant};
 
 /// The bytes of the library's components in `world`'s columns (a
@@ -107,148 +110,351 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
             crate::MAX_FRAMES
         )));
     }
-    let mut plan = match (args.nodes, scene) {
-        (None, _) => scene.plan(),
-        (Some(n), StandardScene::Random) if NODES.contains(&n) => random_plan(n),
-        (Some(n), StandardScene::Random) => {
-            return Err(Failure::usage(format!(
-                "--nodes {n}: must be {} to {}",
-                NODES.start(),
-                NODES.end()
-            )));
-        }
-        (Some(_), _) => {
-            return Err(Failure::usage(format!(
-                "--nodes: only the random scene has a size to choose, not {scene}"
-            )));
-        }
-    };
-    let mut world = World::new();
-    let entities = plan.spawn(&mut world);
-    let mut state = Scene::new();
-    match measure {
-        Measure::Animated => {
-            setup_animated(&mut world, &mut state.clips, &entities)
-                .map_err(|e| Failure::input(format!("bench scene: {e}")))?;
-        }
-        Measure::Bounds(_) | Measure::Cull => {
-            setup_crowd(&mut world, &entities, &mut plan);
-        }
-        Measure::Propagate(_) => {}
-    }
-    state.update(&mut world, 0.0);
-    let frustum = crowd_frustum();
-    let mut render_list = Vec::new();
-    let n = entities.len();
+    let mut run = Run::new(plan_of(args, scene)?, measure)?;
+    let mut floor = Floor::new(measure, &run.plan);
+    let n = run.entities.len();
     let warm_up = 5.min(args.frames);
-    let mut frame_times: Vec<Duration> = Vec::with_capacity(args.frames);
-    // The bounds workloads also time the propagation pass of the same
-    // frames, so that one run gives their ratio.
-    let bounds = matches!(measure, Measure::Bounds(_));
-    let mut timing = Timing::new(if bounds {
-        &["bounds", "propagate"]
+    // Every frame times the workload, then the plain-array floor of the
+    // same work (and, for the bounds workloads, the propagation of the
+    // same frames), so that one run gives their ratios.
+    let mut times: [Vec<Duration>; 3] = Default::default();
+    let mut timing = Timing::new(if matches!(measure, Measure::Bounds(_)) {
+        &["bounds", "floor", "propagate"]
     } else {
-        &["frame"]
+        &["frame", "floor"]
     });
-    let mut propagate_times: Vec<Duration> = Vec::with_capacity(args.frames);
     for frame in 0..warm_up + args.frames {
+        let (elapsed, propagated) = run.frame(measure, frame)?;
+        let floored = floor.frame(frame, args.threads > 1);
+        if frame >= warm_up {
+            for (v, t) in times.iter_mut().zip([elapsed, floored, propagated]) {
+                v.push(t);
+            }
+            timing.push(&[elapsed, floored, propagated]);
+        }
+    }
+    let [frame, floored, propagated] = times.map(|mut v| Timing::percentile(&mut v, 0.5));
+    let report = Report {
+        scene,
+        args,
+        n,
+        warm_up,
+        frame,
+        floor: floored,
+        propagate: matches!(measure, Measure::Bounds(_)).then_some(propagated),
+        memory: run.memory(),
+        floor_name: floor.name(),
+    };
+    if args.json {
+        report.json()
+    } else {
+        report.text(&mut timing, &run)
+    }
+}
+
+/// The standard scene's plan, or the random scene at `--nodes`.
+fn plan_of(args: &BenchArgs, scene: StandardScene) -> Result<ScenePlan, Failure> {
+    match (args.nodes, scene) {
+        (None, _) => Ok(scene.plan()),
+        (Some(n), StandardScene::Random) if NODES.contains(&n) => Ok(random_plan(n)),
+        (Some(n), StandardScene::Random) => Err(Failure::usage(format!(
+            "--nodes {n}: must be {} to {}",
+            NODES.start(),
+            NODES.end()
+        ))),
+        (Some(_), _) => Err(Failure::usage(format!(
+            "--nodes: only the random scene has a size to choose, not {scene}"
+        ))),
+    }
+}
+
+/// The scene spawned and set up for a workload.
+struct Run {
+    world: World,
+    entities: Vec<hecs::Entity>,
+    plan: ScenePlan,
+    state: Scene,
+    frustum: hecs_scene::Frustum,
+    render_list: Vec<hecs_scene::RenderItem>,
+}
+
+impl Run {
+    fn new(mut plan: ScenePlan, measure: Measure) -> Result<Self, Failure> {
+        let mut world = World::new();
+        let entities = plan.spawn(&mut world);
+        let mut state = Scene::new();
+        match measure {
+            Measure::Animated => {
+                setup_animated(&mut world, &mut state.clips, &entities)
+                    .map_err(|e| Failure::input(format!("bench scene: {e}")))?;
+            }
+            Measure::Bounds(_) | Measure::Cull => {
+                setup_crowd(&mut world, &entities, &mut plan);
+            }
+            Measure::Propagate(_) => {}
+        }
+        state.update(&mut world, 0.0);
+        Ok(Self {
+            world,
+            entities,
+            plan,
+            state,
+            frustum: crowd_frustum(),
+            render_list: Vec::new(),
+        })
+    }
+
+    /// One frame of the workload: its time, and the propagation's (the
+    /// bounds workloads; zero for the others).
+    fn frame(&mut self, measure: Measure, frame: usize) -> Result<(Duration, Duration), Failure> {
+        let Self {
+            world,
+            entities,
+            plan,
+            state,
+            ..
+        } = self;
         let mut propagated = Duration::ZERO;
         let elapsed = match measure {
-            Measure::Animated => {
-                let t = Instant::now();
-                state.update(&mut world, 1.0 / 60.0);
-                t.elapsed()
-            }
-            Measure::Propagate(Workload::Reparent) => {
-                let t = Instant::now();
-                Workload::Reparent.apply(&mut world, &entities, &mut plan, frame + 1);
-                state.propagate(&mut world);
-                t.elapsed()
-            }
+            Measure::Animated => timed(|| state.update(world, 1.0 / 60.0)),
+            Measure::Propagate(Workload::Reparent) => timed(|| {
+                Workload::Reparent.apply(world, entities, plan, frame + 1);
+                state.propagate(world);
+            }),
             Measure::Propagate(w) => {
-                w.apply(&mut world, &entities, &mut plan, frame + 1);
-                let t = Instant::now();
-                state.propagate(&mut world);
-                t.elapsed()
+                w.apply(world, entities, plan, frame + 1);
+                timed(|| state.propagate(world))
             }
             Measure::Bounds(w) => {
-                w.apply(&mut world, &entities, &mut plan, frame + 1);
-                let t = Instant::now();
-                state.propagate(&mut world);
-                propagated = t.elapsed();
-                let t = Instant::now();
-                state.update_bounds(&world);
-                t.elapsed()
+                w.apply(world, entities, plan, frame + 1);
+                propagated = timed(|| state.propagate(world));
+                timed(|| state.update_bounds(world))
             }
             Measure::Cull => {
                 let t = Instant::now();
                 state
-                    .render_list(&frustum, u32::MAX, &mut render_list)
+                    .render_list(&self.frustum, u32::MAX, &mut self.render_list)
                     .map_err(|e| Failure::input(format!("render list: {e}")))?;
                 t.elapsed()
             }
         };
-        if frame >= warm_up {
-            frame_times.push(elapsed);
-            propagate_times.push(propagated);
-            timing.push(&[elapsed, propagated]);
+        Ok((elapsed, propagated))
+    }
+
+    /// Bytes per node: components, propagation cache, bounds cache.
+    fn memory(&self) -> [f64; 3] {
+        let n = self.entities.len() as f64;
+        [
+            component_bytes(&self.world),
+            self.state.propagate_cache().heap_bytes(),
+            self.state.bounds().heap_bytes(),
+        ]
+        .map(|b| b as f64 / n)
+    }
+}
+
+/// How long `f` takes (its result kept from the optimiser).
+fn timed<T>(f: impl FnOnce() -> T) -> Duration {
+    let t = Instant::now();
+    std::hint::black_box(f());
+    t.elapsed()
+}
+
+/// The plain-array floor of a workload (`hecs_scene_benches`, the same
+/// loops the criterion benches time): flat arrays, no change detection, no
+/// `World`.
+enum Floor {
+    /// The full propagation pass (the floor of every propagation
+    /// workload: the `dynamic` edit, then every node recomputed).
+    Propagate(Baseline),
+    /// Advance, sample and propagate the crowd over plain arrays.
+    Animated(Box<AnimatedBaseline>),
+    /// The bounds pass over the crowd's boxes: every box (`dynamic`), the
+    /// boxes the frame moved (`sparse`), none (`static`).
+    Bounds {
+        floor: BoundsBaseline,
+        worlds: Vec<WorldTransformA>,
+        shifted: Vec<WorldTransformA>,
+        parents: Vec<u32>,
+        changed: Vec<bool>,
+        workload: Workload,
+    },
+    /// Every object's box against the frustum, no hierarchy.
+    Cull(BoundsBaseline, hecs_scene::Frustum),
+}
+
+impl Floor {
+    fn new(measure: Measure, plan: &ScenePlan) -> Self {
+        let boxes = || {
+            let worlds = Baseline::from_plan(plan).worlds;
+            (
+                BoundsBaseline::new(&plan.parents, JOINT_BOX_HALF, &worlds),
+                worlds,
+            )
+        };
+        match measure {
+            Measure::Propagate(_) => Self::Propagate(Baseline::from_plan(plan)),
+            Measure::Animated => Self::Animated(Box::new(AnimatedBaseline::new(
+                &animated_clip(),
+                plan.len() / HUMANOID68.len(),
+            ))),
+            Measure::Bounds(workload) => {
+                let (floor, worlds) = boxes();
+                // Every other frame's worlds moved a little, so that the
+                // sparse floor's boxes change as in the real frame.
+                let shifted = worlds
+                    .iter()
+                    .map(|w| WorldTransformA {
+                        translation: w.translation + glam::Vec3A::X * 1e-3,
+                        ..*w
+                    })
+                    .collect();
+                Self::Bounds {
+                    floor,
+                    worlds,
+                    shifted,
+                    parents: plan.parents.clone(),
+                    changed: vec![false; plan.len()],
+                    workload,
+                }
+            }
+            Measure::Cull => Self::Cull(boxes().0, crowd_frustum()),
         }
     }
-    let median = Timing::percentile(&mut frame_times, 0.5);
-    let ns_per_node = median.as_secs_f64() * 1e9 / n as f64;
-    let propagate_median = Timing::percentile(&mut propagate_times, 0.5);
-    let per_node = |bytes: usize| bytes as f64 / n as f64;
-    let memory = (
-        per_node(component_bytes(&world)),
-        per_node(state.propagate_cache().heap_bytes()),
-        per_node(state.bounds().heap_bytes()),
-    );
-    if args.json {
-        let propagate = if bounds {
-            format!(
-                ", \"propagate_ns_per_node\": {:.3}",
-                propagate_median.as_secs_f64() * 1e9 / n as f64
-            )
-        } else {
-            String::new()
-        };
+
+    /// What the floor is, for the report.
+    fn name(&self) -> &'static str {
+        match self {
+            Self::Propagate(_) => "full plain-array propagation pass",
+            Self::Animated(_) => "plain-array advance, sample and propagate",
+            Self::Bounds { .. } => "plain-array bounds pass",
+            Self::Cull(..) => "every object's box against the frustum",
+        }
+    }
+
+    /// One floor frame (the edit untimed); on the pool's threads where the
+    /// floor has a parallel form (propagation, animation).
+    fn frame(&mut self, frame: usize, parallel: bool) -> Duration {
+        match self {
+            Self::Propagate(b) => {
+                b.apply_dynamic();
+                if parallel {
+                    timed(|| b.propagate_parallel())
+                } else {
+                    timed(|| b.propagate())
+                }
+            }
+            Self::Animated(a) if parallel => timed(|| a.frame_parallel(1.0 / 60.0)),
+            Self::Animated(a) => timed(|| a.frame(1.0 / 60.0)),
+            Self::Bounds {
+                floor,
+                worlds,
+                shifted,
+                parents,
+                changed,
+                workload,
+            } => match workload {
+                Workload::Sparse => {
+                    sparse_flags(parents, frame + 1, changed);
+                    let w = if frame.is_multiple_of(2) {
+                        &*worlds
+                    } else {
+                        &*shifted
+                    };
+                    timed(|| floor.pass_changed(w, changed))
+                }
+                Workload::Static => {
+                    changed.fill(false);
+                    timed(|| floor.pass_changed(worlds, changed))
+                }
+                _ => timed(|| floor.pass(worlds)),
+            },
+            Self::Cull(floor, frustum) => timed(|| floor.cull_flat(frustum)),
+        }
+    }
+}
+
+/// The medians of a run, and what it was.
+struct Report<'a> {
+    scene: StandardScene,
+    args: &'a BenchArgs,
+    n: usize,
+    warm_up: usize,
+    frame: Duration,
+    floor: Duration,
+    /// The propagation of the same frames (bounds workloads).
+    propagate: Option<Duration>,
+    memory: [f64; 3],
+    floor_name: &'static str,
+}
+
+impl Report<'_> {
+    fn ns_per_node(&self, d: Duration) -> f64 {
+        d.as_secs_f64() * 1e9 / self.n as f64
+    }
+
+    fn ratio(a: Duration, b: Duration) -> f64 {
+        a.as_secs_f64() / b.as_secs_f64().max(f64::MIN_POSITIVE)
+    }
+
+    fn json(&self) -> Result<(), Failure> {
+        let propagate = self.propagate.map_or_else(String::new, |p| {
+            format!(", \"propagate_ns_per_node\": {:.3}", self.ns_per_node(p))
+        });
+        let [components, cache, bounds] = self.memory;
         outln!(
-            "{{\"scene\": \"{scene}\", \"workload\": \"{}\", \"nodes\": {n}, \"threads\": {}, \"frames\": {}, \"ns_per_node\": {ns_per_node:.3}{propagate}, \"bytes_per_node\": {{\"components\": {:.1}, \"propagation_cache\": {:.1}, \"bounds_cache\": {:.1}}}}}",
-            args.workload,
-            args.threads,
-            args.frames,
-            memory.0,
-            memory.1,
-            memory.2
+            "{{\"scene\": \"{}\", \"workload\": \"{}\", \"nodes\": {}, \"threads\": {}, \"frames\": {}, \"ns_per_node\": {:.3}, \"floor_ns_per_node\": {:.3}, \"ratio_to_floor\": {:.3}{propagate}, \"bytes_per_node\": {{\"components\": {components:.1}, \"propagation_cache\": {cache:.1}, \"bounds_cache\": {bounds:.1}}}}}",
+            self.scene,
+            self.args.workload,
+            self.n,
+            self.args.threads,
+            self.args.frames,
+            self.ns_per_node(self.frame),
+            self.ns_per_node(self.floor),
+            Self::ratio(self.frame, self.floor),
         );
-    } else {
+        Ok(())
+    }
+
+    fn text(&self, timing: &mut Timing, run: &Run) -> Result<(), Failure> {
         let build = if cfg!(debug_assertions) {
             "debug build: times are not representative"
         } else {
             "release build"
         };
         outln!(
-            "{scene}/{} — {n} nodes, {} thread, {} measured frames after {warm_up} warm-up ({build})",
-            args.workload,
-            args.threads,
-            args.frames
+            "{}/{} — {} nodes, {} thread, {} measured frames after {} warm-up ({build})",
+            self.scene,
+            self.args.workload,
+            self.n,
+            self.args.threads,
+            self.args.frames,
+            self.warm_up
         );
-        if measure == Measure::Cull {
-            outln!("render list: {} of {n} objects", render_list.len());
-        }
-        timing.print(n)?;
-        outln!(
-            "memory a node: components {:.1} B, propagation cache {:.1} B, bounds cache {:.1} B",
-            memory.0,
-            memory.1,
-            memory.2
-        );
-        if bounds {
+        if self.args.workload == "cull" {
             outln!(
-                "bounds / propagation of the same frames (medians): {:.2}",
-                median.as_secs_f64() / propagate_median.as_secs_f64().max(f64::MIN_POSITIVE)
+                "render list: {} of {} objects",
+                run.render_list.len(),
+                self.n
             );
         }
+        timing.print(self.n)?;
+        let [components, cache, bounds] = self.memory;
+        outln!(
+            "memory a node: components {components:.1} B, propagation cache {cache:.1} B, bounds cache {bounds:.1} B"
+        );
+        outln!(
+            "floor: {}; {} / floor (medians): {:.2}",
+            self.floor_name,
+            self.args.workload,
+            Self::ratio(self.frame, self.floor)
+        );
+        if let Some(p) = self.propagate {
+            outln!(
+                "bounds / propagation of the same frames (medians): {:.2}",
+                Self::ratio(self.frame, p)
+            );
+        }
+        Ok(())
     }
-    Ok(())
 }

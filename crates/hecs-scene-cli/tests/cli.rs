@@ -428,7 +428,11 @@ fn bench_bounds_times_the_propagation_of_the_same_frames_too() {
         .filter(|w| w.len() == 5 && w[1..].iter().all(|x| x.parse::<f64>().is_ok()))
         .map(|w| w[0])
         .collect();
-    assert_eq!(phases, ["bounds", "propagate"], "{text}");
+    assert_eq!(phases, ["bounds", "floor", "propagate"], "{text}");
+    assert!(
+        text.contains("floor: plain-array bounds pass; bounds-sparse / floor (medians): "),
+        "{text}"
+    );
     assert!(
         text.contains("bounds / propagation of the same frames (medians): "),
         "{text}"
@@ -439,6 +443,32 @@ fn bench_bounds_times_the_propagation_of_the_same_frames_too() {
     // Other workloads time one phase and carry no propagation field.
     let v = bench_json(&["--scene", "chain", "--workload", "static"]);
     assert!(v.get("propagate_ns_per_node").is_none(), "{v}");
+}
+
+/// Every workload is timed beside its plain-array floor, and the JSON
+/// line carries both and their ratio.
+#[test]
+fn bench_times_every_workload_beside_its_floor() {
+    for (scene, workload) in [
+        ("chain", "dynamic"),
+        ("wide", "static"),
+        ("humanoids", "animated"),
+        ("humanoids", "bounds"),
+        ("humanoids", "bounds-static"),
+        ("humanoids", "cull"),
+    ] {
+        let v = bench_json(&["--scene", scene, "--workload", workload]);
+        let (ours, floor, ratio) = (
+            v["ns_per_node"].as_f64().unwrap_or(0.0),
+            v["floor_ns_per_node"].as_f64().unwrap_or(-1.0),
+            v["ratio_to_floor"].as_f64().unwrap_or(-1.0),
+        );
+        assert!(ours > 0.0 && floor >= 0.0, "{scene}/{workload}: {v}");
+        if floor > 0.0 {
+            // Both printed to three decimals.
+            assert!((ratio - ours / floor).abs() <= 0.01 * ratio.max(1.0), "{v}");
+        }
+    }
 }
 
 /// `hecs-scene bench ARGS --frames 2 --json`, which must succeed, as JSON.
