@@ -221,6 +221,24 @@ impl EcsScene {
         workload.apply(&mut self.world, &self.entities, &mut self.plan, self.frame);
     }
 
+    /// A `reparent` frame in three steps, of which a bench times the
+    /// middle one with the pass: the edits chosen on the plan (advancing
+    /// the frame counter), made through the API, copied back to the plan.
+    pub fn choose_reparents(&mut self, edits: &mut Vec<(usize, usize)>) {
+        self.frame += 1;
+        hecs_scene::scenes::choose_reparents(&mut self.plan, self.frame, edits);
+    }
+
+    /// See [`choose_reparents`](Self::choose_reparents).
+    pub fn apply_reparents(&mut self, edits: &[(usize, usize)]) {
+        hecs_scene::scenes::apply_reparents(&mut self.world, &self.entities, edits);
+    }
+
+    /// See [`choose_reparents`](Self::choose_reparents).
+    pub fn mirror_reparents(&mut self, edits: &[(usize, usize)]) {
+        hecs_scene::scenes::mirror_reparents(&self.world, &self.entities, &mut self.plan, edits);
+    }
+
     /// One [`propagate_transforms`] pass.
     pub fn propagate(&mut self) -> PropagationStats {
         propagate_transforms(&mut self.world, &mut self.cache)

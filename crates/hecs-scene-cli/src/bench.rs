@@ -5,8 +5,8 @@ use hecs::World;
 use hecs_scene::Scene;
 use hecs_scene::WorldTransformA;
 use hecs_scene::scenes::{
-    HUMANOID68, JOINT_BOX_HALF, ScenePlan, StandardScene, Workload, animated_clip, crowd_frustum,
-    random_plan, setup_animated, setup_crowd,
+    HUMANOID68, JOINT_BOX_HALF, ScenePlan, StandardScene, Workload, animated_clip, apply_reparents,
+    choose_reparents, crowd_frustum, mirror_reparents, random_plan, setup_animated, setup_crowd,
 };
 use hecs_scene_benches::{AnimatedBaseline, Baseline, BoundsBaseline, sparse_flags};
 use std::time::{Duration, Instant};
@@ -176,6 +176,8 @@ struct Run {
     state: Scene,
     frustum: hecs_scene::Frustum,
     render_list: Vec<hecs_scene::RenderItem>,
+    /// A `reparent` frame's edits, reused.
+    edits: Vec<(usize, usize)>,
 }
 
 impl Run {
@@ -201,6 +203,7 @@ impl Run {
             state,
             frustum: crowd_frustum(),
             render_list: Vec::new(),
+            edits: Vec::new(),
         })
     }
 
@@ -212,15 +215,24 @@ impl Run {
             entities,
             plan,
             state,
+            edits,
             ..
         } = self;
         let mut propagated = Duration::ZERO;
         let elapsed = match measure {
             Measure::Animated => timed(|| state.update(world, 1.0 / 60.0)),
-            Measure::Propagate(Workload::Reparent) => timed(|| {
-                Workload::Reparent.apply(world, entities, plan, frame + 1);
-                state.propagate(world);
-            }),
+            Measure::Propagate(Workload::Reparent) => {
+                // Choosing the edits walks the plan's ancestors: the
+                // fixture's work, not timed; the edits and the pass are.
+                choose_reparents(plan, frame + 1, edits);
+                let edits = &*edits;
+                let elapsed = timed(|| {
+                    apply_reparents(world, entities, edits);
+                    state.propagate(world)
+                });
+                mirror_reparents(world, entities, plan, edits);
+                elapsed
+            }
             Measure::Propagate(w) => {
                 w.apply(world, entities, plan, frame + 1);
                 timed(|| state.propagate(world))

@@ -308,6 +308,74 @@ pub struct ScenePlan {
     pub locals: Vec<LocalTransform>,
 }
 
+/// The `Reparent` workload's edits for `frame`, chosen on the plan's
+/// hierarchy and recorded in its parents as they are chosen (so that each
+/// sees the ones before): `(node, new parent)` plan indices into `edits`
+/// (cleared first). Choosing is the fixture's work (it walks the plan's
+/// ancestors), not the library's: the benches time [`apply_reparents`]
+/// and the pass.
+pub fn choose_reparents(plan: &mut ScenePlan, frame: usize, edits: &mut Vec<(usize, usize)>) {
+    edits.clear();
+    let n = plan.len();
+    for i in (frame % 1_000..n).step_by(1_000) {
+        if plan.parents[i] == NO_PARENT {
+            continue;
+        }
+        let mut j = (i + n / 2 + frame) % n;
+        for _ in 0..n {
+            if j != i && plan.parents[i] != j as u32 && !plan.is_descendant(j, i) {
+                break;
+            }
+            j = (j + 1) % n;
+        }
+        plan.parents[i] = j as u32;
+        edits.push((i, j));
+    }
+}
+
+/// Makes `edits` through the API (`set_parent_keep_world`, what a game
+/// does): the timed part of a `Reparent` frame. Returns how many failed
+/// (none in a standard scene: the choice avoids cycles, and no scale is 0).
+pub fn apply_reparents(world: &mut World, entities: &[Entity], edits: &[(usize, usize)]) -> usize {
+    edits
+        .iter()
+        .filter(|&&(i, j)| {
+            world
+                .set_parent_keep_world(entities[i], entities[j])
+                .is_err()
+        })
+        .count()
+}
+
+/// Copies what `edits` did in the world back into the plan (the kept-world
+/// local transforms, and the old parent back where an edit failed), so a
+/// plain-array baseline can replay the frame.
+pub fn mirror_reparents(
+    world: &World,
+    entities: &[Entity],
+    plan: &mut ScenePlan,
+    edits: &[(usize, usize)],
+) {
+    let mut index: Option<std::collections::HashMap<Entity, usize>> = None;
+    for &(i, j) in edits {
+        if let Ok(local) = world.get::<&LocalTransform>(entities[i]) {
+            plan.locals[i] = *local;
+        }
+        let parent = world
+            .get::<&crate::Parent>(entities[i])
+            .ok()
+            .map(|p| p.get());
+        if parent != Some(entities[j]) {
+            // The edit failed: the parent the world kept.
+            let index = index
+                .get_or_insert_with(|| entities.iter().enumerate().map(|(k, &e)| (e, k)).collect());
+            plan.parents[i] = parent
+                .and_then(|p| index.get(&p))
+                .map_or(NO_PARENT, |&k| k as u32);
+        }
+    }
+}
+
 impl ScenePlan {
     /// A plan with the standard local transforms.
     #[must_use]
@@ -403,28 +471,10 @@ impl Workload {
                 }
             }
             Self::Reparent => {
-                let n = entities.len();
-                for i in (frame % 1_000..n).step_by(1_000) {
-                    if plan.parents[i] == NO_PARENT {
-                        continue;
-                    }
-                    let mut j = (i + n / 2 + frame) % n;
-                    for _ in 0..n {
-                        if j != i && plan.parents[i] != j as u32 && !plan.is_descendant(j, i) {
-                            break;
-                        }
-                        j = (j + 1) % n;
-                    }
-                    if world
-                        .set_parent_keep_world(entities[i], entities[j])
-                        .is_ok()
-                    {
-                        plan.parents[i] = j as u32;
-                        if let Ok(local) = world.get::<&LocalTransform>(entities[i]) {
-                            plan.locals[i] = *local;
-                        }
-                    }
-                }
+                let mut edits = Vec::new();
+                choose_reparents(plan, frame, &mut edits);
+                apply_reparents(world, entities, &edits);
+                mirror_reparents(world, entities, plan, &edits);
             }
         }
     }
