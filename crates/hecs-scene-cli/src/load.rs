@@ -112,6 +112,15 @@ impl Loaded {
     }
 }
 
+/// The folder `--allow-root` approves for glTF external buffers.
+static ALLOWED_ROOT: std::sync::OnceLock<Option<std::path::PathBuf>> = std::sync::OnceLock::new();
+
+/// Sets the folder glTF external buffers may be read from (`None`: each
+/// file's own folder); once, before any command runs.
+pub(crate) fn allow_root(root: Option<std::path::PathBuf>) {
+    let _ = ALLOWED_ROOT.set(root);
+}
+
 /// Loads `path` by its extension: `.json` scene file, `.gltf` or `.glb`.
 pub(crate) fn load(path: &Path) -> Result<Loaded, Failure> {
     let ext = path
@@ -139,7 +148,10 @@ pub(crate) fn load(path: &Path) -> Result<Loaded, Failure> {
                 path,
                 &mut world,
                 &mut library,
-                &hecs_scene::gltf::ImportOptions::default(),
+                &hecs_scene::gltf::ImportOptions {
+                    allowed_root: ALLOWED_ROOT.get().cloned().flatten(),
+                    ..hecs_scene::gltf::ImportOptions::default()
+                },
             )
             .map_err(|e| Failure::input(e.to_string()))?;
             let mut notes: Vec<String> = scene.not_imported.iter().map(|n| n.to_string()).collect();

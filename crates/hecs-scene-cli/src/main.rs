@@ -68,6 +68,10 @@ use std::time::Duration;
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// Let glTF files read external buffers from this folder and below
+    /// (default: each glTF file's own folder; `..` and links out of it are refused)
+    #[arg(long, global = true, value_name = "DIR")]
+    allow_root: Option<PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -364,6 +368,7 @@ fn main() -> ExitCode {
             };
         }
     };
+    load::allow_root(cli.allow_root);
     let result = match cli.command.unwrap_or(Command::Demo {
         rigs: 4000,
         frames: demo::DEFAULT_FRAMES,

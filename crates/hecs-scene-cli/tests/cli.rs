@@ -564,3 +564,31 @@ fn inspect_indents_a_deep_chain_to_a_bounded_width_and_says_the_depth() {
     assert!(text.contains("(depth 2999) [2999] n2999  "));
     assert_eq!(text.lines().count(), 3_001);
 }
+
+/// A glTF whose buffer URI leaves its folder (`../secret.bin`) is refused
+/// by every command that loads it, naming the buffer and the path;
+/// `--allow-root` approves the wider folder.
+#[test]
+fn a_gltf_buffer_outside_its_folder_needs_allow_root() {
+    let outer = temp("confined");
+    let _ = std::fs::remove_dir_all(&outer);
+    std::fs::create_dir_all(outer.join("assets")).unwrap();
+    let here = Path::new(env!("CARGO_MANIFEST_DIR")).join("../hecs-scene-gltf/tests/data");
+    std::fs::copy(here.join("external data.bin"), outer.join("secret.bin")).unwrap();
+    let text = std::fs::read_to_string(here.join("external.gltf"))
+        .unwrap()
+        .replace("external%20data.bin", "../secret.bin");
+    let gltf = outer.join("assets/scene.gltf");
+    std::fs::write(&gltf, text).unwrap();
+    let file = gltf.to_str().unwrap();
+    for command in ["sample", "inspect"] {
+        let o = run(&[command, file]);
+        assert_bad_input(&o, "buffer 0");
+        assert!(stderr(&o).contains("secret.bin"), "{}", stderr(&o));
+        assert!(stderr(&o).contains("--allow-root"), "{}", stderr(&o));
+    }
+    let root = outer.to_str().unwrap();
+    let o = run(&["sample", file, "--allow-root", root]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&outer);
+}

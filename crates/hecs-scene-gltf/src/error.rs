@@ -124,6 +124,16 @@ pub enum GltfErrorKind {
         /// What is wrong.
         reason: String,
     },
+    /// An external buffer's path leaves the folder buffers may be read
+    /// from ([`ImportOptions::allowed_root`](crate::ImportOptions::allowed_root)).
+    OutsideRoot {
+        /// The buffer.
+        buffer: usize,
+        /// Its path, resolved.
+        path: String,
+        /// The folder it had to be in, resolved.
+        root: String,
+    },
     /// A buffer holds fewer bytes than its `byteLength`.
     BufferTooShort {
         /// The buffer.
@@ -249,6 +259,10 @@ impl fmt::Display for GltfErrorKind {
                 write!(f, "buffer {buffer}: data missing: {reason}")
             }
             Self::BadUri { buffer, reason } => write!(f, "buffer {buffer}: bad URI: {reason}"),
+            Self::OutsideRoot { buffer, path, root } => write!(
+                f,
+                "buffer {buffer}: `{path}` is outside `{root}`, the folder external buffers may be read from (approve a wider one with ImportOptions::allowed_root, or --allow-root in the CLI)"
+            ),
             Self::BufferTooShort {
                 buffer,
                 declared,

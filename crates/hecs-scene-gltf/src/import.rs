@@ -740,6 +740,7 @@ impl Plan {
                 root,
                 document.glb_bin,
                 base_dir,
+                options.allowed_root.as_deref(),
                 Budget::new(options.max_decoded_bytes, bytes.len()),
             ),
             in_scene,

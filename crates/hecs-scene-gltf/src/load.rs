@@ -170,6 +170,8 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<Document<'_>, GltfErrorKind> {
 /// The document's buffers, read when first needed.
 pub(crate) struct Buffers<'a> {
     base_dir: Option<&'a Path>,
+    /// External buffers must resolve inside this folder (`None`: `base_dir`).
+    allowed_root: Option<&'a Path>,
     glb_bin: Option<Option<&'a [u8]>>,
     data: Vec<Option<Cow<'a, [u8]>>>,
     budget: Budget,
@@ -236,10 +238,12 @@ impl<'a> Buffers<'a> {
         root: &json::Root,
         glb_bin: Option<Option<&'a [u8]>>,
         base_dir: Option<&'a Path>,
+        allowed_root: Option<&'a Path>,
         budget: Budget,
     ) -> Self {
         Self {
             base_dir,
+            allowed_root,
             glb_bin,
             data: vec![None; root.buffers.len()],
             budget,
@@ -333,7 +337,7 @@ impl<'a> Buffers<'a> {
                 "`{relative}` is an absolute path; external buffers must be relative to the glTF file"
             )));
         }
-        let path = base.join(&relative);
+        let path = self.confined(index, &base.join(&relative), base)?;
         // Read no more than the buffer declares: a URI naming a huge file,
         // a device or a pipe must not exhaust memory or hang on EOF.
         let limit = buffer.byte_length.0;
@@ -345,6 +349,35 @@ impl<'a> Buffers<'a> {
             })
             .map_err(|e| missing(format!("cannot read `{}`: {e}", path.display())))?;
         Ok(Cow::Owned(bytes))
+    }
+}
+
+impl Buffers<'_> {
+    /// `path` resolved (`..` and symbolic links), if it lies inside the
+    /// allowed root (`base` when none was given); buffer `index`'s error
+    /// otherwise.
+    fn confined(
+        &self,
+        index: usize,
+        path: &Path,
+        base: &Path,
+    ) -> Result<std::path::PathBuf, GltfErrorKind> {
+        let unreadable = |what: &Path, e: std::io::Error| GltfErrorKind::MissingBuffer {
+            buffer: index,
+            reason: format!("cannot read `{}`: {e}", what.display()),
+        };
+        let root = self.allowed_root.unwrap_or(base);
+        let real_root = root.canonicalize().map_err(|e| unreadable(root, e))?;
+        let real = path.canonicalize().map_err(|e| unreadable(path, e))?;
+        if real.starts_with(&real_root) {
+            Ok(real)
+        } else {
+            Err(GltfErrorKind::OutsideRoot {
+                buffer: index,
+                path: real.display().to_string(),
+                root: real_root.display().to_string(),
+            })
+        }
     }
 }
 

@@ -18,6 +18,14 @@ pub struct ImportOptions {
     /// Past it the import fails with [`GltfErrorKind::OverBudget`](crate::GltfErrorKind::OverBudget)
     /// naming the accessor.
     pub max_decoded_bytes: Option<u64>,
+    /// The folder external buffers may be read from, it and below, once
+    /// `..` and symbolic links are resolved. `None`: the glTF file's own
+    /// folder (the `base_dir` of the import), so that a file a user was
+    /// sent cannot read other files (`../secret.bin`, a link pointing
+    /// out); a URI that leaves it fails with
+    /// [`GltfErrorKind::OutsideRoot`](crate::GltfErrorKind::OutsideRoot).
+    /// Set a wider folder to approve buffers shared between files.
+    pub allowed_root: Option<std::path::PathBuf>,
 }
 
 /// What an import made: the spawned nodes by glTF node index, the root
