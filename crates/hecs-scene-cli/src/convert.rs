@@ -45,8 +45,9 @@ pub(crate) fn run(input: &Path, output: &Path) -> Result<(), Failure> {
     let clips: Vec<_> = loaded.animations.iter().map(|a| (a.id, a.mode)).collect();
     let file = save_scene(&loaded.world, &nodes, &loaded.library, &clips)
         .map_err(|e| Failure::input(format!("{}: {e}", input.display())))?;
-    std::fs::write(output, file.to_json_pretty() + "\n")
-        .map_err(|e| Failure::input(format!("{}: cannot write: {e}", output.display())))?;
+    // Atomically: a failed write leaves the old file as it was.
+    file.write_file(output)
+        .map_err(|e| Failure::input(e.to_string()))?;
     outln!(
         "{}: {} nodes, {} animations",
         output.display(),

@@ -1,7 +1,6 @@
 //! A tiny RGB canvas with lines, discs, rectangles and a built-in 5×7 pixel
 //! font, written out as PNG or SVG. Text needs no system fonts.
 
-use std::io::Write;
 use std::path::Path;
 
 /// An RGB colour.
@@ -112,8 +111,8 @@ impl Canvas {
     }
 
     pub(crate) fn write_png(&self, path: &Path) -> Result<(), String> {
-        let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), self.width, self.height);
+        let mut bytes = Vec::new();
+        let mut encoder = png::Encoder::new(&mut bytes, self.width, self.height);
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
         let mut writer = encoder
@@ -124,8 +123,15 @@ impl Canvas {
             .map_err(|e| format!("{}: {e}", path.display()))?;
         writer
             .finish()
-            .map_err(|e| format!("{}: {e}", path.display()))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        write_file(path, &bytes)
     }
+}
+
+/// Writes a picture atomically: a failed write leaves the old file.
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    hecs_scene::file::write_atomically(path, bytes)
+        .map_err(|e| format!("{}: cannot write: {e}", path.display()))
 }
 
 /// A minimal SVG document builder.
@@ -196,13 +202,11 @@ impl Svg {
     }
 
     pub(crate) fn write(&self, path: &Path) -> Result<(), String> {
-        let mut f = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        write!(
-            f,
+        let text = format!(
             "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\">\n{}</svg>\n",
             self.width, self.height, self.width, self.height, self.body
-        )
-        .map_err(|e| format!("{}: {e}", path.display()))
+        );
+        write_file(path, text.as_bytes())
     }
 }
 

@@ -138,4 +138,4 @@ pub use model::{
     InterpolationDesc, KeyframeDesc, MarkerDesc, NodeDesc, ObjectDesc, RotationInterpolationDesc,
     SceneFile, TrackDesc, TrsDesc,
 };
-pub use save::save_scene;
+pub use save::{save_scene, write_atomically};

@@ -128,6 +128,13 @@ pub enum Problem {
         /// Its message.
         message: String,
     },
+    /// The file could not be written (nothing was replaced).
+    Write {
+        /// The I/O error's kind.
+        kind: std::io::ErrorKind,
+        /// Its message.
+        message: String,
+    },
     /// The text is not JSON, or is cut short (serde_json's message).
     Syntax(String),
     /// JSON, but not a scene file: an unknown field (typo), a wrong type, a
@@ -247,6 +254,12 @@ impl fmt::Display for Problem {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Io { message, .. } => write!(f, "cannot read the file: {message}"),
+            Self::Write { message, .. } => {
+                write!(
+                    f,
+                    "cannot write the file (it was left as it was): {message}"
+                )
+            }
             Self::Syntax(m) => write!(f, "invalid JSON: {m}"),
             Self::Schema(m) => f.write_str(m),
             Self::DuplicateName { first } => write!(f, "node {first} has the same name"),

@@ -13,6 +13,7 @@ use hecs_scene_graph::{
     QueryMask, Visible, WorldTransform, attached_node, parent_of,
 };
 use std::collections::HashMap;
+use std::path::Path;
 
 /// Describes `nodes` (in this order) and the clips `animations` (each with
 /// the mode to write) as a [`SceneFile`]; [`SceneFile::to_json_pretty`]
@@ -390,4 +391,57 @@ fn channels(track: &Track, interpolation: Interpolation) -> TrackDesc {
     desc.rotation = (track.rotation()).map(|c| channel(c, interpolation, |q| q.to_array()));
     desc.scale = (track.scale()).map(|c| channel(c, interpolation, |v| v.to_array()));
     desc
+}
+
+impl SceneFile {
+    /// Writes the file to `path` atomically ([`write_atomically`]): a
+    /// crash, a full disk or an error leaves the old file (or none) there,
+    /// never half of the new one.
+    ///
+    /// # Errors
+    ///
+    /// [`Problem::Write`] naming `path`, with nothing replaced.
+    pub fn write_file(&self, path: &Path) -> Result<(), SceneFileError> {
+        write_atomically(path, (self.to_json_pretty() + "\n").as_bytes()).map_err(|e| {
+            SceneFileError::new(
+                &path.display().to_string(),
+                Place::default(),
+                Problem::Write {
+                    kind: e.kind(),
+                    message: e.to_string(),
+                },
+            )
+        })
+    }
+}
+
+/// Writes `bytes` to `path` so that `path` holds either what it held before
+/// or all of `bytes`: they go to a temporary file in the same folder (so
+/// the rename cannot cross file systems), which is flushed to the disk and
+/// then renamed over `path`. On an error the temporary file is removed and
+/// `path` is untouched.
+///
+/// # Errors
+///
+/// The I/O error of creating, writing, flushing or renaming.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let name = path.file_name().ok_or_else(|| {
+        std::io::Error::new(std::io::ErrorKind::InvalidInput, "the path names no file")
+    })?;
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let mut temp_name = std::ffi::OsString::from(".");
+    temp_name.push(name);
+    temp_name.push(format!(".{}.{n}.tmp", std::process::id()));
+    let temp = path.with_file_name(temp_name);
+    let written = std::fs::File::create_new(&temp).and_then(|mut f| {
+        f.write_all(bytes)?;
+        f.sync_all()
+    });
+    let result = written.and_then(|()| std::fs::rename(&temp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&temp);
+    }
+    result
 }
