@@ -161,6 +161,9 @@ enum Edit {
     Scribble(usize),
     /// Trust (or stop trusting) the world transforms.
     Trust(bool),
+    /// Write a NaN (`true`) or an infinity into node `i`'s local transform
+    /// through a plain query.
+    NotFinite(usize, bool),
 }
 
 fn apply(side: &mut Side, edit: Edit) {
@@ -213,6 +216,16 @@ fn apply(side: &mut Side, edit: Edit) {
             w.translation += Vec3::splat(0.25);
         }
         Edit::Trust(on) => side.cache.trust_world_transforms(on),
+        Edit::NotFinite(i, nan) => {
+            let mut local = world
+                .get::<&mut hecs_scene::LocalTransform>(pick(i))
+                .expect("a live node");
+            if nan {
+                local.translation.y = f32::NAN;
+            } else {
+                local.scale.z = f32::INFINITY;
+            }
+        }
     }
 }
 
@@ -399,8 +412,9 @@ fn edit() -> impl Strategy<Value = Edit> {
         1 => (i.clone(), i.clone()).prop_map(|(a, b)| Edit::Reparent(a, b)),
         1 => i.clone().prop_map(Edit::Despawn),
         1 => i.clone().prop_map(Edit::Tag),
-        1 => i.prop_map(Edit::Scribble),
+        1 => i.clone().prop_map(Edit::Scribble),
         1 => any::<bool>().prop_map(Edit::Trust),
+        1 => (i, any::<bool>()).prop_map(|(i, nan)| Edit::NotFinite(i, nan)),
     ]
 }
 

@@ -1455,3 +1455,49 @@ fn a_loop_closed_by_hand_in_place_is_cut_and_the_cut_node_recomputed() {
     assert_eq!(stats.cycles_broken, 0);
     assert_propagated_matches_reference(&world, TOLERANCE);
 }
+
+/// A NaN or an infinity written into one node's local transform through a
+/// plain query stays in that node's subtree, is reported by the pass (and
+/// by entity), every other node stays exact, and fixing the value heals
+/// the subtree.
+#[test]
+fn a_non_finite_local_stays_in_its_subtree_and_is_reported() {
+    let mut world = World::new();
+    let mut cache = TransformCache::new();
+    let root = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    let a = world
+        .spawn_child(root, LocalTransform::from_translation(Vec3::Y))
+        .unwrap();
+    let c = world
+        .spawn_child(a, LocalTransform::from_translation(Vec3::Z))
+        .unwrap();
+    let b = world
+        .spawn_child(root, LocalTransform::from_translation(Vec3::Z))
+        .unwrap();
+    assert_eq!(propagate_transforms(&mut world, &mut cache).non_finite, 0);
+    for poison in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        world.get::<&mut LocalTransform>(a).unwrap().translation.x = poison;
+        for pass in 0..2 {
+            // Written and counted by the pass after the write, and by every
+            // pass while a NaN is there (a NaN never equals the cached copy;
+            // an infinity does, and is not recomputed).
+            let stats = propagate_transforms(&mut world, &mut cache);
+            let written = if pass == 0 || poison.is_nan() { 2 } else { 0 };
+            assert_eq!(stats.non_finite, written, "{poison}, pass {pass}");
+            assert_eq!(stats.updated, written, "{poison}, pass {pass}");
+            let mut named: Vec<Entity> = cache.non_finite_nodes().collect();
+            named.sort();
+            let mut expected = vec![a, c];
+            expected.sort();
+            assert_eq!(named, expected);
+            assert_eq!(world_translation(&world, root), Vec3::X);
+            assert_eq!(world_translation(&world, b), Vec3::new(1.0, 0.0, 1.0));
+            assert!(!world_translation(&world, c).is_finite());
+        }
+        world.get::<&mut LocalTransform>(a).unwrap().translation.x = 0.0;
+        let stats = propagate_transforms(&mut world, &mut cache);
+        assert_eq!(stats.non_finite, 0);
+        assert_eq!(cache.non_finite_nodes().count(), 0);
+        assert_eq!(world_translation(&world, c), Vec3::new(1.0, 1.0, 1.0));
+    }
+}

@@ -1195,3 +1195,36 @@ fn an_object_listed_twice_is_one_hit() {
     assert_eq!(everything(&mut world, &mut cache, &mut bounds), vec![o]);
     assert_eq!(everything_fresh(&mut world), vec![o]);
 }
+
+/// A NaN in a node's local transform (written by a plain query) gives its
+/// objects no world box: they are never hits, and the NaN does not reach
+/// the boxes of the nodes above (a `min`/`max` would pass it on).
+#[test]
+fn a_non_finite_node_has_objects_without_boxes_and_spoils_no_box_above() {
+    let mut world = World::new();
+    let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+    let root = node_at(&mut world, 0.0);
+    let a = child_at(&mut world, root, 1.0);
+    let b = child_at(&mut world, root, 5.0);
+    let (oa, ob) = (boxed(&mut world), boxed(&mut world));
+    world.attach_object(a, oa).unwrap();
+    world.attach_object(b, ob).unwrap();
+    assert_eq!(
+        everything(&mut world, &mut cache, &mut bounds),
+        vec![oa, ob]
+    );
+    for poison in [f32::NAN, f32::INFINITY] {
+        world.get::<&mut LocalTransform>(a).unwrap().translation.y = poison;
+        assert_eq!(everything(&mut world, &mut cache, &mut bounds), vec![ob]);
+        assert_eq!(bounds.object_bounds(oa), None);
+        assert_eq!(bounds.node_bounds(a), None);
+        let root_box = bounds.node_bounds(root).expect("b's box");
+        assert_eq!(Some(root_box), bounds.object_bounds(ob));
+        assert!(root_box.min().is_finite() && root_box.max().is_finite());
+        world.get::<&mut LocalTransform>(a).unwrap().translation.y = 0.0;
+        assert_eq!(
+            everything(&mut world, &mut cache, &mut bounds),
+            vec![oa, ob]
+        );
+    }
+}

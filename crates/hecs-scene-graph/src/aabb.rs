@@ -231,7 +231,9 @@ impl Bounds {
 
     /// [`Aabb::transformed`] by a node's world transform: the centre
     /// transformed, the half-extents by the absolute values of `R · S`; the
-    /// null box stays null.
+    /// null box stays null, and so does a box that comes out not finite (a
+    /// NaN or an infinity in the node's world transform): it would make
+    /// every box above it NaN, since `min`/`max` pass a NaN on.
     #[inline(always)]
     pub(crate) fn transformed(&self, world: &WorldTransformA) -> Self {
         if self.is_null() {
@@ -247,9 +249,11 @@ impl Bounds {
         let h = (self.max - self.min) * 0.5;
         let center = world.translation + x * c.x + y * c.y + z * c.z;
         let half = x.abs() * h.x + y.abs() * h.y + z.abs() * h.z;
-        Self {
-            min: center - half,
-            max: center + half,
+        let (min, max) = (center - half, center + half);
+        if (min - max).is_finite() {
+            Self { min, max }
+        } else {
+            Self::NULL
         }
     }
 

@@ -1,4 +1,4 @@
-use glam::{Affine3A, Mat4, Quat, Vec3, Vec3A};
+use glam::{Affine3A, Mat4, Quat, Vec3, Vec3A, Vec4};
 use hecs::Entity;
 use smallvec::SmallVec;
 
@@ -391,6 +391,25 @@ impl WorldTransformA {
         rotation: Quat::IDENTITY,
         scale: Vec3A::ONE,
     };
+
+    /// Whether every component is finite.
+    #[must_use]
+    #[inline(always)]
+    pub fn is_finite(&self) -> bool {
+        // Not `&&`: three vector checks, no branch between them.
+        self.translation.is_finite() & self.rotation.is_finite() & self.scale.is_finite()
+    }
+
+    /// The components summed into four lanes: a NaN or an infinity in any
+    /// of them makes the sum not finite, so a pass adds one probe per node
+    /// it writes and checks the total once at the end. Finite values can
+    /// add up past `f32::MAX`; that only sends the pass to a scan that
+    /// finds nothing.
+    #[must_use]
+    #[inline(always)]
+    pub(crate) fn finite_probe(&self) -> Vec4 {
+        Vec4::from(self.rotation) + (self.translation + self.scale).extend(0.0)
+    }
 
     /// The derived transform of a child (docs/SEMANTICS.md §2); see
     /// [`WorldTransform::compose`]. This is the one implementation of the

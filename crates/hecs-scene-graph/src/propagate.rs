@@ -1,6 +1,7 @@
 use crate::components::Link;
 use crate::node::{derived, live_parent};
 use crate::{Children, Inherit, LocalTransform, Parent, WorldTransform, WorldTransformA};
+use glam::Vec4;
 use hecs::{ArchetypeColumnMut, Entity, With, World};
 use smallvec::SmallVec;
 use std::sync::{Arc, Weak};
@@ -433,6 +434,16 @@ pub struct PropagationStats {
     /// Parent loops (made behind the API's back) that were cut by treating
     /// one of their nodes as a root.
     pub cycles_broken: usize,
+    /// Nodes this pass wrote with a world transform that is not finite: a
+    /// NaN or an infinity written into their `LocalTransform` or an
+    /// ancestor's (by a plain query), or an overflow. It stays in that
+    /// subtree (no other node reads it), and the objects there have no
+    /// world box, so they are never hits and do not spread it to their
+    /// ancestors' boxes. A NaN is recomputed, and counted, every pass until
+    /// it is fixed (it never equals the cached copy); an infinity only in
+    /// the pass that wrote it. [`TransformCache::non_finite_nodes`] names
+    /// every node whose world transform is not finite.
+    pub non_finite: usize,
 }
 
 /// State [`propagate_transforms`] keeps across frames: the flat,
@@ -514,6 +525,10 @@ pub struct TransformCache {
     pub(crate) passes: u64,
     /// Nodes the last pass recomputed.
     last_updated: usize,
+    /// The sum of the finite probes of the world transforms the current
+    /// pass wrote (see `WorldTransformA::finite_probe`): not finite when
+    /// one of them is not.
+    poison: Vec4,
     /// While world transforms are trusted: the entity this cache keeps in
     /// the world, and its stamp, to see `World::clear` (which removes it).
     sentinel: Option<(Entity, u64)>,
@@ -582,6 +597,8 @@ struct Flat<'a> {
     worlds: &'a mut [WorldTransformA],
     changed: &'a mut [bool],
     trust_worlds: bool,
+    /// The sum of the written world transforms' finite probes.
+    poison: Vec4,
 }
 
 impl Flat<'_> {
@@ -608,6 +625,7 @@ impl Flat<'_> {
         let recomputed = node_step(dirty, parent, local, inherit);
         self.changed[k] = recomputed.is_some();
         if let Some(w) = recomputed {
+            self.poison += w.finite_probe();
             *out = w.into();
             self.worlds[k] = w;
         }
@@ -713,6 +731,8 @@ struct Columns<'a, 'c> {
     columns: &'c mut [&'a mut [WorldTransform]],
     location: &'c [(u32, u32)],
     flat: &'c mut [WorldTransformA],
+    /// The sum of the written world transforms' finite probes.
+    poison: Vec4,
 }
 
 impl WorldSink for Columns<'_, '_> {
@@ -722,6 +742,7 @@ impl WorldSink for Columns<'_, '_> {
     }
     #[inline(always)]
     fn set(&mut self, i: usize, w: WorldTransformA) {
+        self.poison += w.finite_probe();
         let (a, r) = self.location[i];
         self.columns[a as usize][r as usize] = w.into();
         self.flat[i] = w;
@@ -1064,6 +1085,31 @@ impl TransformCache {
         self.sentinel.map(|(e, _)| e)
     }
 
+    /// The nodes this pass wrote with a world transform that is not
+    /// finite: zero at the cost of one check unless the probes' sum is not
+    /// finite, then a scan.
+    fn count_non_finite(&self) -> usize {
+        if self.poison.is_finite() {
+            return 0;
+        }
+        self.changed
+            .iter()
+            .zip(&self.worlds)
+            .filter(|&(&c, w)| c && !w.is_finite())
+            .count()
+    }
+
+    /// The nodes whose world transform, as the last pass left it, is not
+    /// finite (see [`PropagationStats::non_finite`]): a scan of the cache's
+    /// copies, for reporting them by entity.
+    pub fn non_finite_nodes(&self) -> impl Iterator<Item = Entity> + '_ {
+        self.entities
+            .iter()
+            .zip(&self.worlds)
+            .filter(|(_, w)| !w.is_finite())
+            .map(|(&e, _)| e)
+    }
+
     /// Whether the last pass recomputed every node (auto-tracking only
     /// adds to what it recomputed).
     pub(crate) fn all_changed(&self) -> bool {
@@ -1216,6 +1262,7 @@ impl TransformCache {
             worlds: &mut self.worlds,
             changed: &mut self.changed,
             trust_worlds: self.trust_pass,
+            poison: Vec4::ZERO,
         };
         let mut updated = 0;
         for (m, &d) in positions.iter().enumerate() {
@@ -1228,6 +1275,7 @@ impl TransformCache {
                 same_node(Row::Id(id, world), entity, parent, self.parent_links[d])
             });
             if !same {
+                self.poison += flat.poison;
                 return Err(m);
             }
             let inherit = inherit_columns[a]
@@ -1237,6 +1285,7 @@ impl TransformCache {
                 updated += 1;
             }
         }
+        self.poison += flat.poison;
         Ok(updated)
     }
 
@@ -1259,6 +1308,7 @@ impl TransformCache {
             worlds: &mut self.worlds,
             changed: &mut self.changed,
             trust_worlds: self.trust_pass,
+            poison: Vec4::ZERO,
         };
         let mut updated = 0;
         let mut k = 0;
@@ -1298,6 +1348,7 @@ impl TransformCache {
             }
             k += 1;
         }
+        self.poison += flat.poison;
         if k != n {
             self.forget_from(k);
             return Fused::Mismatch;
@@ -1326,15 +1377,18 @@ impl TransformCache {
             columns: &mut columns,
             location: &self.location,
             flat: &mut self.worlds,
+            poison: Vec4::ZERO,
         };
-        run_kernel(
+        let updated = run_kernel(
             &self.topology,
             &self.locals,
             &self.inherit,
             &self.dirty,
             &mut sink,
             &mut self.changed,
-        )
+        );
+        self.poison += sink.poison;
+        updated
     }
 }
 
@@ -1407,6 +1461,7 @@ impl TransformCache {
 pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> PropagationStats {
     cache.tasks = 1;
     cache.passes += 1;
+    cache.poison = Vec4::ZERO;
     cache.watch_for_clear(world);
     #[cfg(feature = "parallel")]
     let fused = match cache.fused_parallel(world) {
@@ -1425,7 +1480,8 @@ pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> Pr
             // those (the walk cleared what it did not reach).
             // (A walk that stopped although the gather finds nothing
             // changed would be a bug here: the full rebuild is the safe
-            // answer.)
+            // answer.) What it wrote is written again, and probed again.
+            cache.poison = Vec4::ZERO;
             match cache.gather(world) {
                 Gather::Rebuild | Gather::Same => cache.rebuild(world),
                 Gather::Relinked => {
@@ -1457,5 +1513,6 @@ pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> Pr
         rebuilt,
         orphans: cache.orphans,
         cycles_broken: cache.topology.cycles_broken(),
+        non_finite: cache.count_non_finite(),
     }
 }

@@ -32,6 +32,7 @@ use super::{
 };
 use crate::components::Link;
 use crate::{Inherit, LocalTransform, Parent, WorldTransform};
+use glam::Vec4;
 use hecs::{Entity, World};
 use rayon::prelude::*;
 use smallvec::SmallVec;
@@ -352,17 +353,26 @@ impl TransformCache {
         // The nodes updated, or `None` at a difference in any task (the
         // caller relinks or rebuilds, on this thread); summed without a
         // list of results.
-        let walked: Option<usize> = tasks
+        // (updated, finite probes) summed over the tasks.
+        let walked: Option<(usize, Vec4)> = tasks
             .par_iter_mut()
             .map(|parts| walk(parts, &pinned_values, world, trust))
-            .reduce(|| Some(0), |a, b| Some(a? + b?));
+            .reduce(
+                || Some((0, Vec4::ZERO)),
+                |a, b| {
+                    let (a, b) = (a?, b?);
+                    Some((a.0 + b.0, a.1 + b.1))
+                },
+            );
         let task_count = tasks.len();
         drop((tasks, outs));
         self.par.pinned_values = pinned_values;
-        let Some(updated) = walked.map(|u| u + top_updated) else {
+        let Some((updated, poison)) = walked else {
             self.forget_deferred();
             return Some(Fused::Mismatch);
         };
+        let updated = updated + top_updated;
+        self.poison += poison;
         drop(columns);
         let more = self.run_deferred(world);
         match more {
@@ -377,7 +387,7 @@ impl TransformCache {
 
 /// Ends a walk at node `i` of `rest[0]`: what it did not reach was not
 /// recomputed, so its `changed` entries are cleared.
-fn stop(rest: &mut [Part<'_>], i: usize) -> Option<usize> {
+fn stop(rest: &mut [Part<'_>], i: usize) -> Option<(usize, Vec4)> {
     if let Some((part, later)) = rest.split_first_mut() {
         part.changed[i..].fill(false);
         for p in later {
@@ -389,15 +399,16 @@ fn stop(rest: &mut [Part<'_>], i: usize) -> Option<usize> {
 
 /// Walks one task's parts in storage order, parents that are in none of
 /// them read from `pinned` (position, `changed`, world transform, by
-/// position); `None` at the first structural difference from the cache,
-/// with `changed` cleared from there on.
+/// position): the nodes recomputed and the sum of their finite probes; `None` at
+/// the first structural difference from the cache, with `changed` cleared
+/// from there on.
 fn walk(
     parts: &mut [Part<'_>],
     pinned: &[(u32, bool, WorldTransformA)],
     world: &World,
     trust: bool,
-) -> Option<usize> {
-    let mut updated = 0;
+) -> Option<(usize, Vec4)> {
+    let (mut updated, mut poison) = (0, Vec4::ZERO);
     for current in 0..parts.len() {
         let (earlier, rest) = parts.split_at_mut(current);
         let part = &mut rest[0];
@@ -445,10 +456,11 @@ fn walk(
             part.changed[i] = recomputed.is_some();
             if let Some(w) = recomputed {
                 updated += 1;
+                poison += w.finite_probe();
                 part.out[i] = w.into();
                 part.worlds[i] = w;
             }
         }
     }
-    Some(updated)
+    Some((updated, poison))
 }
