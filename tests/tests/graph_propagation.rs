@@ -1464,16 +1464,10 @@ fn a_loop_closed_by_hand_in_place_is_cut_and_the_cut_node_recomputed() {
 fn a_non_finite_local_stays_in_its_subtree_and_is_reported() {
     let mut world = World::new();
     let mut cache = TransformCache::new();
-    let root = world.spawn_node(LocalTransform::from_translation(Vec3::X));
-    let a = world
-        .spawn_child(root, LocalTransform::from_translation(Vec3::Y))
-        .unwrap();
-    let c = world
-        .spawn_child(a, LocalTransform::from_translation(Vec3::Z))
-        .unwrap();
-    let b = world
-        .spawn_child(root, LocalTransform::from_translation(Vec3::Z))
-        .unwrap();
+    let at = |t: Vec3| LocalTransform::from_translation(t);
+    let root = world.spawn_node(at(Vec3::X));
+    let [a, b] = [Vec3::Y, Vec3::Z].map(|t| world.spawn_child(root, at(t)).unwrap());
+    let c = world.spawn_child(a, at(Vec3::Z)).unwrap();
     assert_eq!(propagate_transforms(&mut world, &mut cache).non_finite, 0);
     for poison in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
         world.get::<&mut LocalTransform>(a).unwrap().translation.x = poison;

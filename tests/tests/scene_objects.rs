@@ -99,6 +99,16 @@ fn boxed(world: &mut World) -> Entity {
     world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE).unwrap()),))
 }
 
+/// Two root nodes at `x`, each with one boxed object attached.
+fn two_nodes_one_object_each(world: &mut World, x: [f32; 2]) -> ([Entity; 2], [Entity; 2]) {
+    let nodes = x.map(|x| node_at(world, x));
+    let objects = [boxed(world), boxed(world)];
+    for (&n, &o) in nodes.iter().zip(&objects) {
+        world.attach_object(n, o).unwrap();
+    }
+    (nodes, objects)
+}
+
 fn named(world: &mut World, name: &str) -> Entity {
     world.spawn((Name::from(name),))
 }
@@ -815,11 +825,7 @@ fn visibility_calls_refuse_dead_and_non_node_entities_and_change_nothing() {
 fn validate_reports_a_dangling_attachment_when_the_node_is_despawned_behind_the_api() {
     let mut world = World::new();
     let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
-    let n = node_at(&mut world, 0.0);
-    let m = node_at(&mut world, 5.0);
-    let (a, b) = (boxed(&mut world), boxed(&mut world));
-    world.attach_object(n, a).unwrap();
-    world.attach_object(m, b).unwrap();
+    let ([n, m], [a, b]) = two_nodes_one_object_each(&mut world, [0.0, 5.0]);
     assert_eq!(everything(&mut world, &mut cache, &mut bounds), vec![a, b]);
     world.despawn(n).unwrap();
     assert_eq!(
@@ -945,11 +951,7 @@ fn queries_after_an_objects_list_is_replaced_behind_the_api_agree_with_a_fresh_c
 fn swapped_objects_lists_keep_each_object_on_the_node_it_names() {
     let mut world = World::new();
     let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
-    let n = node_at(&mut world, 0.0);
-    let m = node_at(&mut world, 100.0);
-    let (a, b) = (boxed(&mut world), boxed(&mut world));
-    world.attach_object(n, a).unwrap();
-    world.attach_object(m, b).unwrap();
+    let ([n, _], [a, b]) = two_nodes_one_object_each(&mut world, [0.0, 100.0]);
     assert_eq!(everything(&mut world, &mut cache, &mut bounds), vec![a, b]);
     // In place (no archetype move, so nothing else tells the caches).
     {
