@@ -181,14 +181,14 @@ const CHECKS: [Check; 2] = [
             crowd: true,
         },
     },
-    // The parallel passes (propagation over a tree of many roots, sampling
-    // the crowd's 4,000 players, the crowd's bounds frames) allocate
-    // nothing either.
+    // The parallel passes (propagation over a tree of many roots and over
+    // one tree cut below its root, sampling the crowd's 4,000 players, the
+    // crowd's bounds frames) allocate nothing either.
     Check {
         name: "a steady-state frame on two threads allocates nothing",
         cases: Cases {
             threads: 2,
-            scenes: &[StandardScene::Forest],
+            scenes: &[StandardScene::Forest, StandardScene::Wide],
             animated: true,
             crowd: true,
         },
