@@ -89,10 +89,28 @@ enum Layout {
     /// One root with the trees of `TreeAfterTree` as its children's
     /// subtrees (a level that holds everything).
     UnderOneRoot { trees: usize, size: usize },
+    /// One root with a chain of `chain` nodes and then a hub with `leaves`
+    /// leaf children: the hub is cut below (pinned) and lies in storage
+    /// inside the rows of the chunk that holds the chain.
+    HubBesideChain { chain: usize, leaves: usize },
 }
 
 impl Layout {
     fn spawn(self, world: &mut World, rng: &mut Rng) -> Vec<Entity> {
+        if let Self::HubBesideChain { chain, leaves } = self {
+            let root = world.spawn_node(rng.local());
+            let mut nodes = vec![root];
+            for _ in 0..chain {
+                let parent = *nodes.last().expect("the root");
+                nodes.push(world.spawn_child(parent, rng.local()).expect("a node"));
+            }
+            let hub = world.spawn_child(root, rng.local()).expect("a node");
+            nodes.push(hub);
+            for _ in 0..leaves {
+                nodes.push(world.spawn_child(hub, rng.local()).expect("a node"));
+            }
+            return nodes;
+        }
         let (trees, size, interleaved, top) = match self {
             Self::TreeAfterTree { trees, size } => (trees, size, false, None),
             Self::Interleaved { trees, size } => (trees, size, true, None),
@@ -100,6 +118,7 @@ impl Layout {
             Self::UnderOneRoot { trees, size } => {
                 (trees, size, false, Some(world.spawn_node(rng.local())))
             }
+            Self::HubBesideChain { .. } => unreachable!("spawned above"),
         };
         let spawn_top = |world: &mut World, rng: &mut Rng| match top {
             None => world.spawn_node(rng.local()),
@@ -392,6 +411,28 @@ fn trees_under_one_root_split_and_match_one_thread() {
     ];
     let split = compare(layout, 23, 2, &frames);
     assert!(split >= frames.len() - 5, "{split}");
+}
+
+/// A pinned node moves in the frame where a task stops at a relink in
+/// rows before it: the fallback must still see the pinned node as moved,
+/// so that its children the stopped task did not reach follow it.
+#[test]
+fn a_task_that_stops_keeps_the_moves_of_pinned_nodes_in_its_rows() {
+    let layout = Layout::HubBesideChain {
+        chain: 10,
+        leaves: 300,
+    };
+    let frames = vec![
+        vec![],
+        vec![Edit::Move(11, [0.0, 1.0, 0.0]), Edit::Reparent(5, 2)],
+        vec![],
+        vec![],
+        vec![Edit::Move(11, [1.0, 0.0, 0.0])],
+    ];
+    // The second frame splits and stops (before the fix, 30 of the hub's
+    // leaves kept their old world transforms there); the relink makes the
+    // next two run on one thread; the last splits.
+    assert!(compare(layout, 29, 2, &frames) >= 2);
 }
 
 #[test]

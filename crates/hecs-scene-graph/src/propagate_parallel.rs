@@ -10,8 +10,9 @@
 //! whole small trees and the subtrees hanging from pinned nodes, which it
 //! deals, by top position, into chunks of about a quarter of a thread's
 //! share of the nodes, recording the rows each chunk covers in each node
-//! archetype. Tasks read a pinned parent from the values the first walk
-//! left (`pinned_values`). The plan applies when, in every
+//! archetype. Tasks read a pinned parent from their own pieces when it
+//! lies there, else from the values the first walk left (`pinned_values`).
+//! The plan applies when, in every
 //! archetype, the chunks' row intervals follow each other up the column
 //! without overlapping, which is what spawning tree after tree gives (roots
 //! in one archetype, the other nodes in another, say), or subtree after
@@ -386,15 +387,24 @@ impl TransformCache {
 }
 
 /// Ends a walk at node `i` of `rest[0]`: what it did not reach was not
-/// recomputed, so its `changed` entries are cleared.
+/// recomputed, so its `changed` entries are cleared. Not those of the
+/// nodes it passes over: a pinned node was walked before the tasks (its
+/// flag must survive, for the fallback to recompute its children), and the
+/// deferred ones are cleared by the caller.
 fn stop(rest: &mut [Part<'_>], i: usize) -> Option<(usize, Vec4)> {
     if let Some((part, later)) = rest.split_first_mut() {
-        part.changed[i..].fill(false);
+        clear_unskipped(&mut part.changed[i..], &part.skip[i..]);
         for p in later {
-            p.changed.fill(false);
+            clear_unskipped(p.changed, p.skip);
         }
     }
     None
+}
+
+fn clear_unskipped(changed: &mut [bool], skip: &[bool]) {
+    for (c, &s) in changed.iter_mut().zip(skip) {
+        *c &= s;
+    }
 }
 
 /// Walks one task's parts in storage order, parents that are in none of
@@ -431,25 +441,25 @@ fn walk(
                 trust,
             );
             let p = part.parents[i];
-            // The parent is pinned, or in this task: in this part (before
-            // `i`) or in an earlier one (the plan makes sure of it). Read
-            // by reference (see `WorldSink`).
+            // The parent is in this task's pieces (in this part, before
+            // `i`, or an earlier one; a pinned parent lying there was
+            // written before the tasks), else pinned (the plan makes sure
+            // of it). Read by reference (see `WorldSink`).
             let parent: Option<(bool, &WorldTransformA)> = if p == NO_PARENT {
                 None
-            } else if let Ok(j) = pinned.binary_search_by_key(&p, |v| v.0) {
-                Some((pinned[j].1, &pinned[j].2))
             } else if p >= part.position {
                 let j = (p - part.position) as usize;
                 Some((part.changed[j], &part.worlds[j]))
-            } else {
-                let found = earlier
-                    .iter()
-                    .rfind(|e| p >= e.position && ((p - e.position) as usize) < e.worlds.len());
-                let Some(e) = found else {
-                    return stop(rest, i);
-                };
+            } else if let Some(e) = earlier
+                .iter()
+                .rfind(|e| p >= e.position && ((p - e.position) as usize) < e.worlds.len())
+            {
                 let j = (p - e.position) as usize;
                 Some((e.changed[j], &e.worlds[j]))
+            } else if let Ok(j) = pinned.binary_search_by_key(&p, |v| v.0) {
+                Some((pinned[j].1, &pinned[j].2))
+            } else {
+                return stop(rest, i);
             };
             let parent = parent.map(|(changed, world)| (move || changed, move || world));
             let recomputed = node_step(dirty, parent, local, inherit);
