@@ -1116,6 +1116,17 @@ fn clearing_and_rebuilding_the_world_is_propagated_although_handles_repeat() {
     assert_eq!(world_translation(&world, again), Vec3::new(1.0, 1.0, 0.0));
 }
 
+/// Despawns `child` and spawns a node at its handle again, with the same
+/// local transform and under the same parent (`two_level`'s).
+fn respawn_at_its_handle(world: &mut World, root: Entity, child: Entity) {
+    world.despawn(child).unwrap();
+    world.spawn_at(
+        child,
+        node_bundle(LocalTransform::from_translation(Vec3::Y)),
+    );
+    world.set_parent(child, root).unwrap();
+}
+
 /// `spawn_at` on a despawned node's handle, with the same local transform
 /// and in the same storage row: a cache that verifies world transforms
 /// sees it by itself.
@@ -1126,12 +1137,7 @@ fn a_node_respawned_at_its_old_handle_is_propagated_by_a_verifying_cache() {
     cache.trust_world_transforms(false);
     let (root, child) = two_level(&mut world);
     propagate_transforms(&mut world, &mut cache);
-    world.despawn(child).unwrap();
-    world.spawn_at(
-        child,
-        node_bundle(LocalTransform::from_translation(Vec3::Y)),
-    );
-    world.set_parent(child, root).unwrap();
+    respawn_at_its_handle(&mut world, root, child);
     propagate_transforms(&mut world, &mut cache);
     assert_eq!(world_translation(&world, child), Vec3::new(1.0, 1.0, 0.0));
 }
@@ -1143,12 +1149,7 @@ fn a_node_respawned_at_its_old_handle_is_propagated_after_clear() {
     let mut cache = TransformCache::new();
     let (root, child) = two_level(&mut world);
     propagate_transforms(&mut world, &mut cache);
-    world.despawn(child).unwrap();
-    world.spawn_at(
-        child,
-        node_bundle(LocalTransform::from_translation(Vec3::Y)),
-    );
-    world.set_parent(child, root).unwrap();
+    respawn_at_its_handle(&mut world, root, child);
     cache.clear();
     propagate_transforms(&mut world, &mut cache);
     assert_eq!(world_translation(&world, child), Vec3::new(1.0, 1.0, 0.0));

@@ -99,6 +99,14 @@ fn boxed(world: &mut World) -> Entity {
     world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE).unwrap()),))
 }
 
+/// A root node at the origin with one boxed object attached.
+fn node_with_object(world: &mut World) -> (Entity, Entity) {
+    let n = node_at(world, 0.0);
+    let o = boxed(world);
+    world.attach_object(n, o).unwrap();
+    (n, o)
+}
+
 /// Two root nodes at `x`, each with one boxed object attached.
 fn two_nodes_one_object_each(world: &mut World, x: [f32; 2]) -> ([Entity; 2], [Entity; 2]) {
     let nodes = x.map(|x| node_at(world, x));
@@ -930,9 +938,7 @@ fn validate_reports_stray_and_unlisted_objects_when_attached_to_or_objects_chang
 fn queries_after_an_objects_list_is_replaced_behind_the_api_agree_with_a_fresh_cache() {
     let mut world = World::new();
     let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
-    let n = node_at(&mut world, 0.0);
-    let o = boxed(&mut world);
-    world.attach_object(n, o).unwrap();
+    let (n, o) = node_with_object(&mut world);
     assert_eq!(everything(&mut world, &mut cache, &mut bounds), vec![o]);
     world.insert_one(n, Objects::default()).unwrap();
     assert_eq!(
@@ -1183,9 +1189,7 @@ proptest! {
 fn an_object_listed_twice_is_one_hit() {
     let mut world = World::new();
     let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
-    let n = node_at(&mut world, 0.0);
-    let o = boxed(&mut world);
-    world.attach_object(n, o).unwrap();
+    let (n, o) = node_with_object(&mut world);
     assert_eq!(everything(&mut world, &mut cache, &mut bounds), vec![o]);
     world.remove_one::<AttachedTo>(o).unwrap();
     world.attach_object(n, o).unwrap();
