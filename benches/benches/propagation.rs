@@ -9,6 +9,8 @@
 //! the ECS figures are compared with (`scene/baseline/2`: the same loop cut
 //! at tree boundaries over two threads); `scene/baseline_vec3/1` is the same
 //! loop writing `WorldTransform`s (`Vec3` fields), to show the layout cost.
+//! `scene/W_tracked/1` is workload `W` with the cache in tracked mode, the
+//! fixture's marks timed with the pass.
 //! `humanoids/dynamic_after_despawn/*` is `dynamic` after one joint was
 //! despawned: hecs moves the archetype's last row into the hole, so storage
 //! is no longer quite parents-first.
@@ -71,7 +73,11 @@ fn time_frames(ecs: &mut EcsScene, workload: Workload, iters: u64) -> Duration {
             stats
         } else {
             ecs.apply(workload);
+            // A tracked cache's marks are the frame's cost: timed.
             let start = Instant::now();
+            if ecs.cache.tracks_changes() {
+                ecs.mark(workload);
+            }
             let stats = ecs.propagate();
             total += start.elapsed();
             stats
@@ -179,6 +185,24 @@ fn propagate(c: &mut Criterion) {
                 });
             }
         }
+        // The same frames in tracked mode (one thread: a tracked pass runs
+        // on the calling thread), the marks timed with the pass.
+        let mut tracked: Option<EcsScene> = None;
+        let one = pool(1);
+        for workload in [Workload::Static, Workload::Sparse, Workload::Dynamic] {
+            group.bench_function(format!("{scene}/{workload}_tracked/1"), |b| {
+                let ecs = tracked.get_or_insert_with(|| {
+                    let mut ecs = build(scene, &plan);
+                    ecs.cache.track_changes(true);
+                    ecs.cache.set_verify_interval(None);
+                    // The first tracked pass puts the log in place.
+                    ecs.propagate();
+                    ecs
+                });
+                b.iter_custom(|iters| one.install(|| time_frames(ecs, workload, iters)));
+            });
+        }
+        drop(tracked);
         // The same frames with `trust_world_transforms(false)`: what the
         // world-transform compare costs.
         if matches!(scene, StandardScene::Forest | StandardScene::Humanoids) {

@@ -42,6 +42,13 @@ pub struct Baseline {
     /// `s`: the places [`propagate_parallel`](Self::propagate_parallel) may
     /// cut (tree boundaries, in the standard scenes).
     pub splits: Vec<u32>,
+    /// The children of node `i`: `children[child_start[i]..child_start[i + 1]]`.
+    child_start: Vec<u32>,
+    children: Vec<u32>,
+    /// The pass of [`propagate_subtrees`](Self::propagate_subtrees) that
+    /// last recomputed each node, and the current one.
+    walked: Vec<u32>,
+    walk: u32,
 }
 
 impl Baseline {
@@ -69,12 +76,35 @@ impl Baseline {
             }
         }
         splits.reverse();
+        let n = plan.len();
+        let mut child_start = vec![0u32; n + 1];
+        for &p in plan.parents.iter().filter(|&&p| p != NO_PARENT) {
+            child_start[p as usize + 1] += 1;
+        }
+        for i in 0..n {
+            child_start[i + 1] += child_start[i];
+        }
+        let mut children = vec![0u32; child_start[n] as usize];
+        let mut fill = child_start.clone();
+        for (i, &p) in plan
+            .parents
+            .iter()
+            .enumerate()
+            .filter(|&(_, &p)| p != NO_PARENT)
+        {
+            children[fill[p as usize] as usize] = i as u32;
+            fill[p as usize] += 1;
+        }
         let mut baseline = Self {
             parents: plan.parents.clone(),
             locals: plan.locals.clone(),
-            worlds: vec![WorldTransformA::IDENTITY; plan.len()],
-            worlds_vec3: vec![WorldTransform::IDENTITY; plan.len()],
+            worlds: vec![WorldTransformA::IDENTITY; n],
+            worlds_vec3: vec![WorldTransform::IDENTITY; n],
             splits,
+            child_start,
+            children,
+            walked: vec![0; n],
+            walk: 0,
         };
         baseline.propagate();
         baseline.propagate_vec3();
@@ -144,6 +174,39 @@ impl Baseline {
         });
     }
 
+    /// The floor of a tracked `sparse` frame: the nodes in `moved`
+    /// (ascending, so parents first) and their subtrees recomputed,
+    /// walking down the children lists, a moved node already recomputed
+    /// below another skipped. No marks to check, no `World`. Returns how
+    /// many nodes were recomputed.
+    pub fn propagate_subtrees(&mut self, moved: &[u32], stack: &mut Vec<u32>) -> usize {
+        self.walk += 1;
+        let mut count = 0;
+        for &top in moved {
+            if self.walked[top as usize] == self.walk {
+                continue;
+            }
+            stack.push(top);
+            while let Some(i) = stack.pop() {
+                let i = i as usize;
+                let p = self.parents[i];
+                self.worlds[i] = if p == NO_PARENT {
+                    WorldTransformA::from(self.locals[i])
+                } else {
+                    self.worlds[p as usize].compose(&self.locals[i], Inherit::ALL)
+                };
+                self.walked[i] = self.walk;
+                count += 1;
+                let (from, to) = (
+                    self.child_start[i] as usize,
+                    self.child_start[i + 1] as usize,
+                );
+                stack.extend(self.children[from..to].iter().rev());
+            }
+        }
+        count
+    }
+
     /// The same pass into `WorldTransform`s: reading a parent just stored
     /// with `Vec3` fields stalls on store forwarding.
     pub fn propagate_vec3(&mut self) {
@@ -174,6 +237,8 @@ pub struct EcsScene {
     pub cache: TransformCache,
     /// Frames applied so far; [`apply`](Self::apply) increments it first.
     pub frame: usize,
+    /// The marks of [`mark`](Self::mark), reused.
+    marks: Vec<Entity>,
 }
 
 impl EcsScene {
@@ -199,7 +264,16 @@ impl EcsScene {
             plan,
             cache,
             frame: 0,
+            marks: Vec::new(),
         }
+    }
+
+    /// Marks for a tracked cache what [`apply`](Self::apply) changed in
+    /// this frame ([`Workload::changed_nodes`]), as a game system that
+    /// writes through plain queries must.
+    pub fn mark(&mut self, workload: Workload) {
+        workload.changed_nodes(&self.entities, self.frame, &mut self.marks);
+        hecs_scene::mark_changed_all(&mut self.world, &self.marks);
     }
 
     /// Number of nodes.

@@ -544,3 +544,22 @@ impl TrsSpec {
         )
     }
 }
+
+/// Every entity's world transform as bits (`f32::to_bits` of translation,
+/// rotation, scale), in entity order: for tests that demand the same bits.
+#[must_use]
+pub fn world_transform_bits(world: &World) -> Vec<(Entity, [u32; 10])> {
+    let mut v: Vec<(Entity, [u32; 10])> = world
+        .query::<(Entity, &WorldTransform)>()
+        .iter()
+        .map(|(e, w)| {
+            let t = w.translation.to_array();
+            let r = w.rotation.to_array();
+            let s = w.scale.to_array();
+            let bits = [t[0], t[1], t[2], r[0], r[1], r[2], r[3], s[0], s[1], s[2]];
+            (e, bits.map(f32::to_bits))
+        })
+        .collect();
+    v.sort_by_key(|(e, _)| e.to_bits());
+    v
+}

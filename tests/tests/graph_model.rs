@@ -11,7 +11,9 @@
 //! after every step, against the recursive reference: through the node
 //! handles (no propagation) and, on the steps that propagate, in the
 //! `WorldTransform` components written by `propagate_transforms` with one
-//! persistent `TransformCache`, with exact `updated` counts.
+//! persistent `TransformCache`, with exact `updated` counts. The same
+//! sequences run with the cache in tracked mode (plain writes marked, as
+//! its contract asks), which must give the same counts and transforms.
 
 use glam::{Quat, Vec3};
 use hecs::{Entity, World};
@@ -322,10 +324,9 @@ fn assert_close(actual: &WorldTransform, expected: &WorldTransform, magnitude: f
 fn check(world: &mut World, model: &mut Model, cache: &mut TransformCache, propagate: bool) {
     // Hierarchy components are what the model predicts.
     // Besides the nodes, the world holds the cache's sentinel (an entity
-    // with one private component) once a trusting pass has put it in.
-    let is_sentinel = |e: &hecs::EntityRef| {
-        Some(e.entity()) == cache.sentinel() && e.component_types().count() == 1
-    };
+    // with private components only) once a trusting pass has put it in.
+    let is_sentinel =
+        |e: &hecs::EntityRef| Some(e.entity()) == cache.sentinel() && !e.has::<LocalTransform>();
     let entities = world.iter().filter(|e| !is_sentinel(e)).count();
     assert_eq!(entities, model.nodes.len(), "entity count");
     for (&e, n) in &model.nodes {
@@ -366,6 +367,7 @@ fn check(world: &mut World, model: &mut Model, cache: &mut TransformCache, propa
         .collect();
     let stats = propagate_transforms(world, cache);
     assert_eq!(stats.nodes, model.nodes.len(), "stats.nodes");
+    assert_eq!(stats.unmarked, 0, "every write was marked");
     let orphans = model
         .nodes
         .values()
@@ -457,6 +459,16 @@ fn chain_magnitude(world: &World, e: Entity) -> f32 {
 }
 
 fn apply(world: &mut World, model: &mut Model, op: &Op) {
+    apply_op(world, model, op);
+    // A tracked cache's contract: plain writes are the caller's to mark.
+    if let Op::WriteLocal { node, .. } = op
+        && let Some(n) = model.pick(node)
+    {
+        hecs_scene::mark_changed(world, n);
+    }
+}
+
+fn apply_op(world: &mut World, model: &mut Model, op: &Op) {
     match op {
         Op::SetParent {
             child,
@@ -653,7 +665,7 @@ fn apply(world: &mut World, model: &mut Model, op: &Op) {
     }
 }
 
-fn run(initial: Vec<(Option<Index>, LocalTransform, Inherit)>, steps: Vec<Step>) {
+fn run(initial: Vec<(Option<Index>, LocalTransform, Inherit)>, steps: Vec<Step>, tracked: bool) {
     let mut world = World::new();
     let mut model = Model {
         nodes: HashMap::new(),
@@ -671,6 +683,8 @@ fn run(initial: Vec<(Option<Index>, LocalTransform, Inherit)>, steps: Vec<Step>)
         model.add(e, parent);
     }
     let mut cache = TransformCache::new();
+    cache.track_changes(tracked);
+    cache.set_verify_interval(std::num::NonZeroU32::new(5));
     check(&mut world, &mut model, &mut cache, true);
     for step in &steps {
         apply(&mut world, &mut model, &step.op);
@@ -689,11 +703,21 @@ proptest! {
 
     #[test]
     fn propagation_and_hierarchy_edits_match_the_model(initial in initial(), steps in steps(false)) {
-        run(initial, steps);
+        run(initial, steps, false);
     }
 
     #[test]
     fn propagation_matches_the_model_with_edits_that_move_nodes_between_archetypes(initial in initial(), steps in steps(true)) {
-        run(initial, steps);
+        run(initial, steps, false);
+    }
+
+    #[test]
+    fn tracked_propagation_matches_the_model(initial in initial(), steps in steps(false)) {
+        run(initial, steps, true);
+    }
+
+    #[test]
+    fn tracked_propagation_matches_the_model_with_edits_that_move_nodes_between_archetypes(initial in initial(), steps in steps(true)) {
+        run(initial, steps, true);
     }
 }

@@ -58,20 +58,7 @@ impl Side {
 
     /// Every node's world transform, as bits, in entity order.
     fn worlds(&self) -> Vec<(Entity, [u32; 10])> {
-        let mut v: Vec<(Entity, [u32; 10])> = self
-            .world
-            .query::<(Entity, &WorldTransform)>()
-            .iter()
-            .map(|(e, w)| {
-                let t = w.translation.to_array();
-                let r = w.rotation.to_array();
-                let s = w.scale.to_array();
-                let bits = [t[0], t[1], t[2], r[0], r[1], r[2], r[3], s[0], s[1], s[2]];
-                (e, bits.map(f32::to_bits))
-            })
-            .collect();
-        v.sort_by_key(|(e, _)| e.to_bits());
-        v
+        hecs_scene_tests::world_transform_bits(&self.world)
     }
 }
 

@@ -1309,3 +1309,33 @@ fn queries_see_the_tracked_state_of_the_same_frame() {
             .abs_diff_eq(Vec3::new(0.0, 4.0, 0.0).into(), 1e-5)
     );
 }
+
+#[test]
+fn tracking_right_after_the_cache_was_cleared_turns_the_tracker() {
+    let mut world = World::new();
+    let target = world.spawn_node(LocalTransform::from_translation(Vec3::new(0.0, 0.0, -5.0)));
+    let tracker = world.spawn_node(LocalTransform::from_translation(Vec3::X * 5.0));
+    world
+        .node_mut(tracker)
+        .unwrap()
+        .set_auto_tracking(Some(target), Vec3::NEG_Z, Vec3::ZERO)
+        .unwrap();
+    let mut scene = Scene::new();
+    scene.update(&mut world, 0.0);
+    let turned = world.node(tracker).unwrap().world_rotation();
+    world
+        .node_mut(tracker)
+        .unwrap()
+        .set_rotation(Quat::IDENTITY)
+        .unwrap();
+    // Forgotten cache, no propagation in between: the tracker is still
+    // turned and its world transform refreshed, from the node handles.
+    scene.clear_cache();
+    let report = scene.track(&mut world);
+    assert_eq!(report.tracked, 1);
+    assert!(quat_near(
+        world.node(tracker).unwrap().world_rotation(),
+        turned,
+        1e-5
+    ));
+}

@@ -40,14 +40,17 @@ struct Run {
     setup: Setup,
     render_list: Vec<hecs_scene::RenderItem>,
     frame: usize,
+    /// In tracked mode, the workload's marks (counted with the frame).
+    marks: Option<Vec<Entity>>,
 }
 
 impl Run {
-    fn new(standard: StandardScene, setup: Setup) -> Self {
+    fn new(standard: StandardScene, setup: Setup, tracked: bool) -> Self {
         let mut plan = standard.plan();
         let mut world = World::new();
         let entities = plan.spawn(&mut world);
         let mut scene = Scene::new();
+        scene.track_changes(tracked);
         match setup {
             Setup::Plain => {}
             Setup::Animated => {
@@ -63,6 +66,7 @@ impl Run {
             setup,
             render_list: Vec::new(),
             frame: 0,
+            marks: tracked.then(Vec::new),
         }
     }
 
@@ -73,6 +77,10 @@ impl Run {
         self.frame += 1;
         workload.apply(&mut self.world, &self.entities, &mut self.plan, self.frame);
         let region = Region::new(GLOBAL);
+        if let Some(marks) = &mut self.marks {
+            workload.changed_nodes(&self.entities, self.frame, marks);
+            hecs_scene::mark_changed_all(&mut self.world, marks);
+        }
         self.scene.update(&mut self.world, 1.0 / 60.0);
         if let Setup::Crowd = self.setup {
             self.scene
@@ -101,6 +109,8 @@ struct Cases {
     scenes: &'static [StandardScene],
     animated: bool,
     crowd: bool,
+    /// Also run these scenes and the animated crowd in tracked mode.
+    tracked: &'static [StandardScene],
 }
 
 /// The cases on their threads, with the allocations a frame of each is
@@ -124,8 +134,10 @@ fn failures(cases: &Cases) -> Vec<String> {
                 ));
             }
         };
-        for &scene in cases.scenes {
-            let mut run = Run::new(scene, Setup::Plain);
+        let plain = cases.scenes.iter().map(|&s| (s, false));
+        for (scene, tracked) in plain.chain(cases.tracked.iter().map(|&s| (s, true))) {
+            let mut run = Run::new(scene, Setup::Plain, tracked);
+            let mode = if tracked { " (tracked)" } else { "" };
             for workload in [
                 Workload::Static,
                 Workload::Dynamic,
@@ -133,7 +145,7 @@ fn failures(cases: &Cases) -> Vec<String> {
                 Workload::Reparent,
             ] {
                 check(
-                    format!("{scene}/{workload}"),
+                    format!("{scene}{mode}/{workload}"),
                     counted(&mut run, workload),
                     0,
                 );
@@ -144,15 +156,17 @@ fn failures(cases: &Cases) -> Vec<String> {
             // frame (`World::view` allocates its per-archetype state); the
             // parallel pass writes through column pieces and keeps its
             // task lists.
-            let mut run = Run::new(StandardScene::Humanoids, Setup::Animated);
-            check(
-                "humanoids/animated".to_owned(),
-                counted(&mut run, Workload::Static),
-                usize::from(cases.threads == 1),
-            );
+            for tracked in [false, true] {
+                let mut run = Run::new(StandardScene::Humanoids, Setup::Animated, tracked);
+                check(
+                    format!("humanoids/animated (tracked: {tracked})"),
+                    counted(&mut run, Workload::Static),
+                    usize::from(cases.threads == 1),
+                );
+            }
         }
         if cases.crowd {
-            let mut run = Run::new(StandardScene::Humanoids, Setup::Crowd);
+            let mut run = Run::new(StandardScene::Humanoids, Setup::Crowd, false);
             for workload in [Workload::Static, Workload::Dynamic, Workload::Sparse] {
                 check(
                     format!("crowd/{workload} (bounds and render list)"),
@@ -179,6 +193,7 @@ const CHECKS: [Check; 2] = [
             scenes: &StandardScene::ALL,
             animated: true,
             crowd: true,
+            tracked: &[StandardScene::Forest, StandardScene::Wide],
         },
     },
     // The parallel passes (propagation over a tree of many roots and over
@@ -191,6 +206,7 @@ const CHECKS: [Check; 2] = [
             scenes: &[StandardScene::Forest, StandardScene::Wide],
             animated: true,
             crowd: true,
+            tracked: &[],
         },
     },
 ];

@@ -276,6 +276,8 @@ pub struct SampleScratch {
     pub(crate) min_parallel_nodes: usize,
     /// Tasks the last pass was split into (1: the calling thread alone).
     pub(crate) tasks: usize,
+    /// The nodes to mark for tracked caches, reused.
+    marks: Vec<Entity>,
 }
 
 impl Default for SampleScratch {
@@ -287,6 +289,7 @@ impl Default for SampleScratch {
             plan: crate::parallel::Plan::default(),
             min_parallel_nodes: DEFAULT_MIN_PARALLEL_NODES,
             tasks: 0,
+            marks: Vec::new(),
         }
     }
 }
@@ -472,6 +475,9 @@ pub fn sample_animations(
             );
         }
     }
+    if hecs_scene_graph::change_marks_wanted() {
+        mark_sampled(world, &mut scratch.marks);
+    }
     let mut report = SampleReport {
         tracks_sampled: counts.tracks,
         nodes_written: counts.nodes,
@@ -508,6 +514,18 @@ pub fn sample_animations(
         unbind_clip(world, player, state);
     }
     report
+}
+
+/// Marks the nodes of every player with an enabled state for tracked
+/// transform caches (`TransformCache::track_changes`).
+fn mark_sampled(world: &mut World, marks: &mut Vec<Entity>) {
+    marks.clear();
+    for player in world.query_mut::<&AnimationPlayer>() {
+        if player.states.iter().any(|s| s.enabled) {
+            marks.extend_from_slice(&player.targets);
+        }
+    }
+    hecs_scene_graph::mark_changed_all(world, marks);
 }
 
 /// Samples one player's enabled states into its nodes (see

@@ -53,6 +53,7 @@ pub(crate) struct BenchArgs {
     pub(crate) threads: usize,
     pub(crate) frames: usize,
     pub(crate) nodes: Option<u32>,
+    pub(crate) tracked: bool,
     pub(crate) json: bool,
 }
 
@@ -104,14 +105,20 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
         .parse()
         .map_err(|e| Failure::usage(format!("--scene: {e}")))?;
     let measure = measure(scene, &args.workload)?;
+    if args.tracked && !matches!(measure, Measure::Propagate(_)) {
+        return Err(Failure::usage(format!(
+            "--tracked applies to the propagation workloads only, not {}",
+            args.workload
+        )));
+    }
     if !(1..=crate::MAX_FRAMES).contains(&args.frames) {
         return Err(Failure::usage(format!(
             "--frames must be 1 to {}",
             crate::MAX_FRAMES
         )));
     }
-    let mut run = Run::new(plan_of(args, scene)?, measure)?;
-    let mut floor = Floor::new(measure, &run.plan);
+    let mut run = Run::new(plan_of(args, scene)?, measure, args.tracked)?;
+    let mut floor = Floor::new(measure, &run.plan, args.tracked);
     let n = run.entities.len();
     let warm_up = 5.min(args.frames);
     // Every frame times the workload, then the plain-array floor of the
@@ -178,13 +185,18 @@ struct Run {
     render_list: Vec<hecs_scene::RenderItem>,
     /// A `reparent` frame's edits, reused.
     edits: Vec<(usize, usize)>,
+    /// In tracked mode: the nodes a frame marks, reused (`None`: not
+    /// tracked).
+    marks: Option<Vec<hecs::Entity>>,
 }
 
 impl Run {
-    fn new(mut plan: ScenePlan, measure: Measure) -> Result<Self, Failure> {
+    fn new(mut plan: ScenePlan, measure: Measure, tracked: bool) -> Result<Self, Failure> {
         let mut world = World::new();
         let entities = plan.spawn(&mut world);
         let mut state = Scene::new();
+        state.track_changes(tracked);
+        state.set_verify_interval(None);
         match measure {
             Measure::Animated => {
                 setup_animated(&mut world, &mut state.clips, &entities)
@@ -204,6 +216,7 @@ impl Run {
             frustum: crowd_frustum(),
             render_list: Vec::new(),
             edits: Vec::new(),
+            marks: tracked.then(Vec::new),
         })
     }
 
@@ -216,6 +229,7 @@ impl Run {
             plan,
             state,
             edits,
+            marks,
             ..
         } = self;
         let mut propagated = Duration::ZERO;
@@ -235,7 +249,13 @@ impl Run {
             }
             Measure::Propagate(w) => {
                 w.apply(world, entities, plan, frame + 1);
-                timed(|| state.propagate(world))
+                timed(|| {
+                    if let Some(marks) = marks {
+                        w.changed_nodes(entities, frame + 1, marks);
+                        hecs_scene::mark_changed_all(world, marks);
+                    }
+                    state.propagate(world)
+                })
             }
             Measure::Bounds(w) => {
                 w.apply(world, entities, plan, frame + 1);
@@ -279,6 +299,10 @@ enum Floor {
     /// The full propagation pass (the floor of every propagation
     /// workload: the `dynamic` edit, then every node recomputed).
     Propagate(Baseline),
+    /// The tracked `sparse` frame's floor: the moved nodes' subtrees
+    /// recomputed ([`Baseline::propagate_subtrees`]), the moved nodes
+    /// and a walk stack reused.
+    Subtrees(Baseline, Vec<u32>, Vec<u32>),
     /// Advance, sample and propagate the crowd over plain arrays.
     Animated(Box<AnimatedBaseline>),
     /// The bounds pass over the crowd's boxes: every box (`dynamic`), the
@@ -296,7 +320,7 @@ enum Floor {
 }
 
 impl Floor {
-    fn new(measure: Measure, plan: &ScenePlan) -> Self {
+    fn new(measure: Measure, plan: &ScenePlan, tracked: bool) -> Self {
         let boxes = || {
             let worlds = Baseline::from_plan(plan).worlds;
             (
@@ -305,6 +329,9 @@ impl Floor {
             )
         };
         match measure {
+            Measure::Propagate(Workload::Sparse) if tracked => {
+                Self::Subtrees(Baseline::from_plan(plan), Vec::new(), Vec::new())
+            }
             Measure::Propagate(_) => Self::Propagate(Baseline::from_plan(plan)),
             Measure::Animated => Self::Animated(Box::new(AnimatedBaseline::new(
                 &animated_clip(),
@@ -338,6 +365,7 @@ impl Floor {
     fn name(&self) -> &'static str {
         match self {
             Self::Propagate(_) => "full plain-array propagation pass",
+            Self::Subtrees(..) => "plain-array walk of the moved subtrees",
             Self::Animated(_) => "plain-array advance, sample and propagate",
             Self::Bounds { .. } => "plain-array bounds pass",
             Self::Cull(..) => "every object's box against the frustum",
@@ -348,6 +376,14 @@ impl Floor {
     /// floor has a parallel form (propagation, animation).
     fn frame(&mut self, frame: usize, parallel: bool) -> Duration {
         match self {
+            Self::Subtrees(b, moved, stack) => {
+                moved.clear();
+                moved.extend((((frame + 1) % 100) as u32..b.len() as u32).step_by(100));
+                for &i in moved.iter() {
+                    b.locals[i as usize].translation.x += 0.0001;
+                }
+                timed(|| b.propagate_subtrees(moved, stack))
+            }
             Self::Propagate(b) => {
                 b.apply_dynamic();
                 if parallel {
@@ -415,9 +451,10 @@ impl Report<'_> {
         });
         let [components, cache, bounds] = self.memory;
         outln!(
-            "{{\"scene\": \"{}\", \"workload\": \"{}\", \"nodes\": {}, \"threads\": {}, \"frames\": {}, \"ns_per_node\": {:.3}, \"floor_ns_per_node\": {:.3}, \"ratio_to_floor\": {:.3}{propagate}, \"bytes_per_node\": {{\"components\": {components:.1}, \"propagation_cache\": {cache:.1}, \"bounds_cache\": {bounds:.1}}}}}",
+            "{{\"scene\": \"{}\", \"workload\": \"{}\", \"tracked\": {}, \"nodes\": {}, \"threads\": {}, \"frames\": {}, \"ns_per_node\": {:.3}, \"floor_ns_per_node\": {:.3}, \"ratio_to_floor\": {:.3}{propagate}, \"bytes_per_node\": {{\"components\": {components:.1}, \"propagation_cache\": {cache:.1}, \"bounds_cache\": {bounds:.1}}}}}",
             self.scene,
             self.args.workload,
+            self.args.tracked,
             self.n,
             self.args.threads,
             self.args.frames,
@@ -435,9 +472,10 @@ impl Report<'_> {
             "release build"
         };
         outln!(
-            "{}/{} — {} nodes, {} thread, {} measured frames after {} warm-up ({build})",
+            "{}/{}{} — {} nodes, {} thread, {} measured frames after {} warm-up ({build})",
             self.scene,
             self.args.workload,
+            if self.args.tracked { " (tracked)" } else { "" },
             self.n,
             self.args.threads,
             self.args.frames,

@@ -263,6 +263,11 @@ enum Command {
         /// scales.
         #[arg(long)]
         nodes: Option<u32>,
+        /// Propagate in tracked mode (`TransformCache::track_changes`):
+        /// the workload's plain writes are marked, and the marks are timed
+        /// with the frame. Propagation workloads only.
+        #[arg(long)]
+        tracked: bool,
         /// Print one JSON line.
         #[arg(long)]
         json: bool,
@@ -459,6 +464,7 @@ fn main() -> ExitCode {
             threads,
             frames,
             nodes,
+            tracked,
             json,
         } => with_threads(threads, || {
             bench::run(&bench::BenchArgs {
@@ -467,6 +473,7 @@ fn main() -> ExitCode {
                 threads,
                 frames,
                 nodes,
+                tracked,
                 json,
             })
         }),

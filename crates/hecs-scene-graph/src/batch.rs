@@ -315,6 +315,7 @@ impl NodeBatch {
                 let _ = world.insert_one(nodes[i as usize], track);
             }
         }
+        crate::mark_changed_all(world, &nodes);
         SpawnedBatch { nodes, objects }
     }
 }

@@ -109,6 +109,7 @@ pub(crate) fn link_child(world: &mut World, parent: Entity, child: Entity) {
 fn unparent(world: &mut World, child: Entity) {
     if let Ok(old) = world.remove_one::<Parent>(child) {
         unlink_child(world, old.0, child);
+        crate::mark_changed(world, child);
     }
 }
 
@@ -342,7 +343,9 @@ pub trait SceneGraphExt {
 
 impl SceneGraphExt for World {
     fn spawn_node(&mut self, local: LocalTransform) -> Entity {
-        self.spawn(node_bundle(local))
+        let node = self.spawn(node_bundle(local));
+        crate::mark_changed(self, node);
+        node
     }
 
     fn spawn_child(
@@ -357,6 +360,7 @@ impl SceneGraphExt for World {
             .add(Parent::link(parent));
         let child = self.spawn(builder.build());
         link_child(self, parent, child);
+        crate::mark_changed(self, child);
         Ok(child)
     }
 
@@ -410,11 +414,13 @@ impl SceneGraphExt for World {
             let ours = self.get::<&Parent>(child).is_ok_and(|p| p.0 == node);
             if ours {
                 let _ = self.remove_one::<Parent>(child);
+                crate::mark_changed(self, child);
             }
         }
         release_objects(self, node);
         unparent(self, node);
         let _ = self.despawn(node);
+        crate::mark_changed(self, node);
         Ok(())
     }
 
@@ -428,6 +434,7 @@ impl SceneGraphExt for World {
         for e in &doomed {
             let _ = self.despawn(*e);
         }
+        crate::mark_changed_all(self, &doomed);
         Ok(doomed.len())
     }
 
@@ -445,9 +452,10 @@ impl SceneGraphExt for World {
         }
         unparent(self, node);
         let mut count = 0;
-        for e in doomed {
+        for &e in &doomed {
             count += usize::from(self.despawn(e).is_ok());
         }
+        crate::mark_changed_all(self, &doomed[..nodes]);
         Ok(count)
     }
 
@@ -586,6 +594,7 @@ fn edit_visibility(
 
 /// Links `child` under `parent`; the checks are done.
 fn attach(world: &mut World, child: Entity, parent: Entity) {
+    crate::mark_changed(world, child);
     let old = world.get::<&Parent>(child).ok().map(|p| p.0);
     match old {
         Some(old) if old == parent => {

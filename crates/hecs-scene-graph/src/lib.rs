@@ -43,6 +43,7 @@
 mod aabb;
 mod batch;
 mod bounds;
+mod changes;
 mod components;
 mod error;
 mod frustum;
@@ -57,6 +58,7 @@ mod validate;
 pub use aabb::{Aabb, AabbError, LocalBounds};
 pub use batch::{NewNode, NewObject, NewTrack, NodeBatch, SpawnedBatch};
 pub use bounds::{BoundsCache, BoundsStats, update_bounds};
+pub use changes::{change_marks_wanted, mark_changed, mark_changed_all};
 pub use components::{
     Children, FixedYawAxis, Inherit, InitialTransform, LocalTransform, Name, Parent,
     TransformSpace, WorldTransform, WorldTransformA,
@@ -67,8 +69,8 @@ pub use hierarchy::{SceneGraphExt, node_bundle, parent_of};
 pub use node::{NodeMut, NodeRef, rotation_arc};
 pub use objects::{AttachedTo, Objects, QueryMask, Visible, attached_node};
 pub use propagate::{
-    DEFAULT_MIN_PARALLEL_NODES, LengthMismatch, NO_PARENT, PropagationStats, Topology,
-    TransformCache, propagate_slices, propagate_transforms,
+    DEFAULT_MIN_PARALLEL_NODES, DEFAULT_VERIFY_INTERVAL, LengthMismatch, NO_PARENT,
+    PropagationStats, Topology, TransformCache, propagate_slices, propagate_transforms,
 };
 pub use query::{QueryError, QueryFilter, QueryHit, RayHit, RenderItem};
 pub use track::{AutoTrack, TrackingReport, track_targets};

@@ -401,6 +401,7 @@ impl<'w> NodeMut<'w> {
         if let Ok(mut local) = self.world.get::<&mut LocalTransform>(self.entity) {
             f(&mut local);
         }
+        crate::mark_changed(self.world, self.entity);
     }
 
     fn parent_world(&self) -> Option<(Entity, WorldTransform)> {
@@ -732,6 +733,7 @@ impl<'w> NodeMut<'w> {
     /// Sets both inherit flags.
     pub fn set_inherit(&mut self, inherit: Inherit) {
         let _ = self.world.insert_one(self.entity, inherit);
+        crate::mark_changed(self.world, self.entity);
     }
 
     /// Sets whether the node inherits its parent's orientation.

@@ -9,6 +9,10 @@ use std::sync::{Arc, Weak};
 #[cfg(feature = "parallel")]
 #[path = "propagate_parallel.rs"]
 mod parallel;
+#[path = "propagate_tracked.rs"]
+mod tracked;
+
+pub use tracked::DEFAULT_VERIFY_INTERVAL;
 
 /// Marks a root in [`Topology::parents`].
 pub const NO_PARENT: u32 = u32::MAX;
@@ -444,6 +448,11 @@ pub struct PropagationStats {
     /// the pass that wrote it. [`TransformCache::non_finite_nodes`] names
     /// every node whose world transform is not finite.
     pub non_finite: usize,
+    /// In tracked mode ([`TransformCache::track_changes`]), on a
+    /// verification pass: nodes whose `LocalTransform` or `Inherit` had
+    /// changed without a mark ([`TransformCache::unmarked_nodes`] names
+    /// them). The pass recomputed them.
+    pub unmarked: usize,
 }
 
 /// State [`propagate_transforms`] keeps across frames: the flat,
@@ -536,6 +545,10 @@ pub struct TransformCache {
     /// over by the next cache that needs one, so caches made for one pass
     /// leave at most one entity behind, not one each.
     owner: Arc<()>,
+    /// This pass found the sentinel as the cache left it.
+    sentinel_held: bool,
+    /// Tracked mode's state (`None`: off).
+    tracked: Option<Box<tracked::Tracked>>,
 }
 
 /// The component of a trusting cache's sentinel entity
@@ -759,6 +772,8 @@ impl TransformCache {
     /// Forgets everything: the next pass rebuilds and recomputes every node.
     pub fn clear(&mut self) {
         self.entities.clear();
+        self.slot_of_id.clear();
+        self.archetype_lens.clear();
     }
 
     /// Skips (`true`, the default) or makes (`false`) a compare of every
@@ -972,6 +987,7 @@ impl TransformCache {
                 self.locals[k] = *local;
                 self.inherit[k] = inherit;
                 self.changed[k] = true;
+                self.note_refreshed(k);
             }
             count += 1;
             if let Some(children) = r.get::<&Children>() {
@@ -982,6 +998,19 @@ impl TransformCache {
         }
         self.refresh_stack = stack;
         count
+    }
+
+    /// The statistics of a pass that did `updated` nodes.
+    fn stats(&self, rebuilt: bool, updated: usize) -> PropagationStats {
+        PropagationStats {
+            nodes: self.entities.len(),
+            updated,
+            rebuilt,
+            orphans: self.orphans,
+            cycles_broken: self.topology.cycles_broken(),
+            non_finite: self.count_non_finite(),
+            unmarked: 0,
+        }
     }
 
     /// The cache position of node `e`, if the last pass saw it.
@@ -1039,9 +1068,10 @@ impl TransformCache {
                 .get::<&ClearSentinel>(e)
                 .is_ok_and(|s| s.stamp == stamp)
         };
-        self.trust_pass = false;
-        match (!self.verify_worlds, self.sentinel) {
-            (true, Some(s)) if ours(s) => self.trust_pass = true,
+        self.sentinel_held = false;
+        let wanted = !self.verify_worlds || self.tracked.is_some();
+        match (wanted, self.sentinel) {
+            (true, Some(s)) if ours(s) => self.sentinel_held = true,
             (true, _) => {
                 // A first trusting pass cannot know what happened before
                 // it either: it compares too.
@@ -1055,6 +1085,7 @@ impl TransformCache {
             }
             (false, None) => {}
         }
+        self.trust_pass = self.sentinel_held && !self.verify_worlds;
     }
 
     /// Puts a sentinel with a new stamp in `world`: one this cache or a
@@ -1127,7 +1158,7 @@ impl TransformCache {
         match parent {
             None => NO_PARENT,
             Some(p) => match self.slot_of_id.get(p.id() as usize) {
-                Some(&k) if k != NO_PARENT && self.entities[k as usize] == p => k,
+                Some(&k) if self.entities.get(k as usize) == Some(&p) => k,
                 _ => NO_PARENT,
             },
         }
@@ -1463,6 +1494,9 @@ pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> Pr
     cache.passes += 1;
     cache.poison = Vec4::ZERO;
     cache.watch_for_clear(world);
+    if let Some(stats) = cache.tracked_pass(world) {
+        return stats;
+    }
     #[cfg(feature = "parallel")]
     let fused = match cache.fused_parallel(world) {
         Some(fused) => fused,
@@ -1507,12 +1541,9 @@ pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> Pr
     };
     cache.stable = !rebuilt;
     cache.last_updated = updated;
+    let unmarked = cache.end_full_pass(world);
     PropagationStats {
-        nodes: cache.entities.len(),
-        updated,
-        rebuilt,
-        orphans: cache.orphans,
-        cycles_broken: cache.topology.cycles_broken(),
-        non_finite: cache.count_non_finite(),
+        unmarked,
+        ..cache.stats(rebuilt, updated)
     }
 }

@@ -247,6 +247,21 @@ impl Scene {
         self.cache.trust_world_transforms(trust);
     }
 
+    /// See [`TransformCache::track_changes`]: in tracked mode (off by
+    /// default) a frame's propagation costs what the marked writes reach,
+    /// not a compare of every node; the node operations, hierarchy edits
+    /// and this scene's animation mark what they write, and a plain-query
+    /// write of `LocalTransform` must be marked with
+    /// [`mark_changed`](crate::mark_changed).
+    pub fn track_changes(&mut self, on: bool) {
+        self.cache.track_changes(on);
+    }
+
+    /// See [`TransformCache::set_verify_interval`].
+    pub fn set_verify_interval(&mut self, passes: Option<std::num::NonZeroU32>) {
+        self.cache.set_verify_interval(passes);
+    }
+
     /// Forgets the propagation cache: the next update recomputes every
     /// node.
     pub fn clear_cache(&mut self) {

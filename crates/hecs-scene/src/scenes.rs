@@ -443,6 +443,21 @@ impl Workload {
         }
     }
 
+    /// The nodes [`apply`](Self::apply) changes for `frame` with plain
+    /// writes, which a tracked cache needs marked
+    /// ([`mark_changed_all`](crate::mark_changed_all)), put in `out`:
+    /// every node for `Dynamic`, the moved 1 % for `Sparse`, none for
+    /// `Static` and `Reparent` (whose edits go through the API, which
+    /// marks).
+    pub fn changed_nodes(self, entities: &[Entity], frame: usize, out: &mut Vec<Entity>) {
+        out.clear();
+        match self {
+            Self::Dynamic => out.extend_from_slice(entities),
+            Self::Sparse => out.extend(entities.iter().skip(frame % 100).step_by(100)),
+            Self::Static | Self::Reparent => {}
+        }
+    }
+
     /// Makes the change for `frame` to the scene spawned from `plan` as
     /// `entities` (and mirrors it into `plan`, so a plain-array baseline can
     /// replay the same frames from the same plan).
