@@ -327,6 +327,7 @@ impl TransformCache {
     /// Whether the storage row the cache has for position `k` still holds
     /// its node, alive, with the parent link it had: the structure check
     /// of every fused walk.
+    #[inline]
     fn row_holds(&self, k: usize, world: &World, columns: &NodeColumns<'_>) -> bool {
         let (a, row) = self.location[k];
         let (a, row) = (a as usize, row as usize);
@@ -384,7 +385,8 @@ impl TransformCache {
             t.stack.push(top);
             while let Some(i) = t.stack.pop() {
                 let i = i as usize;
-                if !self.row_holds(i, world, columns) {
+                // (`find_dirty` checked the top.)
+                if i != top as usize && !self.row_holds(i, world, columns) {
                     t.stack.clear();
                     return None;
                 }
