@@ -2519,3 +2519,39 @@ mod weight_zero {
         assert_eq!(x_after_one_pass(true), Vec3::Y, "two enabled states");
     }
 }
+
+#[test]
+fn a_player_bound_and_despawned_between_two_updates_leaves_no_claim() {
+    let mut world = World::new();
+    let mut scene = Scene::new();
+    let node = world.spawn_node(LocalTransform::IDENTITY);
+    scene.update(&mut world, 0.0);
+    let clip = Clip::builder("move", 1.0)
+        .translation(
+            "n",
+            Interpolation::Linear,
+            [(0.0, Vec3::ZERO), (1.0, Vec3::X)],
+        )
+        .build()
+        .unwrap();
+    let clip = scene.clips.add(clip);
+    let player = world.spawn(());
+    let binding = Binding::Entities(vec![node]);
+    bind_clip(
+        &mut world,
+        player,
+        &scene.clips,
+        clip,
+        &binding,
+        ApplyMode::Absolute,
+    )
+    .unwrap();
+    // Plain hecs: the claim outlives its player, and the set of players
+    // the last update saw (none) is the same again.
+    world.despawn(player).unwrap();
+    let report = scene.update(&mut world, 0.0);
+    assert_eq!(report.stale_claims_released, 1);
+    assert!(world.get::<&AnimatedBy>(node).is_err());
+    // Nothing changed since: no sweep.
+    assert_eq!(scene.update(&mut world, 0.0).stale_claims_released, 0);
+}

@@ -203,11 +203,13 @@ fn world_clear_and_respawned_handles_are_recomputed() {
 
 #[test]
 fn more_marks_than_the_log_holds_fall_back_to_a_full_pass() {
-    let (mut world, [_, a, b, _]) = small();
+    let (mut world, [_, a, b, c]) = small();
     let mut cache = tracked(&mut world);
     world.get::<&mut LocalTransform>(b).unwrap().translation = Vec3::splat(4.0);
-    for _ in 0..5000 {
+    // (A node marked twice in a row is one mark.)
+    for _ in 0..2500 {
         mark_changed(&mut world, a);
+        mark_changed(&mut world, c);
     }
     let stats = propagate_transforms(&mut world, &mut cache);
     assert_eq!(stats.updated, 1, "the full pass compares and finds b");

@@ -71,8 +71,8 @@ pub use library::{ClipId, ClipLibrary};
 pub use loaded::LoadedClip;
 pub use playback::{Advance, LoopMode, MAX_MARKER_HITS, MarkerHit, Playback};
 pub use player::{
-    AnimatedBy, AnimationPlayer, ApplyMode, BindError, Binding, BlendMode, ClipState, StateId,
-    bind_clip, release_stale_claims, remove_player, unbind_clip,
+    AnimatedBy, AnimationPlayer, ApplyMode, BindError, Binding, BlendMode, ClipState,
+    StaleClaimWatch, StateId, bind_clip, release_stale_claims, remove_player, unbind_clip,
 };
 pub use sample::{ClipEnd, TrackSample, locate, sample_quat, sample_track, sample_vec3};
 pub use systems::{

@@ -631,6 +631,68 @@ pub fn remove_player(world: &mut World, player: Entity) -> Option<AnimationPlaye
     Some(removed)
 }
 
+/// Tells when [`release_stale_claims`] may have work, without looking at
+/// the claims: a stale claim is left by a player that died or changed its
+/// bindings, and every such player either was seen by the last call (its
+/// entity and bindings revision are compared) or was bound after it (the
+/// process-wide revision counter moved).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_animation::StaleClaimWatch;
+///
+/// let mut world = hecs::World::new();
+/// let mut watch = StaleClaimWatch::new();
+/// watch.changed(&mut world); // the first call takes everything as new
+/// assert!(!watch.changed(&mut world), "nothing happened since");
+/// ```
+#[derive(Debug, Default)]
+pub struct StaleClaimWatch {
+    /// The players seen by the last call, with their revisions.
+    players: Vec<(Entity, u64)>,
+    /// The revision counter then.
+    issued: u64,
+}
+
+impl StaleClaimWatch {
+    /// A watch that has seen no player yet.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Whether a player appeared, disappeared or changed its bindings
+    /// since the last call, or any player of the process was bound or
+    /// rebound (the one way a player born and despawned between two calls
+    /// shows). O(players); allocates only when the players grow in number.
+    pub fn changed(&mut self, world: &mut World) -> bool {
+        let issued = NEXT_REVISION.load(std::sync::atomic::Ordering::Relaxed);
+        let mut changed = std::mem::replace(&mut self.issued, issued) != issued;
+        let mut k = 0;
+        for (e, p) in world.query_mut::<(Entity, &AnimationPlayer)>() {
+            let now = (e, p.revision);
+            match self.players.get_mut(k) {
+                Some(seen) if *seen == now => {}
+                Some(seen) => {
+                    *seen = now;
+                    changed = true;
+                }
+                None => {
+                    self.players.push(now);
+                    changed = true;
+                }
+            }
+            k += 1;
+        }
+        if k != self.players.len() {
+            self.players.truncate(k);
+            changed = true;
+        }
+        changed
+    }
+}
+
 /// Removes every [`AnimatedBy`] that no live player backs: its player
 /// entity is dead, has no [`AnimationPlayer`] any more, or its player's
 /// states no longer drive the node (a player despawned or replaced with
@@ -638,7 +700,7 @@ pub fn remove_player(world: &mut World, player: Entity) -> Option<AnimationPlaye
 ///
 /// [`bind_clip`] already ignores such stale claims; this sweep makes
 /// `AnimatedBy` tell the truth again. The facade's per-frame update runs it
-/// whenever the set of players changed.
+/// whenever a [`StaleClaimWatch`] says the players changed.
 ///
 /// # Reads and writes
 ///

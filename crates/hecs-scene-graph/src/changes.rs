@@ -41,6 +41,11 @@ impl ChangeLog {
     }
 
     fn push(&mut self, entity: Entity) {
+        // A node edited several times in a row (`yaw`, then `pitch`) is
+        // one mark.
+        if self.entities.last() == Some(&entity) {
+            return;
+        }
         if self.entities.len() < self.limit {
             self.entities.push(entity);
         } else if !self.overflowed {

@@ -242,7 +242,12 @@ impl TransformCache {
             .is_some_and(|n| t.since_verify + 1 >= n.get());
         if t.verified {
             t.since_verify = 0;
-            self.find_unmarked(t, world);
+            t.unmarked.clear();
+            // After an overflow the marks are gone: every change would
+            // look unmarked. The full pass sees them all anyway.
+            if !overflowed {
+                self.find_unmarked(t, world);
+            }
             return None;
         }
         t.since_verify += 1;
@@ -417,7 +422,6 @@ impl TransformCache {
     /// the full pass rebuilds, and an unmarked edit cannot be told from a
     /// new node).
     fn find_unmarked(&self, t: &mut Tracked, world: &mut World) {
-        t.unmarked.clear();
         if self.rebuilds == 0 || !self.same_archetypes(world) {
             return;
         }

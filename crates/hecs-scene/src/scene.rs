@@ -1,6 +1,6 @@
-use hecs::{Entity, World};
+use hecs::World;
 use hecs_scene_animation::{
-    AnimationEvent, AnimationPlayer, ClipLibrary, SampleReport, SampleScratch, advance_players,
+    AnimationEvent, ClipLibrary, SampleReport, SampleScratch, StaleClaimWatch, advance_players,
     release_stale_claims, sample_animations,
 };
 use hecs_scene_graph::{
@@ -52,7 +52,7 @@ pub struct Scene {
     bounds: BoundsCache,
     scratch: SampleScratch,
     events: Vec<AnimationEvent>,
-    players: Vec<Entity>,
+    claims: StaleClaimWatch,
 }
 
 /// What one [`Scene::update`] did.
@@ -105,8 +105,9 @@ impl Scene {
 
     /// Runs one frame of the scene systems, in this order:
     ///
-    /// 1. [`release_stale_claims`], only when the set of player entities
-    ///    changed since the last frame;
+    /// 1. [`release_stale_claims`], only when a player appeared,
+    ///    disappeared or was (re)bound since the last frame
+    ///    ([`StaleClaimWatch`](hecs_scene_animation::StaleClaimWatch));
     /// 2. [`advance_players`] by `dt` (markers and ends go to
     ///    [`events`](Self::events));
     /// 3. [`sample_animations`] into `LocalTransform`;
@@ -211,7 +212,7 @@ impl Scene {
     /// Steps 1 and 2 of [`update`](Self::update): sweeps stale claims if
     /// the players changed (returns how many), then advances the players.
     pub fn advance(&mut self, world: &mut World, dt: f32) -> usize {
-        let released = if self.players_changed(world) {
+        let released = if self.claims.changed(world) {
             release_stale_claims(world)
         } else {
             0
@@ -272,31 +273,5 @@ impl Scene {
     #[must_use]
     pub fn propagate_cache(&self) -> &TransformCache {
         &self.cache
-    }
-
-    /// Whether the player entities differ from the last call (a despawned
-    /// player leaves claims to sweep).
-    fn players_changed(&mut self, world: &mut World) -> bool {
-        let mut changed = false;
-        let mut k = 0;
-        for (e, _) in world.query_mut::<(Entity, &AnimationPlayer)>() {
-            match self.players.get_mut(k) {
-                Some(seen) if *seen == e => {}
-                Some(seen) => {
-                    *seen = e;
-                    changed = true;
-                }
-                None => {
-                    self.players.push(e);
-                    changed = true;
-                }
-            }
-            k += 1;
-        }
-        if k != self.players.len() {
-            self.players.truncate(k);
-            changed = true;
-        }
-        changed
     }
 }

@@ -1,0 +1,727 @@
+//! Model test of the whole system (docs/RELIABILITY.md, "Model and
+//! property tests"): random sequences of operations on the hierarchy, the
+//! node operations, players and their exclusive claims, the clip library,
+//! attached objects and the per-frame `Scene::update` (any `dt`, on 1, 2 or
+//! 3 threads, trusting or comparing, tracked or not), run against the real
+//! API and against a reference model written for clarity: plain maps,
+//! recursion, and the formulas of docs/SEMANTICS.md.
+//!
+//! The model predicts every operation's result (which error, or `Ok`). After
+//! every frame it predicts every live node's world transform (1e-4
+//! relative), every node's world box (from its objects and children), that
+//! `validate` finds nothing while only the API edited the hierarchy, and
+//! that every `AnimatedBy` names a live player that binds that node.
+//!
+//! Each player plays one clip on one node: a translation from `a` to `b`
+//! over one second, looping, so the model's sample is `a + (b − a) t`.
+//! `CASES` (default 2,000) sets the number of cases; the long run is
+//! `SYSTEM_MODEL_CASES=1000000 cargo test --release -p hecs-scene-tests
+//! --test system_model -- --nocapture`.
+
+use glam::{Quat, Vec3};
+use hecs::{Entity, World};
+use hecs_scene::animation::{
+    AnimatedBy, AnimationPlayer, ApplyMode, BindError, Binding, Clip, ClipId, Interpolation,
+    bind_clip,
+};
+use hecs_scene::{
+    Aabb, HierarchyError, Inherit, LocalBounds, LocalTransform, Scene, SceneGraphExt,
+    TransformSpace, WorldTransform, mark_changed, validate,
+};
+use proptest::prelude::*;
+use proptest::sample::Index;
+use std::collections::HashMap;
+
+const MAX_NODES: usize = 24;
+const MAX_PLAYERS: usize = 4;
+const MAX_OBJECTS: usize = 8;
+/// Relative tolerance of world transforms and boxes.
+const TOL: f32 = 1e-4;
+
+#[derive(Clone, Debug)]
+enum Op {
+    Spawn {
+        parent: Option<Index>,
+        local: LocalTransform,
+    },
+    /// `set_parent` onto any live node, itself included, or a dead entity.
+    SetParent {
+        child: Index,
+        parent: Index,
+        dead: bool,
+    },
+    Detach(Index),
+    DespawnRecursive(Index),
+    /// hecs's own `despawn` of a node, behind the API's back.
+    DespawnBehindBack(Index),
+    /// `World::clear`, behind the API's back.
+    Clear,
+    Translate {
+        node: Index,
+        d: Vec3,
+        space: TransformSpace,
+    },
+    Rotate {
+        node: Index,
+        r: Quat,
+    },
+    /// A plain query write of a `LocalTransform` (marked, as tracked mode
+    /// asks).
+    WriteLocal {
+        node: Index,
+        local: LocalTransform,
+    },
+    SetInherit {
+        node: Index,
+        inherit: Inherit,
+    },
+    /// A new player bound to a node with a new clip.
+    Bind {
+        node: Index,
+        a: Vec3,
+        b: Vec3,
+    },
+    /// A second player's claim on a node (refused while the first lives).
+    BindAgain {
+        player: Index,
+        node: Index,
+    },
+    /// hecs's own `despawn` of a player.
+    DespawnPlayer(Index),
+    /// A clip removed from the library while bound.
+    RemoveClip(Index),
+    AttachObject {
+        node: Index,
+        half: Vec3,
+    },
+    /// Attaching an attached object to another node (refused).
+    AttachAgain {
+        object: Index,
+        node: Index,
+    },
+    DetachObject(Index),
+    Frame {
+        dt: f32,
+        threads: usize,
+        trust: bool,
+        tracked: bool,
+    },
+}
+
+#[derive(Clone, Debug)]
+struct MNode {
+    parent: Option<Entity>,
+    local: LocalTransform,
+    inherit: Inherit,
+}
+
+#[derive(Clone, Debug)]
+struct MPlayer {
+    /// The node it drives while both live.
+    node: Option<Entity>,
+    clip: ClipId,
+    keys: (Vec3, Vec3),
+    /// Its clip is in the library.
+    clip_present: bool,
+    /// It has its state (until the frame after its clip was removed).
+    state: bool,
+    time: f32,
+}
+
+/// The reference model.
+#[derive(Default)]
+struct Model {
+    nodes: HashMap<Entity, MNode>,
+    /// Nodes in spawn order (what an `Index` picks from).
+    order: Vec<Entity>,
+    players: HashMap<Entity, MPlayer>,
+    player_order: Vec<Entity>,
+    /// Object → (the node its `AttachedTo` names, perhaps dead, local box).
+    objects: HashMap<Entity, (Option<Entity>, Aabb)>,
+    object_order: Vec<Entity>,
+    /// Only the API edited the hierarchy since the last clear.
+    api_only: bool,
+}
+
+impl Model {
+    fn node(&self, i: &Index) -> Option<Entity> {
+        (!self.order.is_empty()).then(|| self.order[i.index(self.order.len())])
+    }
+
+    fn player(&self, i: &Index) -> Option<Entity> {
+        (!self.player_order.is_empty()).then(|| self.player_order[i.index(self.player_order.len())])
+    }
+
+    fn object(&self, i: &Index) -> Option<Entity> {
+        (!self.object_order.is_empty()).then(|| self.object_order[i.index(self.object_order.len())])
+    }
+
+    /// `a` is `n` or one of its ancestors.
+    fn is_ancestor_or_self(&self, a: Entity, mut n: Entity) -> bool {
+        loop {
+            if n == a {
+                return true;
+            }
+            match self.nodes.get(&n).and_then(|m| m.parent) {
+                Some(p) if self.nodes.contains_key(&p) => n = p,
+                _ => return false,
+            }
+        }
+    }
+
+    /// Node `e` is gone; through the API (`released`) its objects are
+    /// detached, behind its back they keep naming it.
+    fn remove_node(&mut self, e: Entity, released: bool) {
+        self.nodes.remove(&e);
+        self.order.retain(|&n| n != e);
+        for (node, _) in self.objects.values_mut() {
+            if released && *node == Some(e) {
+                *node = None;
+            }
+        }
+    }
+
+    fn subtree(&self, root: Entity) -> Vec<Entity> {
+        let mut out = vec![root];
+        let mut i = 0;
+        while i < out.len() {
+            let n = out[i];
+            out.extend(
+                self.order
+                    .iter()
+                    .filter(|&&c| self.nodes[&c].parent == Some(n)),
+            );
+            i += 1;
+        }
+        out
+    }
+
+    /// The live player whose state drives `node`, if any.
+    fn driver(&self, node: Entity) -> Option<Entity> {
+        self.players
+            .iter()
+            .find(|(_, p)| p.node == Some(node) && p.state)
+            .map(|(&e, _)| e)
+    }
+
+    /// The world transform of `e` by recursion (docs/SEMANTICS.md §2): an
+    /// orphan (its parent gone behind the API's back) is a root.
+    fn world(&self, e: Entity) -> WorldTransform {
+        let n = &self.nodes[&e];
+        let Some(p) = n.parent.filter(|p| self.nodes.contains_key(p)) else {
+            return WorldTransform {
+                translation: n.local.translation,
+                rotation: n.local.rotation,
+                scale: n.local.scale,
+            };
+        };
+        let pw = self.world(p);
+        WorldTransform {
+            translation: pw.rotation * (pw.scale * n.local.translation) + pw.translation,
+            rotation: if n.inherit.orientation {
+                pw.rotation * n.local.rotation
+            } else {
+                n.local.rotation
+            },
+            scale: if n.inherit.scale {
+                pw.scale * n.local.scale
+            } else {
+                n.local.scale
+            },
+        }
+    }
+
+    /// The world box of node `e`: its objects' boxes (each box's eight
+    /// corners through the world transform) and its children's boxes.
+    fn node_box(&self, e: Entity) -> Option<(Vec3, Vec3)> {
+        let w = self.world(e);
+        let mut acc: Option<(Vec3, Vec3)> = None;
+        let mut add = |b: (Vec3, Vec3)| {
+            acc = Some(acc.map_or(b, |(lo, hi)| (lo.min(b.0), hi.max(b.1))));
+        };
+        for (node, aabb) in self.objects.values() {
+            if *node == Some(e) {
+                let (lo, hi) = (aabb.min(), aabb.max());
+                let mut b = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+                for k in 0..8 {
+                    let c = Vec3::new(
+                        if k & 1 == 0 { lo.x } else { hi.x },
+                        if k & 2 == 0 { lo.y } else { hi.y },
+                        if k & 4 == 0 { lo.z } else { hi.z },
+                    );
+                    let p = w.rotation * (w.scale * c) + w.translation;
+                    b = (b.0.min(p), b.1.max(p));
+                }
+                add(b);
+            }
+        }
+        for c in &self.order {
+            if self.nodes[c].parent == Some(e)
+                && let Some(b) = self.node_box(*c)
+            {
+                add(b);
+            }
+        }
+        acc
+    }
+}
+
+fn vec3(r: f32) -> impl Strategy<Value = Vec3> {
+    (-r..r, -r..r, -r..r).prop_map(|(x, y, z)| Vec3::new(x, y, z))
+}
+
+fn quat() -> impl Strategy<Value = Quat> {
+    (vec3(1.0), -3.0f32..3.0).prop_map(|(axis, angle)| {
+        Quat::from_axis_angle(axis.try_normalize().unwrap_or(Vec3::Y), angle)
+    })
+}
+
+fn local() -> impl Strategy<Value = LocalTransform> {
+    (vec3(4.0), quat(), vec3(0.5).prop_map(|s| s + Vec3::ONE))
+        .prop_map(|(t, r, s)| LocalTransform::new(t, r, s))
+}
+
+fn space() -> impl Strategy<Value = TransformSpace> {
+    prop_oneof![
+        Just(TransformSpace::Local),
+        Just(TransformSpace::Parent),
+        Just(TransformSpace::World),
+    ]
+}
+
+fn dt() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        4 => Just(1.0 / 60.0),
+        1 => Just(0.0),
+        1 => Just(1e-7),
+        1 => Just(1e6),
+        1 => Just(-0.1),
+        1 => Just(f32::NAN),
+        1 => Just(f32::INFINITY),
+        2 => 0.0f32..3.0,
+    ]
+}
+
+fn op() -> impl Strategy<Value = Op> {
+    let i = any::<Index>;
+    prop_oneof![
+        4 => (prop::option::weighted(0.7, i()), local()).prop_map(|(parent, local)| Op::Spawn { parent, local }),
+        3 => (i(), i(), prop::bool::weighted(0.1)).prop_map(|(child, parent, dead)| Op::SetParent { child, parent, dead }),
+        1 => i().prop_map(Op::Detach),
+        1 => i().prop_map(Op::DespawnRecursive),
+        1 => i().prop_map(Op::DespawnBehindBack),
+        1 => Just(Op::Clear),
+        2 => (i(), vec3(3.0), space()).prop_map(|(node, d, space)| Op::Translate { node, d, space }),
+        2 => (i(), quat()).prop_map(|(node, r)| Op::Rotate { node, r }),
+        2 => (i(), local()).prop_map(|(node, local)| Op::WriteLocal { node, local }),
+        1 => (i(), any::<(bool, bool)>()).prop_map(|(node, (orientation, scale))| Op::SetInherit { node, inherit: Inherit { orientation, scale } }),
+        3 => (i(), vec3(3.0), vec3(3.0)).prop_map(|(node, a, b)| Op::Bind { node, a, b }),
+        1 => (i(), i()).prop_map(|(player, node)| Op::BindAgain { player, node }),
+        1 => i().prop_map(Op::DespawnPlayer),
+        1 => i().prop_map(Op::RemoveClip),
+        3 => (i(), vec3(1.0).prop_map(|h| h.abs() + Vec3::splat(0.1))).prop_map(|(node, half)| Op::AttachObject { node, half }),
+        1 => (i(), i()).prop_map(|(object, node)| Op::AttachAgain { object, node }),
+        1 => i().prop_map(Op::DetachObject),
+        6 => (dt(), 1usize..=3, any::<bool>(), any::<bool>()).prop_map(|(dt, threads, trust, tracked)| Op::Frame { dt, threads, trust, tracked }),
+    ]
+}
+
+/// The real system: a world, its scene state and a pool per thread count.
+struct Real {
+    world: World,
+    scene: Scene,
+    pools: Vec<rayon::ThreadPool>,
+}
+
+fn apply(real: &mut Real, model: &mut Model, op: &Op) {
+    let world = &mut real.world;
+    match op {
+        Op::Spawn { parent, local } => {
+            if model.nodes.len() >= MAX_NODES {
+                return;
+            }
+            let parent = parent.as_ref().and_then(|p| model.node(p));
+            let e = match parent {
+                None => world.spawn_node(*local),
+                Some(p) => world.spawn_child(p, *local).expect("a live parent"),
+            };
+            let node = MNode {
+                parent,
+                local: world.node(e).expect("spawned").local(),
+                inherit: Inherit::default(),
+            };
+            model.nodes.insert(e, node);
+            model.order.push(e);
+        }
+        Op::SetParent {
+            child,
+            parent,
+            dead,
+        } => {
+            let (Some(c), Some(p)) = (model.node(child), model.node(parent)) else {
+                return;
+            };
+            if *dead {
+                let gone = world.spawn(());
+                world.despawn(gone).expect("just spawned");
+                assert_eq!(
+                    world.set_parent(c, gone),
+                    Err(HierarchyError::NoSuchEntity(gone))
+                );
+                return;
+            }
+            let result = world.set_parent(c, p);
+            if model.is_ancestor_or_self(c, p) {
+                assert_eq!(
+                    result,
+                    Err(HierarchyError::Cycle {
+                        child: c,
+                        parent: p
+                    })
+                );
+            } else {
+                assert_eq!(result, Ok(()));
+                model.nodes.get_mut(&c).expect("live").parent = Some(p);
+            }
+        }
+        Op::Detach(n) => {
+            let Some(n) = model.node(n) else { return };
+            assert_eq!(world.detach(n), Ok(()));
+            model.nodes.get_mut(&n).expect("live").parent = None;
+        }
+        Op::DespawnRecursive(n) => {
+            let Some(n) = model.node(n) else { return };
+            let doomed = model.subtree(n);
+            assert_eq!(world.despawn_recursive(n), Ok(doomed.len()));
+            for e in doomed {
+                model.remove_node(e, true);
+            }
+        }
+        Op::DespawnBehindBack(n) => {
+            let Some(n) = model.node(n) else { return };
+            world.despawn(n).expect("live");
+            model.remove_node(n, false);
+            model.api_only = false;
+        }
+        Op::Clear => {
+            world.clear();
+            *model = Model {
+                api_only: true,
+                ..Model::default()
+            };
+        }
+        Op::Translate { node, d, space } => {
+            let Some(n) = model.node(node) else { return };
+            world
+                .node_mut(n)
+                .expect("live")
+                .translate(*d, *space)
+                .expect("finite");
+            let parent = model.nodes[&n]
+                .parent
+                .filter(|p| model.nodes.contains_key(p))
+                .map(|p| model.world(p));
+            let m = model.nodes.get_mut(&n).expect("live");
+            m.local.translation += match (space, parent) {
+                (TransformSpace::Local, _) => m.local.rotation * *d,
+                (TransformSpace::Parent, _) | (TransformSpace::World, None) => *d,
+                (TransformSpace::World, Some(pw)) => (pw.rotation.inverse() * *d) / pw.scale,
+            };
+        }
+        Op::Rotate { node, r } => {
+            let Some(n) = model.node(node) else { return };
+            world
+                .node_mut(n)
+                .expect("live")
+                .rotate(*r, TransformSpace::Local)
+                .expect("finite");
+            let m = model.nodes.get_mut(&n).expect("live");
+            m.local.rotation = (m.local.rotation * *r).normalize();
+        }
+        Op::WriteLocal { node, local } => {
+            let Some(n) = model.node(node) else { return };
+            for (e, l) in world.query_mut::<(Entity, &mut LocalTransform)>() {
+                if e == n {
+                    *l = *local;
+                }
+            }
+            mark_changed(world, n);
+            model.nodes.get_mut(&n).expect("live").local = *local;
+        }
+        Op::SetInherit { node, inherit } => {
+            let Some(n) = model.node(node) else { return };
+            world.node_mut(n).expect("live").set_inherit(*inherit);
+            model.nodes.get_mut(&n).expect("live").inherit = *inherit;
+        }
+        Op::Bind { node, a, b } => {
+            let Some(n) = model.node(node) else { return };
+            if model.players.len() >= MAX_PLAYERS {
+                return;
+            }
+            let clip = Clip::builder("move", 1.0)
+                .translation("n", Interpolation::Linear, [(0.0, *a), (1.0, *b)])
+                .build()
+                .expect("a valid clip");
+            let clip = real.scene.clips.add(clip);
+            let player = world.spawn(());
+            let bound = bind_clip(
+                world,
+                player,
+                &real.scene.clips,
+                clip,
+                &Binding::Entities(vec![n]),
+                ApplyMode::Absolute,
+            );
+            match model.driver(n) {
+                Some(by) => {
+                    assert_eq!(
+                        bound.map(|_| ()),
+                        Err(BindError::AlreadyAnimated { node: n, by })
+                    );
+                    world.despawn(player).expect("spawned");
+                }
+                None => {
+                    assert!(bound.is_ok(), "{bound:?}");
+                    model.players.insert(
+                        player,
+                        MPlayer {
+                            node: Some(n),
+                            clip,
+                            keys: (*a, *b),
+                            clip_present: true,
+                            state: true,
+                            time: 0.0,
+                        },
+                    );
+                    model.player_order.push(player);
+                }
+            }
+        }
+        Op::BindAgain { player, node } => {
+            let (Some(p), Some(n)) = (model.player(player), model.node(node)) else {
+                return;
+            };
+            let clip = model.players[&p].clip;
+            let other = world.spawn(());
+            let bound = bind_clip(
+                world,
+                other,
+                &real.scene.clips,
+                clip,
+                &Binding::Entities(vec![n]),
+                ApplyMode::Absolute,
+            );
+            match (model.players[&p].clip_present, model.driver(n)) {
+                (false, _) => assert_eq!(bound.map(|_| ()), Err(BindError::UnknownClip(clip))),
+                (true, Some(by)) => {
+                    assert_eq!(
+                        bound.map(|_| ()),
+                        Err(BindError::AlreadyAnimated { node: n, by })
+                    );
+                }
+                (true, None) => {
+                    // Free: the claim is taken. Undo it to keep the model's
+                    // one player per clip.
+                    assert!(bound.is_ok(), "{bound:?}");
+                    hecs_scene::animation::remove_player(world, other).expect("a player");
+                }
+            }
+            let _ = world.despawn(other);
+        }
+        Op::DespawnPlayer(player) => {
+            let Some(p) = model.player(player) else {
+                return;
+            };
+            world.despawn(p).expect("live");
+            model.players.remove(&p);
+            model.player_order.retain(|&q| q != p);
+        }
+        Op::RemoveClip(player) => {
+            let Some(p) = model.player(player) else {
+                return;
+            };
+            let clip = model.players[&p].clip;
+            let removed = real.scene.clips.remove(clip);
+            let m = model.players.get_mut(&p).expect("live");
+            assert_eq!(removed.is_some(), m.clip_present);
+            m.clip_present = false;
+        }
+        Op::AttachObject { node, half } => {
+            let Some(n) = model.node(node) else { return };
+            if model.objects.len() >= MAX_OBJECTS {
+                return;
+            }
+            let aabb = Aabb::from_center(*half * 0.5, *half).expect("a box");
+            let object = world.spawn((LocalBounds(aabb),));
+            assert_eq!(world.attach_object(n, object), Ok(()));
+            model.objects.insert(object, (Some(n), aabb));
+            model.object_order.push(object);
+        }
+        Op::AttachAgain { object, node } => {
+            let (Some(o), Some(n)) = (model.object(object), model.node(node)) else {
+                return;
+            };
+            let result = world.attach_object(n, o);
+            match model.objects[&o].0 {
+                Some(on) if on != n && model.nodes.contains_key(&on) => {
+                    assert_eq!(
+                        result,
+                        Err(HierarchyError::AlreadyAttached {
+                            object: o,
+                            node: on
+                        })
+                    );
+                }
+                _ => {
+                    assert_eq!(result, Ok(()));
+                    model.objects.get_mut(&o).expect("live").0 = Some(n);
+                }
+            }
+        }
+        Op::DetachObject(object) => {
+            let Some(o) = model.object(object) else {
+                return;
+            };
+            let was = model.objects[&o].0;
+            assert_eq!(world.detach_object(o), Ok(was));
+            model.objects.get_mut(&o).expect("live").0 = None;
+        }
+        Op::Frame {
+            dt,
+            threads,
+            trust,
+            tracked,
+        } => frame(real, model, *dt, *threads, *trust, *tracked),
+    }
+}
+
+/// One `Scene::update`, then every check.
+fn frame(real: &mut Real, model: &mut Model, dt: f32, threads: usize, trust: bool, tracked: bool) {
+    real.scene.trust_world_transforms(trust);
+    real.scene.track_changes(tracked);
+    real.scene.set_min_parallel_nodes(0);
+    let Real {
+        world,
+        scene,
+        pools,
+    } = real;
+    let report = pools[threads - 1].install(|| scene.update(world, dt));
+    assert_eq!(report.propagation.unmarked, 0, "every write was marked");
+    // The model's playback and sampling: loop over 1 s, `a + (b − a) t`.
+    let mut claims: Vec<(Entity, Entity)> = Vec::new();
+    for (&p, m) in &mut model.players {
+        if m.node.is_some_and(|n| !model.nodes.contains_key(&n)) {
+            m.node = None;
+        }
+        // Sampling drops a state whose clip is gone, and its claim.
+        m.state &= m.clip_present;
+        if !m.state {
+            continue;
+        }
+        let (a, b) = m.keys;
+        let x = m.time + dt;
+        if x.is_finite() {
+            m.time = x.rem_euclid(1.0);
+        }
+        if let Some(n) = m.node {
+            model.nodes.get_mut(&n).expect("live").local.translation = a + (b - a) * m.time;
+            claims.push((n, p));
+        }
+    }
+    check(world, scene, model, &claims);
+}
+
+fn close(a: Vec3, b: Vec3, scale: f32) -> bool {
+    (a - b).abs().max_element() <= TOL * scale.max(1.0)
+}
+
+fn check(world: &World, scene: &Scene, model: &Model, claims: &[(Entity, Entity)]) {
+    if model.api_only {
+        assert_eq!(validate(world), vec![], "validate");
+    }
+    for &e in &model.order {
+        let expected = model.world(e);
+        let got = *world.get::<&WorldTransform>(e).expect("a live node");
+        let m = expected.translation.abs().max_element();
+        assert!(
+            close(got.translation, expected.translation, m)
+                && (got.rotation.dot(expected.rotation).abs() - 1.0).abs() <= TOL * 10.0
+                && close(
+                    got.scale,
+                    expected.scale,
+                    expected.scale.abs().max_element()
+                ),
+            "{e:?}: got {got:?}, the model {expected:?}"
+        );
+        let boxed = model.node_box(e);
+        let real = scene.bounds().node_bounds(e);
+        match (boxed, real) {
+            (None, None) => {}
+            (Some((lo, hi)), Some(b)) => {
+                let m = lo.abs().max(hi.abs()).max_element();
+                assert!(
+                    close(b.min(), lo, m) && close(b.max(), hi, m),
+                    "box of {e:?}: got {b}, the model {lo} .. {hi}"
+                );
+            }
+            (want, got) => panic!("box of {e:?}: got {got:?}, the model {want:?}"),
+        }
+    }
+    // Claims: exactly the model's, each naming a live player binding it.
+    let mut got: Vec<(Entity, Entity)> = world
+        .query::<(Entity, &AnimatedBy)>()
+        .iter()
+        .map(|(n, by)| (n, by.get()))
+        .collect();
+    got.sort();
+    let mut want = claims.to_vec();
+    want.sort();
+    assert_eq!(got, want, "AnimatedBy claims");
+    for &(n, p) in &got {
+        let player = world.get::<&AnimationPlayer>(p).expect("a live player");
+        assert!(player.targets().contains(&n), "{p:?} binds {n:?}");
+    }
+}
+
+fn run(ops: &[Op]) {
+    let mut real = Real {
+        world: World::new(),
+        scene: Scene::new(),
+        pools: (1..=3)
+            .map(|t| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .expect("a pool")
+            })
+            .collect(),
+    };
+    let mut model = Model {
+        api_only: true,
+        ..Model::default()
+    };
+    for op in ops {
+        apply(&mut real, &mut model, op);
+    }
+    frame(&mut real, &mut model, 1.0 / 60.0, 1, true, false);
+}
+
+fn cases() -> u32 {
+    std::env::var("SYSTEM_MODEL_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(2_000)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: cases(),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn the_whole_system_matches_its_model(ops in prop::collection::vec(op(), 1..48)) {
+        run(&ops);
+    }
+}
