@@ -28,6 +28,7 @@ use hecs_scene::{
     Aabb, HierarchyError, Inherit, LocalBounds, LocalTransform, Scene, SceneGraphExt,
     TransformSpace, WorldTransform, mark_changed, validate,
 };
+use hecs_scene_tests::world_transform_bits;
 use proptest::prelude::*;
 use proptest::sample::Index;
 use std::collections::HashMap;
@@ -326,11 +327,18 @@ fn op() -> impl Strategy<Value = Op> {
     ]
 }
 
+/// After one frame: every node's world transform and box, as bits.
+type FrameBits = Vec<(Entity, [u32; 10], Option<[u32; 6]>)>;
+
 /// The real system: a world, its scene state and a pool per thread count.
 struct Real {
     world: World,
     scene: Scene,
     pools: Vec<rayon::ThreadPool>,
+    /// Run every frame on this many threads instead of the operation's.
+    threads: Option<usize>,
+    /// After every frame: every world transform and node box, as bits.
+    frames: Vec<FrameBits>,
 }
 
 fn apply(real: &mut Real, model: &mut Model, op: &Op) {
@@ -604,8 +612,22 @@ fn frame(real: &mut Real, model: &mut Model, dt: f32, threads: usize, trust: boo
         world,
         scene,
         pools,
+        ..
     } = real;
+    let threads = real.threads.unwrap_or(threads);
     let report = pools[threads - 1].install(|| scene.update(world, dt));
+    real.frames.push(
+        world_transform_bits(world)
+            .into_iter()
+            .map(|(e, w)| {
+                let b = scene.bounds().node_bounds(e).map(|b| {
+                    let (lo, hi) = (b.min(), b.max());
+                    [lo.x, lo.y, lo.z, hi.x, hi.y, hi.z].map(f32::to_bits)
+                });
+                (e, w, b)
+            })
+            .collect(),
+    );
     assert_eq!(report.propagation.unmarked, 0, "every write was marked");
     // The model's playback and sampling: loop over 1 s, `a + (b − a) t`.
     let mut claims: Vec<(Entity, Entity)> = Vec::new();
@@ -683,7 +705,9 @@ fn check(world: &World, scene: &Scene, model: &Model, claims: &[(Entity, Entity)
     }
 }
 
-fn run(ops: &[Op]) {
+/// Runs `ops` against the model, every frame on the operation's thread
+/// count or on `threads`; returns the bits after every frame.
+fn run(ops: &[Op], threads: Option<usize>) -> Vec<FrameBits> {
     let mut real = Real {
         world: World::new(),
         scene: Scene::new(),
@@ -695,6 +719,8 @@ fn run(ops: &[Op]) {
                     .expect("a pool")
             })
             .collect(),
+        threads,
+        frames: Vec::new(),
     };
     let mut model = Model {
         api_only: true,
@@ -704,6 +730,7 @@ fn run(ops: &[Op]) {
         apply(&mut real, &mut model, op);
     }
     frame(&mut real, &mut model, 1.0 / 60.0, 1, true, false);
+    real.frames
 }
 
 fn cases() -> u32 {
@@ -722,6 +749,18 @@ proptest! {
 
     #[test]
     fn the_whole_system_matches_its_model(ops in prop::collection::vec(op(), 1..48)) {
-        run(&ops);
+        run(&ops, None);
+    }
+
+    /// The same sequence on one thread, on three, and on the thread counts
+    /// the operations chose: the same bits after every frame, world
+    /// transforms and boxes (the parallel paths forced at any size).
+    #[test]
+    fn the_whole_system_gives_the_same_bits_on_one_two_and_three_threads(
+        ops in prop::collection::vec(op(), 1..48)
+    ) {
+        let chosen = run(&ops, None);
+        prop_assert_eq!(&run(&ops, Some(1)), &chosen);
+        prop_assert_eq!(&run(&ops, Some(3)), &chosen);
     }
 }
