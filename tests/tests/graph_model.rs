@@ -366,6 +366,14 @@ fn check(world: &mut World, model: &mut Model, cache: &mut TransformCache, propa
         })
         .collect();
     let stats = propagate_transforms(world, cache);
+    // A pass that rebuilt or relinked the order drops the entities
+    // despawned behind the API's back from their parents' `Children`.
+    if stats.rebuilt {
+        let live: HashSet<Entity> = model.nodes.keys().copied().collect();
+        for n in model.nodes.values_mut() {
+            n.children.retain(|c| live.contains(c));
+        }
+    }
     assert_eq!(stats.nodes, model.nodes.len(), "stats.nodes");
     assert_eq!(stats.unmarked, 0, "every write was marked");
     let orphans = model

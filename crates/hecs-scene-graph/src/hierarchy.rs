@@ -55,7 +55,7 @@ pub fn node_bundle(
     )
 }
 
-fn check_node(world: &World, entity: Entity) -> Result<(), HierarchyError> {
+pub(crate) fn check_node(world: &World, entity: Entity) -> Result<(), HierarchyError> {
     is_node(world, entity).map_err(|e| match e {
         NodeError::NotANode(e) => HierarchyError::NotANode(e),
         _ => HierarchyError::NoSuchEntity(entity),

@@ -52,6 +52,7 @@ mod node;
 mod objects;
 mod propagate;
 mod query;
+mod requests;
 mod track;
 mod validate;
 
@@ -73,5 +74,6 @@ pub use propagate::{
     PropagationStats, Topology, TransformCache, propagate_slices, propagate_transforms,
 };
 pub use query::{QueryError, QueryFilter, QueryHit, RayHit, RenderItem};
+pub use requests::{ChildOf, RefusedRequest};
 pub use track::{AutoTrack, TrackingReport, track_targets};
 pub use validate::{Inconsistency, validate};

@@ -453,6 +453,13 @@ pub struct PropagationStats {
     /// changed without a mark ([`TransformCache::unmarked_nodes`] names
     /// them). The pass recomputed them.
     pub unmarked: usize,
+    /// [`ChildOf`](crate::ChildOf) requests this pass turned into links
+    /// before propagating.
+    pub child_requests: usize,
+    /// [`ChildOf`](crate::ChildOf) requests it refused (a dead parent, a
+    /// non-node, a cycle); [`TransformCache::refused_requests`] says which
+    /// and why.
+    pub refused_requests: usize,
 }
 
 /// State [`propagate_transforms`] keeps across frames: the flat,
@@ -549,6 +556,10 @@ pub struct TransformCache {
     sentinel_held: bool,
     /// Tracked mode's state (`None`: off).
     tracked: Option<Box<tracked::Tracked>>,
+    /// The `ChildOf` requests of a pass, reused.
+    requests: Vec<(Entity, Entity)>,
+    /// The requests the last pass refused.
+    refused: Vec<crate::RefusedRequest>,
 }
 
 /// The component of a trusting cache's sentinel entity
@@ -698,6 +709,19 @@ pub(crate) fn same_node(
         Row::Id(id, world) => id == cached.id() && world.contains(cached),
     };
     alive && now_link == cached_link
+}
+
+/// Drops from every [`Children`] the entities that are gone (despawned
+/// with plain `hecs`, say by a `CommandBuffer`): the API keeps the lists in
+/// step, and this keeps them so after a plain despawn too. Runs with every
+/// rebuild and relink of the flat order (every pass that reports
+/// `rebuilt`), which a despawn of a node the cache knew always causes.
+fn prune_children(world: &World) {
+    for children in world.query::<&mut Children>().iter() {
+        if children.0.iter().any(|&c| !world.contains(c)) {
+            children.0.retain(|c| world.contains(*c));
+        }
+    }
 }
 
 /// Whether an archetype holds nodes (the set `hecs` queries over nodes
@@ -911,6 +935,7 @@ impl TransformCache {
         if self.relinks.is_empty() {
             return Gather::Same;
         }
+        prune_children(world);
         self.relink();
         Gather::Relinked
     }
@@ -1010,7 +1035,16 @@ impl TransformCache {
             cycles_broken: self.topology.cycles_broken(),
             non_finite: self.count_non_finite(),
             unmarked: 0,
+            child_requests: 0,
+            refused_requests: 0,
         }
+    }
+
+    /// The [`ChildOf`](crate::ChildOf) requests the last pass refused, each
+    /// with the error the hierarchy API gave.
+    #[must_use]
+    pub fn refused_requests(&self) -> &[crate::RefusedRequest] {
+        &self.refused
     }
 
     /// The cache position of node `e`, if the last pass saw it.
@@ -1167,6 +1201,7 @@ impl TransformCache {
     /// Reads every node afresh and rebuilds the topology; every node is
     /// dirty afterwards.
     fn rebuild(&mut self, world: &mut World) {
+        prune_children(world);
         self.rebuilds = Link::stamp();
         self.entities.clear();
         self.parent_links.clear();
@@ -1490,6 +1525,18 @@ impl TransformCache {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn propagate_transforms(world: &mut World, cache: &mut TransformCache) -> PropagationStats {
+    let child_requests =
+        crate::requests::apply_requests(world, &mut cache.requests, &mut cache.refused);
+    let stats = propagate_pass(world, cache);
+    PropagationStats {
+        child_requests,
+        refused_requests: cache.refused.len(),
+        ..stats
+    }
+}
+
+/// [`propagate_transforms`] after the requests.
+fn propagate_pass(world: &mut World, cache: &mut TransformCache) -> PropagationStats {
     cache.tasks = 1;
     cache.passes += 1;
     cache.poison = Vec4::ZERO;

@@ -36,9 +36,9 @@ pub mod prelude {
         ClipLibrary, Interpolation, LoopMode, RotationMode, StateId, bind_clip, unbind_clip,
     };
     pub use hecs_scene_graph::{
-        Aabb, AttachedTo, AutoTrack, BoundsCache, Children, Frustum, Inherit, InitialTransform,
-        LocalBounds, LocalTransform, Name, NodeMut, NodeRef, Objects, Parent, QueryFilter,
-        QueryMask, SceneGraphExt, TransformCache, TransformSpace, Visible, WorldTransform,
-        propagate_transforms,
+        Aabb, AttachedTo, AutoTrack, BoundsCache, ChildOf, Children, Frustum, Inherit,
+        InitialTransform, LocalBounds, LocalTransform, Name, NodeMut, NodeRef, Objects, Parent,
+        QueryFilter, QueryMask, SceneGraphExt, TransformCache, TransformSpace, Visible,
+        WorldTransform, mark_changed, node_bundle, propagate_transforms,
     };
 }
