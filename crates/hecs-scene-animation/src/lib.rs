@@ -67,6 +67,9 @@ pub use clip::{
     AfterLastKey, Channel, ChannelKind, Clip, ClipBuilder, ClipError, ClipErrorKind, Interpolation,
     Marker, RawChannel, RawClip, RawTrack, RotationMode, Track,
 };
+/// The one threshold of every parallel pass: below this many nodes (bound
+/// nodes, for sampling) a pass stays on the calling thread.
+pub use hecs_scene_graph::DEFAULT_MIN_PARALLEL_NODES;
 pub use library::{ClipId, ClipLibrary};
 pub use loaded::LoadedClip;
 pub use playback::{Advance, LoopMode, MAX_MARKER_HITS, MarkerHit, Playback};
@@ -76,6 +79,5 @@ pub use player::{
 };
 pub use sample::{ClipEnd, TrackSample, locate, sample_quat, sample_track, sample_vec3};
 pub use systems::{
-    AnimationEvent, DEFAULT_MIN_PARALLEL_NODES, SampleEvent, SampleReport, SampleScratch,
-    advance_players, sample_animations,
+    AnimationEvent, SampleEvent, SampleReport, SampleScratch, advance_players, sample_animations,
 };

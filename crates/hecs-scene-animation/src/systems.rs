@@ -6,7 +6,7 @@ use crate::quat::weighted;
 use crate::sample::{ClipEnd, Segment, TrackSample, sample_track, sample_track_at, segment};
 use glam::{Quat, Vec3, Vec4};
 use hecs::{Entity, World};
-use hecs_scene_graph::{InitialTransform, LocalTransform};
+use hecs_scene_graph::{DEFAULT_MIN_PARALLEL_NODES, InitialTransform, LocalTransform};
 
 /// Something playback met in [`advance_players`].
 #[derive(Clone, Debug, PartialEq)]
@@ -293,10 +293,6 @@ impl Default for SampleScratch {
         }
     }
 }
-
-/// Below this many bound nodes [`sample_animations`] stays on the calling
-/// thread: splitting costs more than it saves.
-pub const DEFAULT_MIN_PARALLEL_NODES: usize = 8192;
 
 impl SampleScratch {
     /// Empty buffers.

@@ -577,7 +577,8 @@ struct ClearSentinel {
 const MAX_DEFERRED_FRACTION: usize = 8;
 
 /// Below this many nodes [`propagate_transforms`] stays on the calling
-/// thread: splitting costs more than it saves.
+/// thread: splitting costs more than it saves. The animation crate's
+/// sampling uses the same threshold (over the nodes its players bind).
 pub const DEFAULT_MIN_PARALLEL_NODES: usize = 8192;
 
 /// [`TransformCache::set_min_parallel_nodes`]'s value, defaulting to
