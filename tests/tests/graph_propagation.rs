@@ -1496,3 +1496,54 @@ fn a_non_finite_local_stays_in_its_subtree_and_is_reported() {
         assert_eq!(world_translation(&world, c), Vec3::new(1.0, 1.0, 1.0));
     }
 }
+
+#[test]
+fn a_non_unit_rotation_written_by_hand_is_reported_and_never_grows() {
+    let mut world = World::new();
+    let mut cache = TransformCache::new();
+    let root = world.spawn_node(LocalTransform::IDENTITY);
+    let a = world.spawn_child(root, LocalTransform::IDENTITY).unwrap();
+    let b = world
+        .spawn_child(a, LocalTransform::from_translation(Vec3::X))
+        .unwrap();
+    let c = world.spawn_node(LocalTransform::IDENTITY);
+    assert_eq!(propagate_transforms(&mut world, &mut cache).non_unit, 0);
+    // |q|² = 4: a plain write, not normalised.
+    world.get::<&mut LocalTransform>(a).unwrap().rotation = Quat::from_xyzw(0.0, 0.0, 0.0, 2.0);
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!((stats.non_unit, stats.non_finite), (2, 0));
+    let mut named: Vec<Entity> = cache.non_unit_nodes().collect();
+    named.sort();
+    assert_eq!(named, vec![a, b]);
+    // Used as it is: the offset below comes out scaled by |q|², and stays
+    // so, pass after pass.
+    assert_eq!(
+        world.get::<&WorldTransform>(b).unwrap().translation,
+        Vec3::X * 4.0
+    );
+    for _ in 0..3 {
+        let stats = propagate_transforms(&mut world, &mut cache);
+        assert_eq!((stats.updated, stats.non_unit), (0, 0));
+        assert_eq!(
+            world.get::<&WorldTransform>(b).unwrap().translation,
+            Vec3::X * 4.0
+        );
+    }
+    assert_eq!(
+        world.get::<&WorldTransform>(c).unwrap().rotation,
+        Quat::IDENTITY
+    );
+    // The node operations normalise.
+    world
+        .node_mut(a)
+        .unwrap()
+        .rotate(Quat::IDENTITY, TransformSpace::Local)
+        .unwrap();
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert_eq!(stats.non_unit, 0);
+    assert_eq!(cache.non_unit_nodes().count(), 0);
+    assert_eq!(
+        world.get::<&WorldTransform>(b).unwrap().translation,
+        Vec3::X
+    );
+}

@@ -384,6 +384,11 @@ pub struct WorldTransformA {
     pub scale: Vec3A,
 }
 
+/// How far `|q|²` of a world rotation may be from 1 before the pass
+/// reports it ([`PropagationStats::non_unit`](crate::PropagationStats::non_unit)):
+/// rounding over a deep hierarchy stays far below it.
+pub const UNIT_TOLERANCE: f32 = 1e-3;
+
 impl WorldTransformA {
     /// The transform of the world origin.
     pub const IDENTITY: Self = Self {
@@ -400,15 +405,29 @@ impl WorldTransformA {
         self.translation.is_finite() & self.rotation.is_finite() & self.scale.is_finite()
     }
 
-    /// The components summed into four lanes: a NaN or an infinity in any
-    /// of them makes the sum not finite, so a pass adds one probe per node
-    /// it writes and checks the total once at the end. Finite values can
-    /// add up past `f32::MAX`; that only sends the pass to a scan that
-    /// finds nothing.
+    /// The components summed into four lanes, plus an infinity when the
+    /// rotation is not a unit quaternion ([`Self::has_unit_rotation`]): a
+    /// NaN or an infinity in any of them, or a rotation off unit, makes
+    /// the sum not finite, so a pass adds one probe per node it writes and
+    /// checks the total once at the end. Finite values can add up past
+    /// `f32::MAX`; that only sends the pass to a scan that finds nothing.
     #[must_use]
     #[inline(always)]
     pub(crate) fn finite_probe(&self) -> Vec4 {
-        Vec4::from(self.rotation) + (self.translation + self.scale).extend(0.0)
+        let off_unit = if self.has_unit_rotation() {
+            0.0
+        } else {
+            f32::INFINITY
+        };
+        Vec4::from(self.rotation) + (self.translation + self.scale).extend(off_unit)
+    }
+
+    /// Whether the rotation is a unit quaternion, within rounding:
+    /// `|q|²` within [`UNIT_TOLERANCE`] of 1 (a NaN rotation is not).
+    #[must_use]
+    #[inline(always)]
+    pub fn has_unit_rotation(&self) -> bool {
+        (self.rotation.length_squared() - 1.0).abs() <= UNIT_TOLERANCE
     }
 
     /// The derived transform of a child (docs/SEMANTICS.md §2); see

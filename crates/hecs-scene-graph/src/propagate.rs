@@ -453,6 +453,15 @@ pub struct PropagationStats {
     /// changed without a mark ([`TransformCache::unmarked_nodes`] names
     /// them). The pass recomputed them.
     pub unmarked: usize,
+    /// Nodes this pass wrote whose world rotation is not a unit quaternion
+    /// (`|q|²` more than [`UNIT_TOLERANCE`](crate::UNIT_TOLERANCE) from 1):
+    /// a rotation written by hand into a `LocalTransform` without
+    /// normalising it, in the node or an ancestor. It is used as it is:
+    /// the offsets below such a node come out scaled by `|q|²`, the same
+    /// every pass (nothing grows from frame to frame), and
+    /// [`TransformCache::non_unit_nodes`] names the nodes. The node
+    /// operations and the animation system normalise what they write.
+    pub non_unit: usize,
     /// [`ChildOf`](crate::ChildOf) requests this pass turned into links
     /// before propagating.
     pub child_requests: usize,
@@ -1035,6 +1044,7 @@ impl TransformCache {
             orphans: self.orphans,
             cycles_broken: self.topology.cycles_broken(),
             non_finite: self.count_non_finite(),
+            non_unit: self.count_non_unit(),
             unmarked: 0,
             child_requests: 0,
             refused_requests: 0,
@@ -1163,6 +1173,30 @@ impl TransformCache {
             .zip(&self.worlds)
             .filter(|&(&c, w)| c && !w.is_finite())
             .count()
+    }
+
+    /// The finite nodes this pass wrote with a rotation off unit: zero at
+    /// the cost of the same one check as [`Self::count_non_finite`].
+    fn count_non_unit(&self) -> usize {
+        if self.poison.is_finite() {
+            return 0;
+        }
+        self.changed
+            .iter()
+            .zip(&self.worlds)
+            .filter(|&(&c, w)| c && w.is_finite() && !w.has_unit_rotation())
+            .count()
+    }
+
+    /// The nodes whose world rotation, as the last pass left it, is finite
+    /// but not a unit quaternion (see [`PropagationStats::non_unit`]): a
+    /// scan of the cache's copies, for reporting them by entity.
+    pub fn non_unit_nodes(&self) -> impl Iterator<Item = Entity> + '_ {
+        self.entities
+            .iter()
+            .zip(&self.worlds)
+            .filter(|(_, w)| w.is_finite() && !w.has_unit_rotation())
+            .map(|(&e, _)| e)
     }
 
     /// The nodes whose world transform, as the last pass left it, is not
