@@ -22,7 +22,7 @@ use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene::animation::{
     AnimatedBy, AnimationPlayer, ApplyMode, BindError, Binding, Clip, ClipId, Interpolation,
-    bind_clip,
+    StateId, bind_clip,
 };
 use hecs_scene::{
     Aabb, HierarchyError, Inherit, LocalBounds, LocalTransform, Scene, SceneGraphExt,
@@ -65,7 +65,18 @@ enum Op {
     Rotate {
         node: Index,
         r: Quat,
+        space: TransformSpace,
     },
+    /// `despawn_node`: the children become roots.
+    DespawnNode(Index),
+    /// A plain write of a `WorldTransform` (derived data: documented to
+    /// stay until the node is recomputed, or the next comparing pass).
+    WriteWorld {
+        node: Index,
+        translation: Vec3,
+    },
+    /// `unbind_clip` of a player's state.
+    Unbind(Index),
     /// A plain query write of a `LocalTransform` (marked, as tracked mode
     /// asks).
     WriteLocal {
@@ -124,8 +135,10 @@ struct MPlayer {
     keys: (Vec3, Vec3),
     /// Its clip is in the library.
     clip_present: bool,
-    /// It has its state (until the frame after its clip was removed).
+    /// It has its state (until the frame after its clip was removed, or
+    /// until unbound).
     state: bool,
+    id: StateId,
     time: f32,
 }
 
@@ -142,6 +155,9 @@ struct Model {
     object_order: Vec<Entity>,
     /// Only the API edited the hierarchy since the last clear.
     api_only: bool,
+    /// Nodes whose `WorldTransform` was written by hand since the last
+    /// comparing, untracked pass: their component may keep that value.
+    hand_written: std::collections::HashSet<Entity>,
 }
 
 impl Model {
@@ -313,7 +329,10 @@ fn op() -> impl Strategy<Value = Op> {
         1 => i().prop_map(Op::DespawnBehindBack),
         1 => Just(Op::Clear),
         2 => (i(), vec3(3.0), space()).prop_map(|(node, d, space)| Op::Translate { node, d, space }),
-        2 => (i(), quat()).prop_map(|(node, r)| Op::Rotate { node, r }),
+        2 => (i(), quat(), space()).prop_map(|(node, r, space)| Op::Rotate { node, r, space }),
+        1 => i().prop_map(Op::DespawnNode),
+        1 => (i(), vec3(5.0)).prop_map(|(node, translation)| Op::WriteWorld { node, translation }),
+        1 => i().prop_map(Op::Unbind),
         2 => (i(), local()).prop_map(|(node, local)| Op::WriteLocal { node, local }),
         1 => (i(), any::<(bool, bool)>()).prop_map(|(node, (orientation, scale))| Op::SetInherit { node, inherit: Inherit { orientation, scale } }),
         3 => (i(), vec3(3.0), vec3(3.0)).prop_map(|(node, a, b)| Op::Bind { node, a, b }),
@@ -436,15 +455,51 @@ fn apply(real: &mut Real, model: &mut Model, op: &Op) {
                 (TransformSpace::World, Some(pw)) => (pw.rotation.inverse() * *d) / pw.scale,
             };
         }
-        Op::Rotate { node, r } => {
+        Op::Rotate { node, r, space } => {
             let Some(n) = model.node(node) else { return };
             world
                 .node_mut(n)
                 .expect("live")
-                .rotate(*r, TransformSpace::Local)
+                .rotate(*r, *space)
                 .expect("finite");
+            // OGRE's `Node::rotate`; in world space through the node's own
+            // derived orientation.
+            let dq = model.world(n).rotation;
             let m = model.nodes.get_mut(&n).expect("live");
-            m.local.rotation = (m.local.rotation * *r).normalize();
+            let q = m.local.rotation;
+            m.local.rotation = match space {
+                TransformSpace::Local => q * *r,
+                TransformSpace::Parent => *r * q,
+                TransformSpace::World => q * dq.inverse() * *r * dq,
+            }
+            .normalize();
+        }
+        Op::DespawnNode(n) => {
+            let Some(n) = model.node(n) else { return };
+            assert_eq!(world.despawn_node(n), Ok(()));
+            for m in model.nodes.values_mut() {
+                if m.parent == Some(n) {
+                    m.parent = None;
+                }
+            }
+            model.remove_node(n, true);
+        }
+        Op::WriteWorld { node, translation } => {
+            let Some(n) = model.node(node) else { return };
+            world
+                .get::<&mut WorldTransform>(n)
+                .expect("live")
+                .translation = *translation;
+            model.hand_written.insert(n);
+        }
+        Op::Unbind(player) => {
+            let Some(p) = model.player(player) else {
+                return;
+            };
+            let m = model.players.get_mut(&p).expect("live");
+            let unbound = hecs_scene::animation::unbind_clip(world, p, m.id);
+            assert_eq!(unbound.is_some(), m.state, "unbind {p:?}");
+            m.state = false;
         }
         Op::WriteLocal { node, local } => {
             let Some(n) = model.node(node) else { return };
@@ -489,7 +544,7 @@ fn apply(real: &mut Real, model: &mut Model, op: &Op) {
                     world.despawn(player).expect("spawned");
                 }
                 None => {
-                    assert!(bound.is_ok(), "{bound:?}");
+                    let id = bound.expect("a free node");
                     model.players.insert(
                         player,
                         MPlayer {
@@ -498,6 +553,7 @@ fn apply(real: &mut Real, model: &mut Model, op: &Op) {
                             keys: (*a, *b),
                             clip_present: true,
                             state: true,
+                            id,
                             time: 0.0,
                         },
                     );
@@ -616,6 +672,10 @@ fn frame(real: &mut Real, model: &mut Model, dt: f32, threads: usize, trust: boo
     } = real;
     let threads = real.threads.unwrap_or(threads);
     let report = pools[threads - 1].install(|| scene.update(world, dt));
+    // A comparing, untracked pass recomputes every hand-written one.
+    if !trust && !tracked {
+        model.hand_written.clear();
+    }
     real.frames.push(
         world_transform_bits(world)
             .into_iter()
@@ -664,15 +724,19 @@ fn check(world: &World, scene: &Scene, model: &Model, claims: &[(Entity, Entity)
     for &e in &model.order {
         let expected = model.world(e);
         let got = *world.get::<&WorldTransform>(e).expect("a live node");
+        // A hand-written world transform may stay (docs/GUIDE.md); no other
+        // node reads it, so its children are checked.
+        let hand_written = model.hand_written.contains(&e);
         let m = expected.translation.abs().max_element();
         assert!(
-            close(got.translation, expected.translation, m)
-                && (got.rotation.dot(expected.rotation).abs() - 1.0).abs() <= TOL * 10.0
-                && close(
-                    got.scale,
-                    expected.scale,
-                    expected.scale.abs().max_element()
-                ),
+            hand_written
+                || close(got.translation, expected.translation, m)
+                    && (got.rotation.dot(expected.rotation).abs() - 1.0).abs() <= TOL * 10.0
+                    && close(
+                        got.scale,
+                        expected.scale,
+                        expected.scale.abs().max_element()
+                    ),
             "{e:?}: got {got:?}, the model {expected:?}"
         );
         let boxed = model.node_box(e);
