@@ -6,11 +6,16 @@
 //! API and against a reference model written for clarity: plain maps,
 //! recursion, and the formulas of docs/SEMANTICS.md.
 //!
-//! The model predicts every operation's result (which error, or `Ok`). After
-//! every frame it predicts every live node's world transform (1e-4
-//! relative), every node's world box (from its objects and children), that
-//! `validate` finds nothing while only the API edited the hierarchy, and
-//! that every `AnimatedBy` names a live player that binds that node.
+//! The model predicts every operation's result (which error, or `Ok`).
+//! After every operation it predicts every live node's derived world
+//! transform through the node handles (1e-4 relative) and that `validate`
+//! finds nothing while only the API edited the hierarchy. After every
+//! frame it also predicts every `WorldTransform` component (except one
+//! written by hand, which may stay until a comparing pass), every node's
+//! world box (from its objects and children), and that the `AnimatedBy`
+//! claims are exactly its own, each naming a live player that binds that
+//! node (between frames a player despawned by plain hecs leaves a stale
+//! claim, which `bind_clip` ignores and the next update sweeps).
 //!
 //! Each player plays one clip on one node: a translation from `a` to `b`
 //! over one second, looping, so the model's sample is `a + (b − a) t`.
@@ -717,6 +722,25 @@ fn close(a: Vec3, b: Vec3, scale: f32) -> bool {
     (a - b).abs().max_element() <= TOL * scale.max(1.0)
 }
 
+/// After every operation, frame or not: the node handles' derived world
+/// transforms (always current) equal the model's, and `validate` finds
+/// nothing while only the API edited the hierarchy.
+fn check_step(world: &World, model: &Model) {
+    if model.api_only {
+        assert_eq!(validate(world), vec![], "validate");
+    }
+    for &e in &model.order {
+        let expected = model.world(e);
+        let got = world.node(e).expect("a live node").world_transform();
+        let m = expected.translation.abs().max_element();
+        assert!(
+            close(got.translation, expected.translation, m)
+                && (got.rotation.dot(expected.rotation).abs() - 1.0).abs() <= TOL * 10.0,
+            "handle of {e:?}: got {got:?}, the model {expected:?}"
+        );
+    }
+}
+
 fn check(world: &World, scene: &Scene, model: &Model, claims: &[(Entity, Entity)]) {
     if model.api_only {
         assert_eq!(validate(world), vec![], "validate");
@@ -792,6 +816,7 @@ fn run(ops: &[Op], threads: Option<usize>) -> Vec<FrameBits> {
     };
     for op in ops {
         apply(&mut real, &mut model, op);
+        check_step(&real.world, &model);
     }
     frame(&mut real, &mut model, 1.0 / 60.0, 1, true, false);
     real.frames
