@@ -14,6 +14,8 @@ use hecs_scene::animation::AnimationEvent;
 use hecs_scene::prelude::*;
 use hecs_scene::{DepthRange, RenderItem, validate};
 
+mod common;
+
 /// Simulation step.
 const STEP: f32 = 1.0 / 60.0;
 
@@ -139,25 +141,8 @@ fn fire_on_markers(world: &World, events: &[AnimationEvent], cmd: &mut CommandBu
     fired
 }
 
-fn frames_from_args() -> Result<usize, String> {
-    let mut args = std::env::args().skip(1);
-    let mut frames = 300;
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--frames" => {
-                let v = args.next().ok_or("--frames needs a number")?;
-                frames = v
-                    .parse()
-                    .map_err(|_| format!("--frames: `{v}` is not a number"))?;
-            }
-            other => return Err(format!("unknown argument `{other}` (expected --frames N)")),
-        }
-    }
-    Ok(frames)
-}
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let frames = frames_from_args()?;
+    let frames = common::frames_from_args(300)?;
     let mut world = World::new();
     let mut scene = Scene::new();
     let turrets = build(&mut world, &mut scene)?;

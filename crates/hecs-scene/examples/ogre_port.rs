@@ -11,25 +11,10 @@ use hecs::World;
 use hecs_scene::TransformSpace::{Local, Parent as InParent, World as InWorld};
 use hecs_scene::prelude::*;
 
-fn frames_from_args() -> Result<usize, String> {
-    let mut args = std::env::args().skip(1);
-    let mut frames = 120;
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--frames" => {
-                let v = args.next().ok_or("--frames needs a number")?;
-                frames = v
-                    .parse()
-                    .map_err(|_| format!("--frames: `{v}` is not a number"))?;
-            }
-            other => return Err(format!("unknown argument `{other}` (expected --frames N)")),
-        }
-    }
-    Ok(frames)
-}
+mod common;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let frames = frames_from_args()?;
+    let frames = common::frames_from_args(120)?;
     // Ogre::SceneManager* scnMgr = root->createSceneManager();
     let mut world = World::new();
     let mut scene = Scene::new();
