@@ -102,11 +102,7 @@ pub fn change_marks_wanted() -> bool {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn mark_changed(world: &mut World, entity: Entity) {
-    if change_marks_wanted() {
-        for log in world.query_mut::<&mut ChangeLog>() {
-            log.push(entity);
-        }
-    }
+    mark_changed_all(world, &[entity]);
 }
 
 /// [`mark_changed`] for each of `entities`.

@@ -751,6 +751,16 @@ struct NodeColumns<'w> {
 }
 
 impl<'w> NodeColumns<'w> {
+    /// The local transform and inherit flags at storage place `(a, row)`
+    /// (`Inherit` defaults where the archetype has none).
+    fn values(&self, (a, row): (u32, u32)) -> (&LocalTransform, Inherit) {
+        let (a, row) = (a as usize, row as usize);
+        let inherit = self.inherit[a]
+            .as_ref()
+            .map_or_else(Inherit::default, |c| c[row]);
+        (&self.locals[a][row], inherit)
+    }
+
     /// Borrows the columns (`None` if one is already borrowed, which a
     /// pass never leaves behind).
     fn borrow(world: &'w World) -> Option<Self> {
@@ -1037,14 +1047,15 @@ impl TransformCache {
 
     /// The statistics of a pass that did `updated` nodes.
     fn stats(&self, rebuilt: bool, updated: usize) -> PropagationStats {
+        let (non_finite, non_unit) = self.count_off();
         PropagationStats {
             nodes: self.entities.len(),
             updated,
             rebuilt,
             orphans: self.orphans,
             cycles_broken: self.topology.cycles_broken(),
-            non_finite: self.count_non_finite(),
-            non_unit: self.count_non_unit(),
+            non_finite,
+            non_unit,
             unmarked: 0,
             child_requests: 0,
             refused_requests: 0,
@@ -1162,30 +1173,21 @@ impl TransformCache {
     }
 
     /// The nodes this pass wrote with a world transform that is not
-    /// finite: zero at the cost of one check unless the probes' sum is not
-    /// finite, then a scan.
-    fn count_non_finite(&self) -> usize {
+    /// finite, and the finite ones with a rotation off unit: zero at the
+    /// cost of one check unless the probes' sum is not finite, then one
+    /// scan for both.
+    fn count_off(&self) -> (usize, usize) {
         if self.poison.is_finite() {
-            return 0;
+            return (0, 0);
         }
-        self.changed
-            .iter()
-            .zip(&self.worlds)
-            .filter(|&(&c, w)| c && !w.is_finite())
-            .count()
-    }
-
-    /// The finite nodes this pass wrote with a rotation off unit: zero at
-    /// the cost of the same one check as [`Self::count_non_finite`].
-    fn count_non_unit(&self) -> usize {
-        if self.poison.is_finite() {
-            return 0;
-        }
-        self.changed
-            .iter()
-            .zip(&self.worlds)
-            .filter(|&(&c, w)| c && w.is_finite() && !w.has_unit_rotation())
-            .count()
+        let written = self.changed.iter().zip(&self.worlds).filter(|&(&c, _)| c);
+        written.fold((0, 0), |(bad, off), (_, w)| {
+            let finite = w.is_finite();
+            (
+                bad + usize::from(!finite),
+                off + usize::from(finite && !w.has_unit_rotation()),
+            )
+        })
     }
 
     /// The nodes whose world rotation, as the last pass left it, is finite

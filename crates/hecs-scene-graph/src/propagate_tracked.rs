@@ -317,12 +317,8 @@ impl TransformCache {
             if !self.row_holds(k, world, columns) {
                 return None;
             }
-            let (a, row) = self.location[k];
-            let (a, row) = (a as usize, row as usize);
-            let inherit = columns.inherit[a]
-                .as_ref()
-                .map_or_else(Inherit::default, |c| c[row]);
-            if columns.locals[a][row] != self.locals[k] || inherit != self.inherit[k] {
+            let (local, inherit) = columns.values(self.location[k]);
+            if *local != self.locals[k] || inherit != self.inherit[k] {
                 t.dirty.push(k as u32);
             }
         }
@@ -351,12 +347,8 @@ impl TransformCache {
     fn take_values(&mut self, t: &Tracked, columns: &NodeColumns<'_>) {
         for &k in &t.dirty {
             let k = k as usize;
-            let (a, row) = self.location[k];
-            let (a, row) = (a as usize, row as usize);
-            self.locals[k] = columns.locals[a][row];
-            self.inherit[k] = columns.inherit[a]
-                .as_ref()
-                .map_or_else(Inherit::default, |c| c[row]);
+            let (local, inherit) = columns.values(self.location[k]);
+            (self.locals[k], self.inherit[k]) = (*local, inherit);
         }
     }
 

@@ -113,9 +113,7 @@ fn grant(world: &mut World, entity: Entity, parent: Entity) -> Result<(), Hierar
         .entity(entity)
         .is_ok_and(|r| r.has::<LocalTransform>() && r.has::<WorldTransform>());
     if is_node {
-        if crate::parent_of(world, entity) == Some(parent) {
-            return Ok(());
-        }
+        // The parent it has already: `set_parent` changes nothing.
         return world.set_parent(entity, parent);
     }
     // An object: moved, not refused, if it hangs from another node, once
