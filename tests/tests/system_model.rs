@@ -8,8 +8,11 @@
 //!
 //! The model predicts every operation's result (which error, or `Ok`).
 //! After every operation it predicts every live node's derived world
-//! transform through the node handles (1e-4 relative) and that `validate`
-//! finds nothing while only the API edited the hierarchy. After every
+//! transform through the node handles (1e-4 relative) and exactly what
+//! `validate` lists: nothing while only the API edited the hierarchy, and
+//! after a despawn behind its back the dangling `Parent`s, the dead
+//! entries in `Children` (until a pass that rebuilt prunes them) and the
+//! dangling `AttachedTo`s. After every
 //! frame it also predicts every `WorldTransform` component (except one
 //! written by hand, which may stay until a comparing pass), every node's
 //! world box (from its objects and children), and that the `AnimatedBy`
@@ -30,8 +33,8 @@ use hecs_scene::animation::{
     StateId, bind_clip,
 };
 use hecs_scene::{
-    Aabb, HierarchyError, Inherit, LocalBounds, LocalTransform, Scene, SceneGraphExt,
-    TransformSpace, WorldTransform, mark_changed, validate,
+    Aabb, HierarchyError, Inconsistency, Inherit, LocalBounds, LocalTransform, Scene,
+    SceneGraphExt, TransformSpace, WorldTransform, mark_changed, validate,
 };
 use hecs_scene_tests::world_transform_bits;
 use proptest::prelude::*;
@@ -158,8 +161,10 @@ struct Model {
     /// Object → (the node its `AttachedTo` names, perhaps dead, local box).
     objects: HashMap<Entity, (Option<Entity>, Aabb)>,
     object_order: Vec<Entity>,
-    /// Only the API edited the hierarchy since the last clear.
-    api_only: bool,
+    /// Parent → the dead entities its `Children` still lists: nodes
+    /// despawned behind the API's back, until a pass that reports
+    /// `rebuilt` prunes them.
+    stale: HashMap<Entity, Vec<Entity>>,
     /// Nodes whose `WorldTransform` was written by hand since the last
     /// comparing, untracked pass: their component may keep that value.
     hand_written: std::collections::HashSet<Entity>,
@@ -196,11 +201,33 @@ impl Model {
     fn remove_node(&mut self, e: Entity, released: bool) {
         self.nodes.remove(&e);
         self.order.retain(|&n| n != e);
+        self.stale.remove(&e);
         for (node, _) in self.objects.values_mut() {
             if released && *node == Some(e) {
                 *node = None;
             }
         }
+    }
+
+    /// What `validate` must list, as sorted text (its order is the
+    /// world's storage order): every `Parent` naming a dead node, every
+    /// dead entry in a `Children`, every `AttachedTo` naming a dead node.
+    fn findings(&self) -> Vec<String> {
+        let dangling = self.order.iter().filter_map(|&node| {
+            let parent = self.nodes[&node].parent?;
+            let dead = !self.nodes.contains_key(&parent);
+            dead.then_some(Inconsistency::DanglingParent { node, parent })
+        });
+        let stray = self.stale.iter().flat_map(|(&parent, dead)| {
+            dead.iter()
+                .map(move |&child| Inconsistency::StrayChild { parent, child })
+        });
+        let detached = self.objects.iter().filter_map(|(&object, (node, _))| {
+            let node = (*node)?;
+            let dead = !self.nodes.contains_key(&node);
+            dead.then_some(Inconsistency::DanglingAttachment { object, node })
+        });
+        sorted(dangling.chain(stray).chain(detached).collect())
     }
 
     fn subtree(&self, root: Entity) -> Vec<Entity> {
@@ -432,15 +459,17 @@ fn apply(real: &mut Real, model: &mut Model, op: &Op) {
         Op::DespawnBehindBack(n) => {
             let Some(n) = model.node(n) else { return };
             world.despawn(n).expect("live");
+            if let Some(p) = model.nodes[&n]
+                .parent
+                .filter(|p| model.nodes.contains_key(p))
+            {
+                model.stale.entry(p).or_default().push(n);
+            }
             model.remove_node(n, false);
-            model.api_only = false;
         }
         Op::Clear => {
             world.clear();
-            *model = Model {
-                api_only: true,
-                ..Model::default()
-            };
+            *model = Model::default();
         }
         Op::Translate { node, d, space } => {
             let Some(n) = model.node(node) else { return };
@@ -694,6 +723,10 @@ fn frame(real: &mut Real, model: &mut Model, dt: f32, threads: usize, trust: boo
             .collect(),
     );
     assert_eq!(report.propagation.unmarked, 0, "every write was marked");
+    // A pass that rebuilt its order pruned the dead from every `Children`.
+    if report.propagation.rebuilt {
+        model.stale.clear();
+    }
     // The model's playback and sampling: loop over 1 s, `a + (b − a) t`.
     let mut claims: Vec<(Entity, Entity)> = Vec::new();
     for (&p, m) in &mut model.players {
@@ -718,6 +751,13 @@ fn frame(real: &mut Real, model: &mut Model, dt: f32, threads: usize, trust: boo
     check(world, scene, model, &claims);
 }
 
+/// Inconsistencies as text, sorted: a comparison that ignores their order.
+fn sorted(found: Vec<Inconsistency>) -> Vec<String> {
+    let mut text: Vec<String> = found.iter().map(|i| format!("{i:?}")).collect();
+    text.sort();
+    text
+}
+
 fn close(a: Vec3, b: Vec3, scale: f32) -> bool {
     (a - b).abs().max_element() <= TOL * scale.max(1.0)
 }
@@ -726,9 +766,7 @@ fn close(a: Vec3, b: Vec3, scale: f32) -> bool {
 /// transforms (always current) equal the model's, and `validate` finds
 /// nothing while only the API edited the hierarchy.
 fn check_step(world: &World, model: &Model) {
-    if model.api_only {
-        assert_eq!(validate(world), vec![], "validate");
-    }
+    assert_eq!(sorted(validate(world)), model.findings(), "validate");
     for &e in &model.order {
         let expected = model.world(e);
         let got = world.node(e).expect("a live node").world_transform();
@@ -742,9 +780,7 @@ fn check_step(world: &World, model: &Model) {
 }
 
 fn check(world: &World, scene: &Scene, model: &Model, claims: &[(Entity, Entity)]) {
-    if model.api_only {
-        assert_eq!(validate(world), vec![], "validate");
-    }
+    assert_eq!(sorted(validate(world)), model.findings(), "validate");
     for &e in &model.order {
         let expected = model.world(e);
         let got = *world.get::<&WorldTransform>(e).expect("a live node");
@@ -810,10 +846,7 @@ fn run(ops: &[Op], threads: Option<usize>) -> Vec<FrameBits> {
         threads,
         frames: Vec::new(),
     };
-    let mut model = Model {
-        api_only: true,
-        ..Model::default()
-    };
+    let mut model = Model::default();
     for op in ops {
         apply(&mut real, &mut model, op);
         check_step(&real.world, &model);
