@@ -14,7 +14,7 @@ use hecs_scene::Scene;
 use hecs_scene::animation::{
     ApplyMode, Clip, Interpolation, RawChannel, RotationMode, sample_track,
 };
-use hecs_scene::scenes::{StandardScene, animated_clip, setup_animated};
+use hecs_scene::fixtures::{Fixture, animated_clip, setup_animated};
 use hecs_scene_benches::AnimatedBaseline;
 use std::hint::black_box;
 use std::time::Duration;
@@ -131,7 +131,7 @@ fn animated(c: &mut Criterion) {
         .sample_size(10)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(3));
-    let plan = StandardScene::Humanoids.plan();
+    let plan = Fixture::Humanoids.plan();
     group.throughput(Throughput::Elements(plan.len() as u64));
     // Both baseline frames do the same work, to the bit.
     let (mut one, mut two) = (

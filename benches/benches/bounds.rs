@@ -20,7 +20,7 @@
 
 use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, Criterion, Throughput, criterion_group, criterion_main};
-use hecs_scene::scenes::{JOINT_BOX_HALF, StandardScene, Workload, crowd_frustum, setup_crowd};
+use hecs_scene::fixtures::{Fixture, JOINT_BOX_HALF, Workload, crowd_frustum, setup_crowd};
 use hecs_scene::{BoundsCache, WorldTransformA, update_bounds};
 use hecs_scene_benches::{Baseline, BoundsBaseline, EcsScene, sparse_flags};
 use std::hint::black_box;
@@ -28,7 +28,7 @@ use std::time::{Duration, Instant};
 
 /// The crowd, propagated and bounded once.
 fn crowd() -> (EcsScene, BoundsCache) {
-    let mut ecs = EcsScene::new(StandardScene::Humanoids);
+    let mut ecs = EcsScene::new(Fixture::Humanoids);
     setup_crowd(&mut ecs.world, &ecs.entities, &mut ecs.plan);
     ecs.propagate();
     let mut bounds = BoundsCache::new();
@@ -122,7 +122,7 @@ fn bounds_pass(c: &mut Criterion) {
 }
 
 fn propagation_with_objects(c: &mut Criterion) {
-    let mut bare = EcsScene::new(StandardScene::Humanoids);
+    let mut bare = EcsScene::new(Fixture::Humanoids);
     let (mut with, _) = crowd();
     let n = bare.len() as u64;
     let mut group = c.benchmark_group("propagate");

@@ -16,7 +16,7 @@
 //! is no longer quite parents-first.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use hecs_scene::scenes::{ScenePlan, StandardScene, Workload};
+use hecs_scene::fixtures::{Fixture, FlatHierarchy, Workload};
 use hecs_scene::{LocalTransform, SceneGraphExt, WorldTransform};
 use hecs_scene_benches::{Baseline, EcsScene};
 use std::hint::black_box;
@@ -37,7 +37,7 @@ fn pool(threads: usize) -> rayon::ThreadPool {
 
 /// Spawns the scene and checks that the ECS pass and the baseline agree
 /// bit for bit, so the two sides of every ratio do the same work.
-fn build(scene: StandardScene, plan: &ScenePlan) -> EcsScene {
+fn build(scene: Fixture, plan: &FlatHierarchy) -> EcsScene {
     let ecs = EcsScene::from_plan(scene, plan.clone());
     let baseline = Baseline::from_plan(plan);
     let aligned: Vec<WorldTransform> = baseline.worlds.iter().map(|&w| w.into()).collect();
@@ -101,7 +101,7 @@ fn propagate(c: &mut Criterion) {
         .sample_size(10)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(2));
-    for scene in StandardScene::ALL {
+    for scene in Fixture::ALL {
         let plan = scene.plan();
         group.throughput(Throughput::Elements(plan.len() as u64));
 
@@ -136,7 +136,7 @@ fn propagate(c: &mut Criterion) {
         // spawn too; `reparent` comes last because it changes the hierarchy.
         let mut ecs: Option<EcsScene> = None;
         let workloads: &[Workload] = match scene {
-            StandardScene::Forest | StandardScene::Humanoids => &Workload::ALL,
+            Fixture::Forest | Fixture::Humanoids => &Workload::ALL,
             _ => &[Workload::Dynamic, Workload::Sparse, Workload::Static],
         };
         for &workload in workloads {
@@ -149,7 +149,7 @@ fn propagate(c: &mut Criterion) {
             }
         }
         drop(ecs);
-        if scene == StandardScene::Humanoids {
+        if scene == Fixture::Humanoids {
             let mut despawned: Option<EcsScene> = None;
             for threads in THREADS {
                 let pool = pool(threads);
@@ -205,7 +205,7 @@ fn propagate(c: &mut Criterion) {
         drop(tracked);
         // The same frames with `trust_world_transforms(false)`: what the
         // world-transform compare costs.
-        if matches!(scene, StandardScene::Forest | StandardScene::Humanoids) {
+        if matches!(scene, Fixture::Forest | Fixture::Humanoids) {
             let mut verified: Option<EcsScene> = None;
             for workload in [Workload::Dynamic, Workload::Static] {
                 for threads in THREADS {

@@ -1,7 +1,7 @@
 //! Shared helpers of the hecs-scene criterion benches.
 //!
 //! The benches time the real systems on the standard scenes of
-//! `docs/SCENES.md` ([`StandardScene`]) and, beside them, a
+//! `docs/SCENES.md` ([`Fixture`]) and, beside them, a
 //! plain-array [`Baseline`] that does the same maths with no ECS, so every
 //! figure comes with the floor it is measured against.
 //!
@@ -10,7 +10,7 @@
 
 use glam::{Mat3A, Vec3A};
 use hecs::{Entity, World};
-use hecs_scene::scenes::{ScenePlan, StandardScene, Workload};
+use hecs_scene::fixtures::{Fixture, FlatHierarchy, Workload};
 use hecs_scene::{
     Frustum, Inherit, LocalTransform, NO_PARENT, PropagationStats, TransformCache, WorldTransform,
     WorldTransformA, propagate_transforms,
@@ -57,9 +57,9 @@ impl Baseline {
     /// # Panics
     ///
     /// If a node's parent index is not smaller than its own index (every
-    /// [`ScenePlan`] satisfies this).
+    /// [`FlatHierarchy`] satisfies this).
     #[must_use]
-    pub fn from_plan(plan: &ScenePlan) -> Self {
+    pub fn from_plan(plan: &FlatHierarchy) -> Self {
         assert!(
             plan.parents
                 .iter()
@@ -226,13 +226,13 @@ impl Baseline {
 /// the propagation system keep across frames.
 pub struct EcsScene {
     /// Which scene this is.
-    pub scene: StandardScene,
+    pub scene: Fixture,
     /// The world holding the nodes.
     pub world: World,
     /// `entities[i]` is node `i` of the plan.
     pub entities: Vec<Entity>,
     /// The scene as plain arrays, kept in step by [`Workload::apply`].
-    pub plan: ScenePlan,
+    pub plan: FlatHierarchy,
     /// The propagation cache, warm after [`new`](Self::new).
     pub cache: TransformCache,
     /// Frames applied so far; [`apply`](Self::apply) increments it first.
@@ -245,14 +245,14 @@ impl EcsScene {
     /// Spawns `scene` and runs one propagation pass, so the cache is warm
     /// and the next pass only does what a steady-state frame does.
     #[must_use]
-    pub fn new(scene: StandardScene) -> Self {
+    pub fn new(scene: Fixture) -> Self {
         Self::from_plan(scene, scene.plan())
     }
 
     /// Spawns `plan` (which must be `scene`'s plan, or a copy of it) and
     /// runs one propagation pass.
     #[must_use]
-    pub fn from_plan(scene: StandardScene, plan: ScenePlan) -> Self {
+    pub fn from_plan(scene: Fixture, plan: FlatHierarchy) -> Self {
         let mut world = World::new();
         let entities = plan.spawn(&mut world);
         let mut cache = TransformCache::new();
@@ -300,17 +300,17 @@ impl EcsScene {
     /// the frame counter), made through the API, copied back to the plan.
     pub fn choose_reparents(&mut self, edits: &mut Vec<(usize, usize)>) {
         self.frame += 1;
-        hecs_scene::scenes::choose_reparents(&mut self.plan, self.frame, edits);
+        hecs_scene::fixtures::choose_reparents(&mut self.plan, self.frame, edits);
     }
 
     /// See [`choose_reparents`](Self::choose_reparents).
     pub fn apply_reparents(&mut self, edits: &[(usize, usize)]) {
-        hecs_scene::scenes::apply_reparents(&mut self.world, &self.entities, edits);
+        hecs_scene::fixtures::apply_reparents(&mut self.world, &self.entities, edits);
     }
 
     /// See [`choose_reparents`](Self::choose_reparents).
     pub fn mirror_reparents(&mut self, edits: &[(usize, usize)]) {
-        hecs_scene::scenes::mirror_reparents(&self.world, &self.entities, &mut self.plan, edits);
+        hecs_scene::fixtures::mirror_reparents(&self.world, &self.entities, &mut self.plan, edits);
     }
 
     /// One [`propagate_transforms`] pass.
@@ -369,7 +369,7 @@ pub struct AnimatedBaseline {
 
 impl AnimatedBaseline {
     /// The baseline of `rigs` humanoid rigs playing `clip` (the
-    /// [`animated_clip`](hecs_scene::scenes::animated_clip)) at time offsets
+    /// [`animated_clip`](hecs_scene::fixtures::animated_clip)) at time offsets
     /// `0.01 r`.
     #[must_use]
     pub fn new(clip: &hecs_scene::animation::Clip, rigs: usize) -> Self {
@@ -378,7 +378,7 @@ impl AnimatedBaseline {
             .first()
             .and_then(|t| t.translation())
             .map_or_else(Vec::new, |c| c.times().to_vec());
-        let plan = ScenePlan::from_parents(hecs_scene::scenes::humanoid_parents(rigs));
+        let plan = FlatHierarchy::from_parents(hecs_scene::fixtures::humanoid_parents(rigs));
         Self {
             times,
             translations: tracks

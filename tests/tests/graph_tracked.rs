@@ -8,7 +8,7 @@
 use glam::Vec3;
 use hecs::{Entity, World};
 use hecs_scene::animation::AnimationPlayer;
-use hecs_scene::scenes::{ScenePlan, humanoid_parents, setup_animated, setup_crowd};
+use hecs_scene::fixtures::{FlatHierarchy, humanoid_parents, setup_animated, setup_crowd};
 use hecs_scene::{
     LocalTransform, Scene, SceneGraphExt, TransformCache, TransformSpace, WorldTransform,
     mark_changed, mark_changed_all, propagate_transforms,
@@ -240,7 +240,7 @@ fn a_cleared_cache_and_tracking_switched_off_and_on_stay_correct() {
 /// player bound, and only the players `playing` selects enabled.
 fn crowd(rigs: usize, playing: impl Fn(usize) -> bool) -> (World, Scene, Vec<Entity>) {
     let mut world = World::new();
-    let mut plan = ScenePlan::from_parents(humanoid_parents(rigs));
+    let mut plan = FlatHierarchy::from_parents(humanoid_parents(rigs));
     let entities = plan.spawn(&mut world);
     setup_crowd(&mut world, &entities, &mut plan);
     let mut scene = Scene::new();

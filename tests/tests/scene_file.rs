@@ -16,7 +16,7 @@ use hecs_scene::animation::{
     RawTrack, RotationMode, SampleScratch, advance_players, sample_animations, sample_track,
 };
 use hecs_scene::file::{
-    ApplyModeDesc, InterpolationDesc, LoadedScene, NodeDesc, Problem, RotationInterpolationDesc,
+    ApplyModeDesc, InterpolationDesc, LoadedFile, NodeDesc, Problem, RotationInterpolationDesc,
     SAVE_SOURCE, SceneFile, SceneFileError, TrsDesc, load_scene, load_scene_file, save_scene,
 };
 use hecs_scene::{
@@ -57,7 +57,7 @@ impl Target {
         (snapshot(&self.world), self.library.len())
     }
 
-    fn load(&mut self, json: &str) -> Result<LoadedScene, SceneFileError> {
+    fn load(&mut self, json: &str) -> Result<LoadedFile, SceneFileError> {
         load_scene(json, "bad.json", &mut self.world, &mut self.library)
     }
 }
@@ -99,7 +99,7 @@ fn with_keyframes(keyframes: &str) -> String {
     ))
 }
 
-fn load_ok(json: &str) -> (World, ClipLibrary, LoadedScene) {
+fn load_ok(json: &str) -> (World, ClipLibrary, LoadedFile) {
     let mut world = World::new();
     let mut library = ClipLibrary::new();
     let scene = load_scene(json, "ok.json", &mut world, &mut library)
@@ -1157,7 +1157,7 @@ fn load_save_load_round_trips_nodes_and_clips() {
         assert_eq!(initial(&world, a), initial(&world2, b));
         assert_eq!(inherit(&world, a), inherit(&world2, b));
     }
-    let children = |w: &World, scene: &LoadedScene| -> Vec<Vec<String>> {
+    let children = |w: &World, scene: &LoadedFile| -> Vec<Vec<String>> {
         let name = |e| w.get::<&Name>(e).unwrap().0.clone();
         scene
             .nodes

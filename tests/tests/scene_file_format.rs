@@ -17,7 +17,7 @@ use hecs_scene::animation::{
     ClipErrorKind, ClipLibrary, Interpolation, LoopMode, MarkerHit, RotationMode, SampleScratch,
     advance_players, sample_animations,
 };
-use hecs_scene::file::{LoadedScene, Place, Problem, SceneFileError, load_scene};
+use hecs_scene::file::{LoadedFile, Place, Problem, SceneFileError, load_scene};
 use hecs_scene::{
     FixedYawAxis, InitialTransform, LocalTransform, Name, SceneGraphExt, TransformCache,
     TransformSpace, WorldTransform, parent_of, propagate_transforms,
@@ -59,7 +59,7 @@ fn reject(json: &str) -> SceneFileError {
     err
 }
 
-fn load_ok(json: &str) -> (World, ClipLibrary, LoadedScene) {
+fn load_ok(json: &str) -> (World, ClipLibrary, LoadedFile) {
     let mut world = World::new();
     let mut library = ClipLibrary::new();
     let scene = load_scene(json, "ok.json", &mut world, &mut library)
@@ -129,7 +129,7 @@ fn assert_refused(json: &str, problem: &Problem, place: &Place) {
     assert_eq!(&got, place, "{e}");
 }
 
-fn clip<'a>(library: &'a ClipLibrary, scene: &LoadedScene, animation: usize) -> &'a Clip {
+fn clip<'a>(library: &'a ClipLibrary, scene: &LoadedFile, animation: usize) -> &'a Clip {
     library.get(scene.animations[animation].id).unwrap()
 }
 
@@ -138,7 +138,7 @@ fn local(world: &World, e: Entity) -> LocalTransform {
 }
 
 /// Binds animation `animation` of `scene` to a new player.
-fn play(world: &mut World, library: &ClipLibrary, scene: &LoadedScene, animation: usize) -> Entity {
+fn play(world: &mut World, library: &ClipLibrary, scene: &LoadedFile, animation: usize) -> Entity {
     let player = world.spawn(());
     scene.play(world, library, player, animation).unwrap();
     player

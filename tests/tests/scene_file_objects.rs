@@ -14,7 +14,7 @@ use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene::animation::{Clip, ClipLibrary, Interpolation};
 use hecs_scene::file::{
-    AutoTrackDesc, BoundsDesc, LoadedScene, NodeDesc, ObjectDesc, Place, Problem, SAVE_SOURCE,
+    AutoTrackDesc, BoundsDesc, LoadedFile, NodeDesc, ObjectDesc, Place, Problem, SAVE_SOURCE,
     SceneFile, SceneFileError, load_scene, save_scene,
 };
 use hecs_scene::{
@@ -112,7 +112,7 @@ fn reject(json: &str) -> SceneFileError {
     err
 }
 
-fn load_ok(json: &str) -> (World, LoadedScene) {
+fn load_ok(json: &str) -> (World, LoadedFile) {
     let mut world = World::new();
     let mut library = ClipLibrary::new();
     let scene = load_scene(json, "ok.json", &mut world, &mut library)
@@ -1106,7 +1106,7 @@ fn scene_file(specs: &[NodeSpec], reversed: bool) -> SceneFile {
 }
 
 /// Loads `json`: the world, the scene and its nodes in list order.
-fn load(json: &str) -> Result<(World, LoadedScene), TestCaseError> {
+fn load(json: &str) -> Result<(World, LoadedFile), TestCaseError> {
     let mut world = World::new();
     let scene = load_scene(json, "random.json", &mut world, &mut ClipLibrary::new())
         .map_err(|e| TestCaseError::fail(format!("{e}\n{json}")))?;

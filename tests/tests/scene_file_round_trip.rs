@@ -15,7 +15,7 @@ use hecs_scene::animation::{
 };
 use hecs_scene::file::{
     AfterLastKeyDesc, AnimationDesc, ApplyModeDesc, ChannelDesc, InterpolationDesc, KeyframeDesc,
-    LoadedScene, MarkerDesc, NodeDesc, RotationInterpolationDesc, SceneFile, TrackDesc, TrsDesc,
+    LoadedFile, MarkerDesc, NodeDesc, RotationInterpolationDesc, SceneFile, TrackDesc, TrsDesc,
     load_scene, save_scene,
 };
 use hecs_scene::gltf::{ImportOptions, import_file};
@@ -142,7 +142,7 @@ impl Loaded {
     fn from_json(json: &str, source: &str) -> Result<Self, String> {
         let mut world = World::new();
         let mut library = ClipLibrary::new();
-        let LoadedScene {
+        let LoadedFile {
             nodes, animations, ..
         } = load_scene(json, source, &mut world, &mut library)
             .map_err(|e| format!("{e}\n{json}"))?;

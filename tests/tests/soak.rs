@@ -13,7 +13,7 @@
 use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene::animation::AnimationPlayer;
-use hecs_scene::scenes::{ScenePlan, humanoid_parents, setup_animated};
+use hecs_scene::fixtures::{FlatHierarchy, humanoid_parents, setup_animated};
 use hecs_scene::{
     Aabb, HierarchyError, LocalBounds, LocalTransform, Scene, SceneGraphExt, TransformCache,
     TransformSpace, mark_changed, propagate_transforms, validate,
@@ -62,7 +62,7 @@ struct Soak {
 impl Soak {
     fn new(tracked: bool) -> Self {
         let mut world = World::new();
-        let plan = ScenePlan::from_parents(humanoid_parents(RIGS));
+        let plan = FlatHierarchy::from_parents(humanoid_parents(RIGS));
         let joints = plan.spawn(&mut world);
         let mut scene = Scene::new();
         scene.track_changes(tracked);

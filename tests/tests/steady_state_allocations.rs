@@ -12,8 +12,8 @@
 
 use hecs::{Entity, World};
 use hecs_scene::Scene;
-use hecs_scene::scenes::{
-    ScenePlan, StandardScene, Workload, crowd_frustum, setup_animated, setup_crowd,
+use hecs_scene::fixtures::{
+    Fixture, FlatHierarchy, Workload, crowd_frustum, setup_animated, setup_crowd,
 };
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 use std::alloc::System;
@@ -35,7 +35,7 @@ enum Setup {
 struct Run {
     world: World,
     entities: Vec<Entity>,
-    plan: ScenePlan,
+    plan: FlatHierarchy,
     scene: Scene,
     setup: Setup,
     render_list: Vec<hecs_scene::RenderItem>,
@@ -45,7 +45,7 @@ struct Run {
 }
 
 impl Run {
-    fn new(standard: StandardScene, setup: Setup, tracked: bool) -> Self {
+    fn new(standard: Fixture, setup: Setup, tracked: bool) -> Self {
         let mut plan = standard.plan();
         let mut world = World::new();
         let entities = plan.spawn(&mut world);
@@ -106,11 +106,11 @@ fn counted(run: &mut Run, workload: Workload) -> Vec<(usize, usize)> {
 /// Which cases a test runs.
 struct Cases {
     threads: usize,
-    scenes: &'static [StandardScene],
+    scenes: &'static [Fixture],
     animated: bool,
     crowd: bool,
     /// Also run these scenes and the animated crowd in tracked mode.
-    tracked: &'static [StandardScene],
+    tracked: &'static [Fixture],
 }
 
 /// The cases on their threads, with the allocations a frame of each is
@@ -157,7 +157,7 @@ fn failures(cases: &Cases) -> Vec<String> {
             // parallel pass writes through column pieces and keeps its
             // task lists.
             for tracked in [false, true] {
-                let mut run = Run::new(StandardScene::Humanoids, Setup::Animated, tracked);
+                let mut run = Run::new(Fixture::Humanoids, Setup::Animated, tracked);
                 check(
                     format!("humanoids/animated (tracked: {tracked})"),
                     counted(&mut run, Workload::Static),
@@ -166,7 +166,7 @@ fn failures(cases: &Cases) -> Vec<String> {
             }
         }
         if cases.crowd {
-            let mut run = Run::new(StandardScene::Humanoids, Setup::Crowd, false);
+            let mut run = Run::new(Fixture::Humanoids, Setup::Crowd, false);
             for workload in [Workload::Static, Workload::Dynamic, Workload::Sparse] {
                 check(
                     format!("crowd/{workload} (bounds and render list)"),
@@ -190,10 +190,10 @@ const CHECKS: [Check; 2] = [
         name: "a steady-state frame on one thread allocates nothing",
         cases: Cases {
             threads: 1,
-            scenes: &StandardScene::ALL,
+            scenes: &Fixture::ALL,
             animated: true,
             crowd: true,
-            tracked: &[StandardScene::Forest, StandardScene::Wide],
+            tracked: &[Fixture::Forest, Fixture::Wide],
         },
     },
     // The parallel passes (propagation over a tree of many roots and over
@@ -203,7 +203,7 @@ const CHECKS: [Check; 2] = [
         name: "a steady-state frame on two threads allocates nothing",
         cases: Cases {
             threads: 2,
-            scenes: &[StandardScene::Forest, StandardScene::Wide],
+            scenes: &[Fixture::Forest, Fixture::Wide],
             animated: true,
             crowd: true,
             tracked: &[],

@@ -4,8 +4,8 @@ use crate::{Failure, Timing};
 use hecs::World;
 use hecs_scene::Scene;
 use hecs_scene::WorldTransformA;
-use hecs_scene::scenes::{
-    HUMANOID68, JOINT_BOX_HALF, ScenePlan, StandardScene, Workload, animated_clip, apply_reparents,
+use hecs_scene::fixtures::{
+    Fixture, FlatHierarchy, HUMANOID68, JOINT_BOX_HALF, Workload, animated_clip, apply_reparents,
     choose_reparents, crowd_frustum, mirror_reparents, random_plan, setup_animated, setup_crowd,
 };
 use hecs_scene_benches::{AnimatedBaseline, Baseline, BoundsBaseline, sparse_flags};
@@ -77,7 +77,7 @@ enum Measure {
 const WORKLOADS: &str =
     "dynamic, sparse, static, reparent, animated, bounds, bounds-sparse, bounds-static or cull";
 
-fn measure(scene: StandardScene, workload: &str) -> Result<Measure, Failure> {
+fn measure(scene: Fixture, workload: &str) -> Result<Measure, Failure> {
     let m = match workload {
         "animated" => Measure::Animated,
         "bounds" => Measure::Bounds(Workload::Dynamic),
@@ -91,7 +91,7 @@ fn measure(scene: StandardScene, workload: &str) -> Result<Measure, Failure> {
         })?),
     };
     let humanoids_only = !matches!(m, Measure::Propagate(_));
-    if humanoids_only && scene != StandardScene::Humanoids {
+    if humanoids_only && scene != Fixture::Humanoids {
         return Err(Failure::usage(format!(
             "--workload {workload} runs on --scene humanoids only"
         )));
@@ -100,7 +100,7 @@ fn measure(scene: StandardScene, workload: &str) -> Result<Measure, Failure> {
 }
 
 pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
-    let scene: StandardScene = args
+    let scene: Fixture = args
         .scene
         .parse()
         .map_err(|e| Failure::usage(format!("--scene: {e}")))?;
@@ -160,11 +160,11 @@ pub(crate) fn run(args: &BenchArgs) -> Result<(), Failure> {
 }
 
 /// The standard scene's plan, or the random scene at `--nodes`.
-fn plan_of(args: &BenchArgs, scene: StandardScene) -> Result<ScenePlan, Failure> {
+fn plan_of(args: &BenchArgs, scene: Fixture) -> Result<FlatHierarchy, Failure> {
     match (args.nodes, scene) {
         (None, _) => Ok(scene.plan()),
-        (Some(n), StandardScene::Random) if NODES.contains(&n) => Ok(random_plan(n)),
-        (Some(n), StandardScene::Random) => Err(Failure::usage(format!(
+        (Some(n), Fixture::Random) if NODES.contains(&n) => Ok(random_plan(n)),
+        (Some(n), Fixture::Random) => Err(Failure::usage(format!(
             "--nodes {n}: must be {} to {}",
             NODES.start(),
             NODES.end()
@@ -179,7 +179,7 @@ fn plan_of(args: &BenchArgs, scene: StandardScene) -> Result<ScenePlan, Failure>
 struct Run {
     world: World,
     entities: Vec<hecs::Entity>,
-    plan: ScenePlan,
+    plan: FlatHierarchy,
     state: Scene,
     frustum: hecs_scene::Frustum,
     render_list: Vec<hecs_scene::RenderItem>,
@@ -191,7 +191,7 @@ struct Run {
 }
 
 impl Run {
-    fn new(mut plan: ScenePlan, measure: Measure, tracked: bool) -> Result<Self, Failure> {
+    fn new(mut plan: FlatHierarchy, measure: Measure, tracked: bool) -> Result<Self, Failure> {
         let mut world = World::new();
         let entities = plan.spawn(&mut world);
         let mut state = Scene::new();
@@ -320,7 +320,7 @@ enum Floor {
 }
 
 impl Floor {
-    fn new(measure: Measure, plan: &ScenePlan, tracked: bool) -> Self {
+    fn new(measure: Measure, plan: &FlatHierarchy, tracked: bool) -> Self {
         let boxes = || {
             let worlds = Baseline::from_plan(plan).worlds;
             (
@@ -424,7 +424,7 @@ impl Floor {
 
 /// The medians of a run, and what it was.
 struct Report<'a> {
-    scene: StandardScene,
+    scene: Fixture,
     args: &'a BenchArgs,
     n: usize,
     warm_up: usize,

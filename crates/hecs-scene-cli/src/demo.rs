@@ -6,8 +6,8 @@ use crate::raster::Canvas;
 use crate::{Failure, Timing};
 use glam::Vec3;
 use hecs::World;
-use hecs_scene::scenes::{
-    CROWD_ROW, HUMANOID68, ScenePlan, crowd_frustum_over, humanoid_parents, setup_animated,
+use hecs_scene::fixtures::{
+    CROWD_ROW, FlatHierarchy, HUMANOID68, crowd_frustum_over, humanoid_parents, setup_animated,
     setup_crowd, standard_local,
 };
 use hecs_scene::{LocalTransform, RenderItem, Scene, SceneGraphExt, WorldTransform};
@@ -50,7 +50,7 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
         )));
     }
     let joints = HUMANOID68.len();
-    let mut plan = ScenePlan::from_parents(humanoid_parents(args.rigs));
+    let mut plan = FlatHierarchy::from_parents(humanoid_parents(args.rigs));
     let mut world = World::new();
     let build = Instant::now();
     let entities = plan.spawn(&mut world);

@@ -1,7 +1,7 @@
 use crate::accessor::{self, Layout};
 use crate::error::{GltfError, GltfErrorKind};
 use crate::load::{self, Budget, Buffers};
-use crate::scene::{GltfScene, ImportOptions, NotImported};
+use crate::outcome::{GltfImport, ImportOptions, NotImported};
 use glam::{Mat4, Quat, Vec3};
 use gltf::json::{
     self,
@@ -53,7 +53,7 @@ pub fn import_file(
     world: &mut World,
     library: &mut ClipLibrary,
     options: &ImportOptions,
-) -> Result<GltfScene, GltfError> {
+) -> Result<GltfImport, GltfError> {
     let file = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|e| GltfError::new(&file, GltfErrorKind::Io(e)))?;
     let base = match path.parent() {
@@ -83,7 +83,7 @@ pub fn import_file(
 /// [`Interpolation::Step`]/[`Interpolation::Linear`]/[`Interpolation::Cubic`];
 /// rotations use [`RotationMode::Slerp`]. Animations whose channels all go
 /// unimported still get a clip (without tracks), so that
-/// [`GltfScene::clips`] stays indexed by glTF animation index.
+/// [`GltfImport::clips`] stays indexed by glTF animation index.
 ///
 /// # Examples
 ///
@@ -115,7 +115,7 @@ pub fn import_slice(
     world: &mut World,
     library: &mut ClipLibrary,
     options: &ImportOptions,
-) -> Result<GltfScene, GltfError> {
+) -> Result<GltfImport, GltfError> {
     let error = |kind| GltfError::new(name_for_errors, kind);
     let plan = Plan::new(bytes, base_dir, options).map_err(error)?;
     Ok(plan.apply(world, library))
@@ -775,7 +775,7 @@ impl Plan {
         })
     }
 
-    fn apply(self, world: &mut World, library: &mut ClipLibrary) -> GltfScene {
+    fn apply(self, world: &mut World, library: &mut ClipLibrary) -> GltfImport {
         let mut nodes: Vec<Option<Entity>> = vec![None; self.node_count];
         for (&i, e) in self.order.iter().zip(self.batch.spawn(world)) {
             nodes[i] = Some(e);
@@ -791,7 +791,7 @@ impl Plan {
                 target_nodes,
             })
             .collect();
-        GltfScene {
+        GltfImport {
             scene: self.scene,
             roots: self.roots.iter().filter_map(|&r| nodes[r]).collect(),
             nodes,

@@ -9,13 +9,13 @@
 //! name, children in glTF order — and adds one [`Clip`] per glTF animation
 //! to a [`ClipLibrary`]: one track per animated node, `STEP`/`LINEAR`/
 //! `CUBICSPLINE` as [`Interpolation::Step`]/[`Linear`]/[`Cubic`], rotations
-//! by slerp (docs/SEMANTICS.md §6). The returned [`GltfScene`] maps glTF node
+//! by slerp (docs/SEMANTICS.md §6). The returned [`GltfImport`] maps glTF node
 //! indices to entities, lists each clip with the node of each of its tracks
-//! (so [`GltfScene::play`] binds it in [`ApplyMode::Absolute`], glTF's
+//! (so [`GltfImport::play`] binds it in [`ApplyMode::Absolute`], glTF's
 //! model), and reports what was not imported ([`NotImported`]: skins,
 //! morph-weight channels, channels outside the scene, matrices with shear)
 //! and the nodes where the no-shear rule of docs/SEMANTICS.md §2 differs from a
-//! matrix-product viewer ([`GltfScene::non_uniform_scale_parents`]).
+//! matrix-product viewer ([`GltfImport::non_uniform_scale_parents`]).
 //!
 //! Malformed files give a [`GltfError`] naming the file and the problem;
 //! no file makes the importer panic, and a failed import changes nothing.
@@ -82,11 +82,11 @@ mod accessor;
 mod error;
 mod import;
 mod load;
-mod scene;
+mod outcome;
 
 pub use error::{GltfError, GltfErrorKind};
 pub use import::{
     DEFAULT_DECODED_BYTES_PER_INPUT_BYTE, MAX_KEY_COMPONENTS, MIN_DEFAULT_DECODED_BYTES,
     import_file, import_slice,
 };
-pub use scene::{GltfScene, ImportOptions, NotImported};
+pub use outcome::{GltfImport, ImportOptions, NotImported};

@@ -71,7 +71,7 @@
 //! spawned and nothing is added. A [`SceneFileError`] displays as
 //! `FILE: PLACE: PROBLEM`, the place naming node, object, animation, track,
 //! keyframe and field (and serde's line and column for parse errors).
-//! [`LoadedScene::play`] binds an animation to a player.
+//! [`LoadedFile::play`] binds an animation to a player.
 //!
 //! [`save_scene`] writes nodes and clips back: each node's current
 //! [`LocalTransform`], its initial state, flags, axis, name, attached
@@ -132,7 +132,7 @@ mod model;
 mod save;
 
 pub use error::{Place, Problem, SAVE_SOURCE, SceneFileError};
-pub use load::{LoadedScene, load_scene, load_scene_file};
+pub use load::{LoadedFile, load_scene, load_scene_file};
 pub use model::{
     AfterLastKeyDesc, AnimationDesc, ApplyModeDesc, AutoTrackDesc, BoundsDesc, ChannelDesc,
     InterpolationDesc, KeyframeDesc, MarkerDesc, NodeDesc, ObjectDesc, RotationInterpolationDesc,

@@ -8,8 +8,8 @@
 //! names the file, the place and the problem.
 
 pub mod file;
+pub mod fixtures;
 mod scene;
-pub mod scenes;
 
 /// The user guide (`docs/GUIDE.md`), here so that its examples are compiled
 /// and run as doctests.

@@ -6,7 +6,7 @@
 use glam::{Quat, Vec3};
 use gltf::json::Value;
 use hecs_scene_animation::ClipLibrary;
-use hecs_scene_gltf::{GltfError, GltfScene, ImportOptions, import_file, import_slice};
+use hecs_scene_gltf::{GltfError, GltfImport, ImportOptions, import_file, import_slice};
 use std::path::{Path, PathBuf};
 
 /// `crates/hecs-scene-gltf/../../assets/gltf/<name>`.
@@ -26,7 +26,7 @@ pub(crate) fn data(name: &str) -> PathBuf {
 pub(crate) struct Imported {
     pub(crate) world: hecs::World,
     pub(crate) library: ClipLibrary,
-    pub(crate) scene: GltfScene,
+    pub(crate) scene: GltfImport,
 }
 
 pub(crate) fn import_path(path: &Path) -> Result<Imported, GltfError> {

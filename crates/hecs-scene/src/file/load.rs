@@ -17,7 +17,7 @@ use std::path::Path;
 
 /// What [`load_scene`] spawned and added.
 #[derive(Clone, Debug, PartialEq)]
-pub struct LoadedScene {
+pub struct LoadedFile {
     /// The node entities, in file order.
     pub nodes: Vec<Entity>,
     /// Their names, in file order.
@@ -32,7 +32,7 @@ pub struct LoadedScene {
     pub animations: Vec<LoadedClip>,
 }
 
-impl LoadedScene {
+impl LoadedFile {
     /// The node with this name.
     #[must_use]
     pub fn node(&self, name: &str) -> Option<Entity> {
@@ -167,7 +167,7 @@ pub fn load_scene(
     source: &str,
     world: &mut World,
     library: &mut ClipLibrary,
-) -> Result<LoadedScene, SceneFileError> {
+) -> Result<LoadedFile, SceneFileError> {
     SceneFile::from_json(json, source)?.spawn(source, world, library)
 }
 
@@ -182,7 +182,7 @@ pub fn load_scene_file(
     path: &Path,
     world: &mut World,
     library: &mut ClipLibrary,
-) -> Result<LoadedScene, SceneFileError> {
+) -> Result<LoadedFile, SceneFileError> {
     let source = path.display().to_string();
     let json = std::fs::read_to_string(path).map_err(|e| {
         SceneFileError::new(
@@ -724,7 +724,7 @@ pub(super) fn spawn_plan(
     plan: Plan,
     world: &mut World,
     library: &mut ClipLibrary,
-) -> LoadedScene {
+) -> LoadedFile {
     let spawned = plan.nodes.spawn_all(world);
     let nodes = spawned.nodes;
     let animations = plan
@@ -741,7 +741,7 @@ pub(super) fn spawn_plan(
     let object_names = (file.nodes.iter())
         .flat_map(|d| d.objects.iter().map(|o| o.name.clone()))
         .collect();
-    LoadedScene {
+    LoadedFile {
         nodes,
         names: file.nodes.iter().map(|d| d.name.clone()).collect(),
         objects: spawned.objects,

@@ -1,5 +1,5 @@
 use super::error::{Problem, SceneFileError};
-use super::load::{LoadedScene, json_error, plan, spawn_plan};
+use super::load::{LoadedFile, json_error, plan, spawn_plan};
 use super::locate::misplaced_container;
 use hecs::World;
 use hecs_scene_animation::{AfterLastKey, ApplyMode, ClipLibrary, Interpolation, RotationMode};
@@ -107,7 +107,7 @@ impl SceneFile {
         source: &str,
         world: &mut World,
         library: &mut ClipLibrary,
-    ) -> Result<LoadedScene, SceneFileError> {
+    ) -> Result<LoadedFile, SceneFileError> {
         let plan = plan(self, source)?;
         Ok(spawn_plan(self, plan, world, library))
     }

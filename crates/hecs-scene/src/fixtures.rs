@@ -1,11 +1,13 @@
-//! The standard benchmark scenes and workloads.
+//! The benchmark fixtures: the five standard hierarchies and the workloads
+//! run on them.
 //!
-//! Every performance figure of the project is measured on these scenes
-//! (`docs/SCENES.md` defines them), so that the
-//! criterion benches, the CLI's `bench` and outside comparisons describe
-//! the same work. A [`ScenePlan`] is the scene as plain arrays (parent
-//! index and local transform per node, nodes in spawn order, each parent
-//! before its children); [`ScenePlan::spawn`] builds it in a `World`.
+//! Every performance figure of the project is measured on these fixtures
+//! (`docs/SCENES.md` defines them), so that the criterion benches, the
+//! CLI's `bench` and outside comparisons describe the same work. They are
+//! test data, not part of the scene API: a [`Fixture`] names one, a
+//! [`FlatHierarchy`] is a hierarchy as plain arrays (parent index and local
+//! transform per node, nodes in spawn order, each parent before its
+//! children), and [`FlatHierarchy::spawn`] builds it in a `World`.
 
 use glam::{Quat, Vec3};
 use hecs::{Entity, World};
@@ -94,9 +96,9 @@ pub const HUMANOID68: [(&str, i32); 68] = [
 /// Nodes per `forest` tree (fan-out 4, 4, 3, 3, 2, 2 below the root).
 const FOREST_FANOUT: [usize; 6] = [4, 4, 3, 3, 2, 2];
 
-/// One of the five standard scenes.
+/// One of the five standard benchmark hierarchies (docs/SCENES.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum StandardScene {
+pub enum Fixture {
     /// 48 trees of 1,077 nodes (fan-out 4, 4, 3, 3, 2, 2), spawned depth
     /// first, then 12,000 single nodes: 63,696 nodes.
     Forest,
@@ -110,7 +112,7 @@ pub enum StandardScene {
     Random,
 }
 
-impl StandardScene {
+impl Fixture {
     /// All five, in the order of the table.
     pub const ALL: [Self; 5] = [
         Self::Forest,
@@ -132,9 +134,9 @@ impl StandardScene {
         }
     }
 
-    /// The scene as plain arrays.
+    /// The fixture's hierarchy as plain arrays.
     #[must_use]
-    pub fn plan(self) -> ScenePlan {
+    pub fn plan(self) -> FlatHierarchy {
         let parents = match self {
             Self::Forest => forest_parents(),
             Self::Humanoids => humanoid_parents(4_000),
@@ -146,17 +148,17 @@ impl StandardScene {
                 .collect(),
             Self::Random => random_parents(1_000_000),
         };
-        ScenePlan::from_parents(parents)
+        FlatHierarchy::from_parents(parents)
     }
 }
 
-impl fmt::Display for StandardScene {
+impl fmt::Display for Fixture {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
     }
 }
 
-/// An unknown scene or workload name.
+/// An unknown fixture or workload name.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct UnknownName {
     /// What was asked for.
@@ -177,7 +179,7 @@ impl fmt::Display for UnknownName {
 
 impl std::error::Error for UnknownName {}
 
-impl FromStr for StandardScene {
+impl FromStr for Fixture {
     type Err = UnknownName;
     fn from_str(s: &str) -> Result<Self, UnknownName> {
         Self::ALL
@@ -267,11 +269,11 @@ impl Default for XorShift64 {
 /// The `random` scene's generator at another size: `nodes` nodes in trees
 /// of 1,000 (the last one shorter), each node's parent one of the 64 nodes
 /// before it in its tree. `random_plan(1_000_000)` is
-/// [`StandardScene::Random`]'s plan; the other sizes show how the cost per
+/// [`Fixture::Random`]'s plan; the other sizes show how the cost per
 /// node scales (docs/PERFORMANCE.md).
 #[must_use]
-pub fn random_plan(nodes: u32) -> ScenePlan {
-    ScenePlan::from_parents(random_parents(nodes))
+pub fn random_plan(nodes: u32) -> FlatHierarchy {
+    FlatHierarchy::from_parents(random_parents(nodes))
 }
 
 fn random_parents(n: u32) -> Vec<u32> {
@@ -298,9 +300,9 @@ pub fn standard_local(i: usize) -> LocalTransform {
     )
 }
 
-/// A scene as plain arrays, nodes in spawn order.
+/// A hierarchy as plain arrays, nodes in spawn order.
 #[derive(Clone, Debug, PartialEq)]
-pub struct ScenePlan {
+pub struct FlatHierarchy {
     /// Parent index of each node ([`NO_PARENT`] for roots); always smaller
     /// than the node's own index.
     pub parents: Vec<u32>,
@@ -314,7 +316,7 @@ pub struct ScenePlan {
 /// (cleared first). Choosing is the fixture's work (it walks the plan's
 /// ancestors), not the library's: the benches time [`apply_reparents`]
 /// and the pass.
-pub fn choose_reparents(plan: &mut ScenePlan, frame: usize, edits: &mut Vec<(usize, usize)>) {
+pub fn choose_reparents(plan: &mut FlatHierarchy, frame: usize, edits: &mut Vec<(usize, usize)>) {
     edits.clear();
     let n = plan.len();
     for i in (frame % 1_000..n).step_by(1_000) {
@@ -353,7 +355,7 @@ pub fn apply_reparents(world: &mut World, entities: &[Entity], edits: &[(usize, 
 pub fn mirror_reparents(
     world: &World,
     entities: &[Entity],
-    plan: &mut ScenePlan,
+    plan: &mut FlatHierarchy,
     edits: &[(usize, usize)],
 ) {
     let mut index: Option<std::collections::HashMap<Entity, usize>> = None;
@@ -376,7 +378,7 @@ pub fn mirror_reparents(
     }
 }
 
-impl ScenePlan {
+impl FlatHierarchy {
     /// A plan with the standard local transforms.
     #[must_use]
     pub fn from_parents(parents: Vec<u32>) -> Self {
@@ -466,7 +468,13 @@ impl Workload {
     /// is not a root; its new parent is the first node `j`, counting up
     /// from `(i + n/2 + frame) mod n` and wrapping, that is neither `i`, its
     /// current parent nor one of its descendants.
-    pub fn apply(self, world: &mut World, entities: &[Entity], plan: &mut ScenePlan, frame: usize) {
+    pub fn apply(
+        self,
+        world: &mut World,
+        entities: &[Entity],
+        plan: &mut FlatHierarchy,
+        frame: usize,
+    ) {
         match self {
             Self::Static => {}
             Self::Dynamic => {
@@ -495,7 +503,7 @@ impl Workload {
     }
 }
 
-impl ScenePlan {
+impl FlatHierarchy {
     /// Whether `node` is `ancestor` or lies below it.
     #[must_use]
     pub fn is_descendant(&self, node: usize, ancestor: usize) -> bool {
@@ -574,7 +582,7 @@ pub fn animated_clip() -> Clip {
 }
 
 /// Sets up the `animated` workload on a `humanoids` scene spawned from
-/// [`StandardScene::Humanoids`] as `entities`: adds [`animated_clip`] to
+/// [`Fixture::Humanoids`] as `entities`: adds [`animated_clip`] to
 /// `library` and, for each rig `r`, spawns a player entity that plays it in
 /// absolute mode on the rig's 68 joints at time offset `0.01 r`. Returns the
 /// player entities.
@@ -623,7 +631,11 @@ pub const CROWD_ROW: usize = 64;
 /// `plan`), and every joint gets one attached object, an entity with a
 /// [`LocalBounds`] box of half size [`JOINT_BOX_HALF`] around its node's
 /// origin. Returns the objects, `objects[i]` on node `i`.
-pub fn setup_crowd(world: &mut World, entities: &[Entity], plan: &mut ScenePlan) -> Vec<Entity> {
+pub fn setup_crowd(
+    world: &mut World,
+    entities: &[Entity],
+    plan: &mut FlatHierarchy,
+) -> Vec<Entity> {
     let rig = HUMANOID68.len();
     for (r, &root) in entities.iter().step_by(rig).enumerate() {
         let at = Vec3::new(
@@ -692,9 +704,9 @@ mod tests {
 
     #[test]
     fn scenes_have_the_documented_node_counts() {
-        let counts: Vec<usize> = StandardScene::ALL.iter().map(|s| s.plan().len()).collect();
+        let counts: Vec<usize> = Fixture::ALL.iter().map(|s| s.plan().len()).collect();
         assert_eq!(counts, [63_696, 272_000, 100_000, 100_000, 1_000_000]);
-        for scene in StandardScene::ALL {
+        for scene in Fixture::ALL {
             let plan = scene.plan();
             assert!(
                 plan.parents
@@ -708,7 +720,7 @@ mod tests {
 
     #[test]
     fn random_scene_follows_the_generator() {
-        let plan = StandardScene::Random.plan();
+        let plan = Fixture::Random.plan();
         let mut rng = XorShift64::new();
         let first = rng.next_u64();
         // Node 1: m = 1, so its parent is 0 whatever the draw.

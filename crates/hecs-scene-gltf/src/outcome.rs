@@ -32,7 +32,7 @@ pub struct ImportOptions {
 /// nodes, one clip per glTF animation, and everything the importer met but
 /// did not import.
 #[derive(Clone, Debug, PartialEq)]
-pub struct GltfScene {
+pub struct GltfImport {
     /// The scene imported (`None`: the document has no scenes and every
     /// root node was imported).
     pub scene: Option<usize>,
@@ -61,7 +61,7 @@ pub struct GltfScene {
     pub non_uniform_scale_parents: Vec<usize>,
 }
 
-impl GltfScene {
+impl GltfImport {
     /// The node spawned for glTF node `index`, if it was imported.
     #[must_use]
     pub fn node(&self, index: usize) -> Option<Entity> {
