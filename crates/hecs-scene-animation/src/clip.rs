@@ -5,6 +5,7 @@ use glam::{Quat, Vec3};
 use std::fmt;
 
 /// How a channel interpolates between keys (docs/SEMANTICS.md §5).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Interpolation {
     /// The value of the last key at or before the time.
@@ -24,6 +25,7 @@ pub enum Interpolation {
 
 /// How a rotation channel interpolates linearly, and how a relative-mode
 /// clip weights its rotation (OGRE's `RotationInterpolationMode`).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum RotationMode {
     /// Normalised lerp along the shortest path (OGRE `RIM_LINEAR`).
@@ -39,6 +41,7 @@ pub enum RotationMode {
 /// A clip that does not choose gets [`AfterLastKey::default_for`] the mode
 /// it is played in: `Wrap` in [`ApplyMode::Relative`] (OGRE's model),
 /// `Hold` in [`ApplyMode::Absolute`] (glTF's).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum AfterLastKey {
     /// The last key's value (glTF, three.js).
@@ -84,6 +87,7 @@ impl fmt::Display for ChannelKind {
 }
 
 /// Unvalidated keys of one channel, the input of [`Clip::new`].
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RawChannel<T> {
     /// Interpolation between the keys.
@@ -126,6 +130,7 @@ impl<T> RawChannel<T> {
 }
 
 /// Unvalidated track: the channels that drive one target node.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RawTrack {
     /// The target node's name (matched against `Name` when binding by name).
@@ -141,6 +146,7 @@ pub struct RawTrack {
 }
 
 /// Unvalidated clip, the input of [`Clip::new`] (ozz's `RawAnimation`).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RawClip {
     /// The clip's name, used in error messages and lookups.
@@ -785,6 +791,57 @@ fn catmull_rom_tangents(p: &[Vec3]) -> Vec<Vec3> {
         t[n - 1] = t[0];
     }
     t
+}
+
+impl Clip {
+    /// The clip as a [`RawClip`] that [`Clip::new`] builds back into an
+    /// equal clip: values as stored (rotations unit), `Cubic` tangents as
+    /// pairs, `Spline` tangents left to be recomputed, markers by time.
+    #[must_use]
+    pub fn to_raw(&self) -> RawClip {
+        RawClip {
+            name: self.name.clone(),
+            length: self.length,
+            tracks: self.tracks.iter().map(Track::to_raw).collect(),
+            markers: self
+                .markers
+                .iter()
+                .map(|m| (m.name.clone(), m.time))
+                .collect(),
+            after_last_key: self.after_last_key,
+        }
+    }
+}
+
+impl Track {
+    fn to_raw(&self) -> RawTrack {
+        RawTrack {
+            target: self.target.clone(),
+            translation: self.translation.as_ref().map(Channel::to_raw),
+            rotation: self.rotation.as_ref().map(Channel::to_raw),
+            rotation_mode: self.rotation_mode,
+            scale: self.scale.as_ref().map(Channel::to_raw),
+        }
+    }
+}
+
+impl<T: Copy> Channel<T> {
+    fn to_raw(&self) -> RawChannel<T> {
+        let tangents = match self.interpolation {
+            Interpolation::Cubic => self
+                .tangents
+                .chunks_exact(2)
+                .map(|p| (p[0], p[1]))
+                .collect(),
+            _ => Vec::new(),
+        };
+        RawChannel {
+            interpolation: self.interpolation,
+            times: self.times.to_vec(),
+            values: self.values.to_vec(),
+            tangents,
+        }
+    }
 }
 
 /// Builds a [`Clip`] channel by channel.

@@ -61,6 +61,8 @@ mod playback;
 mod player;
 pub mod quat;
 mod sample;
+#[cfg(feature = "serde")]
+mod serde_impls;
 mod systems;
 
 pub use clip::{

@@ -14,6 +14,8 @@ slotmap::new_key_type! {
 /// playing that state and [`sample_animations`](crate::sample_animations)
 /// reports [`SampleEvent::ClipRemoved`](crate::SampleEvent::ClipRemoved);
 /// nothing reads a removed clip.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Debug, Default)]
 pub struct ClipLibrary {
     clips: SlotMap<ClipId, Clip>,

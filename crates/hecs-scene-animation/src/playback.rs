@@ -1,6 +1,7 @@
 use crate::clip::Marker;
 
 /// What happens at the ends of a clip.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum LoopMode {
     /// Wrap around: `set_time(x)` takes `x mod L` (the default, OGRE's
@@ -45,12 +46,17 @@ pub struct Advance {
 /// of a played clip lives in its [`ClipState`](crate::ClipState) and is set
 /// with [`AnimationPlayer::set_enabled`](crate::AnimationPlayer::set_enabled),
 /// which also records the enable order.
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(try_from = "crate::serde_impls::PlaybackData")
+)]
 #[derive(Clone, Debug, PartialEq)]
 pub struct Playback {
-    time: f32,
+    pub(crate) time: f32,
     /// Ping-pong phase in `[0, 2L)`; equals `time` for the other modes.
-    phase: f32,
-    length: f32,
+    pub(crate) phase: f32,
+    pub(crate) length: f32,
     /// What happens at the ends.
     pub loop_mode: LoopMode,
     /// Blend weight, default 1.

@@ -11,6 +11,8 @@ use std::fmt;
 /// and [`release_stale_claims`]. A node carries at most one, so at most one
 /// player drives it (the seed's rule: two players on one node would each
 /// start from the initial state and one's effect would be lost).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Debug, PartialEq, Eq, Hash)]
 pub struct AnimatedBy(pub(crate) Entity);
 
@@ -23,6 +25,7 @@ impl AnimatedBy {
 }
 
 /// How a clip state's samples reach the node (docs/SEMANTICS.md §5).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum ApplyMode {
     /// OGRE's model: the node is reset to its initial state, then each
@@ -36,6 +39,7 @@ pub enum ApplyMode {
 }
 
 /// How several enabled states of one player combine their weights.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum BlendMode {
     /// Weights are used as given.
@@ -48,6 +52,8 @@ pub enum BlendMode {
 
 /// Identifies a clip state within its player. Ids are never reused by
 /// the same player.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct StateId(pub(crate) u32);
 
@@ -55,6 +61,7 @@ pub struct StateId(pub(crate) u32);
 pub(crate) const NO_SLOT: u32 = u32::MAX;
 
 /// One clip played by a player: its playback state and its bindings.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Debug)]
 pub struct ClipState {
     pub(crate) id: StateId,
@@ -67,9 +74,13 @@ pub struct ClipState {
     pub(crate) enable_stamp: u64,
     /// Target node per track.
     pub(crate) targets: Vec<Option<Entity>>,
-    /// Player slot (index into `AnimationPlayer::targets`) per track.
+    /// Player slot (index into `AnimationPlayer::targets`) per track
+    /// (not saved: rebuilt when a player is restored).
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub(crate) slots: Vec<u32>,
-    /// Key cursors per track: translation, rotation, scale.
+    /// Key cursors per track: translation, rotation, scale (search hints,
+    /// not saved).
+    #[cfg_attr(feature = "serde", serde(skip))]
     pub(crate) cursors: Vec<[u32; 3]>,
 }
 
@@ -99,6 +110,7 @@ impl ClipState {
     }
 }
 
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Debug)]
 pub(crate) struct Fade {
     pub(crate) from: StateId,

@@ -7,6 +7,14 @@ use std::fmt;
 
 /// An axis-aligned box `{min, max}` with `min ≤ max` on every axis (a point
 /// is a box). Made by [`Aabb::new`], which checks that.
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        try_from = "crate::serde_impls::AabbData",
+        into = "crate::serde_impls::AabbData"
+    )
+)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {
     min: Vec3,
@@ -182,6 +190,8 @@ impl fmt::Display for Aabb {
 /// An object's axis-aligned box in its node's space (OGRE's
 /// `MovableObject::getBoundingBox`). An object without one has no world
 /// box and is never a query hit (docs/SEMANTICS.md §7).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LocalBounds(pub Aabb);
 

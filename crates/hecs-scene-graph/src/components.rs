@@ -8,6 +8,7 @@ use smallvec::SmallVec;
 /// path — a [`NodeMut`](crate::NodeMut) operation, a plain `hecs` query, a
 /// component replacement — is picked up by the next
 /// [`propagate_transforms`](crate::propagate_transforms).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LocalTransform {
     /// Position relative to the parent, in the parent's (scaled) space.
@@ -107,6 +108,7 @@ impl Default for LocalTransform {
 ///
 /// Translation, rotation and scale are stored; the matrix is built on demand
 /// by [`matrix`](Self::matrix) (see `docs/PERFORMANCE.md` for why).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WorldTransform {
     /// Derived position.
@@ -197,6 +199,7 @@ impl From<WorldTransform> for LocalTransform {
 /// `true`; an entity without this component inherits both.
 ///
 /// The position is always transformed by the parent's full transform.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Inherit {
     /// Derived rotation is `Pq * q` when set, `q` when not.
@@ -230,6 +233,7 @@ impl Default for Inherit {
 ///
 /// Defaults to the identity (translation 0, rotation identity, scale 1), as
 /// in OGRE, not to the node's transform at spawn time.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct InitialTransform(pub LocalTransform);
 
@@ -237,6 +241,7 @@ pub struct InitialTransform(pub LocalTransform);
 /// [`NodeMut::look_at`](crate::NodeMut::look_at) and
 /// [`NodeMut::yaw`](crate::NodeMut::yaw), in parent space (OGRE's
 /// `SceneNode::setFixedYawAxis`). Nodes without it have none.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FixedYawAxis(pub Vec3);
 
@@ -300,6 +305,8 @@ impl Link {
 /// Read-only: only the hierarchy API ([`SceneGraphExt`](crate::SceneGraphExt))
 /// changes it. Nodes made by the API always carry one, empty when they
 /// have no children.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Debug, PartialEq, Eq, Default)]
 pub struct Children(pub(crate) SmallVec<[Entity; 4]>);
 
@@ -328,6 +335,7 @@ impl<'a> IntoIterator for &'a Children {
 
 /// The space a node operation's argument is given in (OGRE's
 /// `Node::TransformSpace`).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum TransformSpace {
     /// The node's own space (after its rotation).
@@ -341,6 +349,8 @@ pub enum TransformSpace {
 /// A node's name: what animation tracks and scene files refer to it by.
 /// Names are not required to be unique in a `World`; binding by name looks
 /// only under one root and refuses ambiguous names.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Default)]
 pub struct Name(pub String);
 

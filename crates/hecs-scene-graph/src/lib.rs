@@ -53,6 +53,8 @@ mod objects;
 mod propagate;
 mod query;
 mod requests;
+#[cfg(feature = "serde")]
+mod serde_impls;
 mod track;
 mod validate;
 

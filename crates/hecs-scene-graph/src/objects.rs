@@ -35,6 +35,8 @@ impl AttachedTo {
 /// always carry one, empty when nothing is attached, so attaching never
 /// moves a node to another archetype (which would cost propagation its
 /// parents-first storage order).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Debug, PartialEq, Eq, Default)]
 pub struct Objects(pub(crate) SmallVec<[Entity; 2]>);
 
@@ -66,6 +68,8 @@ impl<'a> IntoIterator for &'a Objects {
 /// them unless asked not to (docs/SEMANTICS.md §7).
 ///
 /// Attaching an object gives it one if it has none.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Visible(pub bool);
 
@@ -79,6 +83,8 @@ impl Default for Visible {
 /// keeps the objects with `query_mask & m != 0` (docs/SEMANTICS.md §7).
 ///
 /// Attaching an object gives it one if it has none.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct QueryMask(pub u32);
 

@@ -14,6 +14,14 @@ use hecs::{Entity, World};
 ///
 /// Set with [`NodeMut::set_auto_tracking`](crate::NodeMut::set_auto_tracking),
 /// which checks the target; the fields are read-only.
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        try_from = "crate::serde_impls::AutoTrackData",
+        into = "crate::serde_impls::AutoTrackData"
+    )
+)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AutoTrack {
     pub(crate) target: Entity,

@@ -9,6 +9,8 @@
 
 pub mod file;
 pub mod fixtures;
+#[cfg(feature = "serde")]
+pub mod persist;
 mod scene;
 
 /// The user guide (`docs/GUIDE.md`), here so that its examples are compiled
