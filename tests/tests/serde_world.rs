@@ -214,7 +214,7 @@ fn saved_values_a_component_refuses_are_errors_naming_them() {
 }
 
 #[test]
-fn a_saved_playback_outside_its_clip_is_refused() {
+fn a_saved_player_outside_its_clip_is_refused_and_its_ids_stay_unique() {
     let mut world = World::new();
     let mut library = ClipLibrary::new();
     let node = world.spawn_node(LocalTransform::IDENTITY);
@@ -245,4 +245,24 @@ fn a_saved_playback_outside_its_clip_is_refused() {
     assert_ne!(late, text, "the edit applies");
     let e = serde_json::from_str::<AnimationPlayer>(&late).expect_err("outside");
     assert!(e.to_string().contains("7.5"), "{e}");
+    drop(p);
+
+    // A counter edited back to 0 does not hand out the saved state's id.
+    let reset = text.replacen("\"next_id\":1", "\"next_id\":0", 1);
+    assert_ne!(reset, text, "the edit applies");
+    let restored: AnimationPlayer = serde_json::from_str(&reset).expect("loads");
+    let first = restored.states()[0].id();
+    let other = world.spawn_node(LocalTransform::IDENTITY);
+    let again = world.spawn((restored,));
+    let binding = Binding::Entities(vec![other]);
+    let second = bind_clip(
+        &mut world,
+        again,
+        &library,
+        clip,
+        &binding,
+        ApplyMode::Absolute,
+    )
+    .expect("binds");
+    assert_ne!(second, first, "a fresh state id");
 }

@@ -77,6 +77,8 @@ impl<'de> Deserialize<'de> for AnimationPlayer {
         };
         for s in &mut player.states {
             s.cursors = vec![[0; 3]; s.targets.len()];
+            // A hand-edited counter must not hand out a state's id again.
+            player.next_id = player.next_id.max(s.id.0.saturating_add(1));
         }
         player.reindex();
         Ok(player)
