@@ -2,18 +2,18 @@
 //! spread out as the crowd (a box on every joint), culled against a moving
 //! camera every frame.
 
-use crate::raster::Canvas;
+use crate::draw::{Anchor, Picture, Rgb, is_gif, text_width, write_gif};
 use crate::{Failure, Timing};
 use glam::Vec3;
 use hecs::World;
 use hecs_scene::fixtures::{
-    CROWD_ROW, FlatHierarchy, HUMANOID68, crowd_frustum_over, humanoid_parents, setup_animated,
-    setup_crowd, standard_local,
+    CROWD_ROW, FlatHierarchy, HUMANOID68, crowd_footprint, crowd_frustum_over, humanoid_parents,
+    setup_animated, setup_crowd, standard_local,
 };
 use hecs_scene::{LocalTransform, RenderItem, Scene, SceneGraphExt, WorldTransform};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// The most rigs the demo builds (6.8 million nodes).
@@ -28,6 +28,8 @@ pub(crate) struct DemoArgs {
     pub(crate) frames: usize,
     pub(crate) threads: usize,
     pub(crate) out: PathBuf,
+    /// Also write the run as an animated GIF.
+    pub(crate) gif: Option<PathBuf>,
 }
 
 /// Where the camera looks at frame `k` of `frames`: once round an ellipse
@@ -47,6 +49,12 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
         return Err(Failure::usage(format!(
             "--rigs must be 1 to {MAX_RIGS} and --frames 1 to {}",
             crate::MAX_FRAMES
+        )));
+    }
+    if let Some(gif) = args.gif.as_deref().filter(|g| !is_gif(g)) {
+        return Err(Failure::usage(format!(
+            "--gif {}: the animation must end in .gif",
+            gif.display()
         )));
     }
     let joints = HUMANOID68.len();
@@ -110,6 +118,9 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
     ]);
     let mut render_list: Vec<RenderItem> = Vec::new();
     let mut centre = Vec3::ZERO;
+    let rig_of = RigOf::new(&objects, joints);
+    let every = args.frames.div_ceil(GIF_FRAMES);
+    let mut gif_frames = Vec::new();
     for k in 0..args.frames {
         let start = Instant::now();
         let report = scene.update(&mut world, 1.0 / 60.0);
@@ -130,34 +141,19 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
             end - cull,
             end - start,
         ]);
+        if args.gif.is_some() && k % every == 0 {
+            let shown = rig_of.in_view(&render_list, args.rigs);
+            let roots = root_positions(&world, &entities, joints);
+            gif_frames.push(crowd_picture(&roots, &shown, centre, k));
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
     outln!();
     timing.print(n)?;
 
-    // The rigs the camera sees: those with an object in the render list
-    // (objects[i] hangs from entities[i], rig i / 68).
-    let mut rig_of = vec![
-        u32::MAX;
-        objects
-            .iter()
-            .map(|o| o.id() as usize + 1)
-            .max()
-            .unwrap_or(0)
-    ];
-    for (i, o) in objects.iter().enumerate() {
-        rig_of[o.id() as usize] = (i / joints) as u32;
-    }
-    let mut seen = vec![false; args.rigs];
-    for item in &render_list {
-        if let Some(&r) = rig_of.get(item.object.id() as usize)
-            && let Some(s) = seen.get_mut(r as usize)
-        {
-            *s = true;
-        }
-    }
-    let visible_rigs: Vec<usize> = (0..args.rigs).filter(|&r| seen[r]).collect();
+    let shown = rig_of.in_view(&render_list, args.rigs);
+    let visible_rigs: Vec<usize> = (0..args.rigs).filter(|&r| shown[r]).collect();
     outln!(
         "\nvisible objects: {} of {} (last frame; camera over ({:.1}, {:.1}), {} of {} rigs in view)",
         render_list.len(),
@@ -167,124 +163,241 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
         visible_rigs.len(),
         args.rigs
     );
+    let positions = joint_positions(&world, &entities);
+    let roots = root_positions(&world, &entities, joints);
+    let counts = (render_list.len(), objects.len());
+    demo_picture(&positions, &roots, &shown, centre, counts)
+        .write(&args.out)
+        .map_err(|e| Failure::input(format!("cannot write the picture: {e}")))?;
+    outln!("last frame written to {}", args.out.display());
+    if let Some(gif) = &args.gif {
+        write_gif(&gif_frames, (every * 100 / 60).clamp(2, 100) as u16, gif)
+            .map_err(|e| Failure::input(format!("cannot write the animation: {e}")))?;
+        outln!(
+            "animation ({} frames) written to {}",
+            gif_frames.len(),
+            gif.display()
+        );
+    }
+    Ok(())
+}
 
-    let positions: Vec<Vec3> = entities
+/// Most frames a `--gif` holds.
+const GIF_FRAMES: usize = 40;
+
+/// The rig of each object, by entity id: the render list names objects,
+/// and `objects[i]` hangs from joint `i`, of rig `i / joints`.
+struct RigOf(Vec<u32>);
+
+impl RigOf {
+    fn new(objects: &[hecs::Entity], joints: usize) -> Self {
+        let len = objects
+            .iter()
+            .map(|o| o.id() as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let mut rig_of = vec![u32::MAX; len];
+        for (i, o) in objects.iter().enumerate() {
+            rig_of[o.id() as usize] = (i / joints) as u32;
+        }
+        Self(rig_of)
+    }
+
+    /// Per rig: whether one of its objects is in `render_list`.
+    fn in_view(&self, render_list: &[RenderItem], rigs: usize) -> Vec<bool> {
+        let mut seen = vec![false; rigs];
+        for item in render_list {
+            if let Some(&r) = self.0.get(item.object.id() as usize)
+                && let Some(s) = seen.get_mut(r as usize)
+            {
+                *s = true;
+            }
+        }
+        seen
+    }
+}
+
+fn joint_positions(world: &World, entities: &[hecs::Entity]) -> Vec<Vec3> {
+    entities
         .iter()
         .map(|&e| {
             world
                 .get::<&WorldTransform>(e)
                 .map_or(Vec3::ZERO, |w| w.translation)
         })
-        .collect();
-    draw_rigs(&positions, &visible_rigs, args.rigs, &args.out)?;
-    outln!("last frame written to {}", args.out.display());
-    Ok(())
+        .collect()
 }
 
-/// Draws the rigs the camera sees (`visible`, rig indices in order) as
-/// stick figures (each joint joined to its parent), projected
-/// orthographically onto the x–y plane (front view): the first few large in
-/// a top band, then every one of them at its place in the crowd's grid
-/// (column `r mod 64` to the right, row `r div 64` down, as the camera sees
-/// the crowd from above), the grid cropped to the rigs in view.
-fn draw_rigs(
+/// Each rig's root joint's world position.
+fn root_positions(world: &World, entities: &[hecs::Entity], joints: usize) -> Vec<Vec3> {
+    joint_positions(
+        world,
+        &entities.iter().step_by(joints).copied().collect::<Vec<_>>(),
+    )
+}
+
+const PAPER: Rgb = [250, 250, 247];
+const INK: Rgb = [35, 35, 35];
+const MUTED: Rgb = [110, 110, 110];
+const IN_VIEW: Rgb = [31, 119, 180];
+const CULLED: Rgb = [200, 200, 196];
+const CAMERA: Rgb = [230, 120, 20];
+const FIGURE: Rgb = [40, 60, 120];
+const HEAD: Rgb = [200, 60, 40];
+
+/// Rigs drawn large in the demo picture.
+const FEATURED: usize = 6;
+
+/// The demo picture of the last frame: the crowd from above on the left
+/// (every rig a dot, in view or culled, and the ground the camera sees),
+/// and on the right a few of the rigs in view, large, from the front.
+fn demo_picture(
     positions: &[Vec3],
-    visible: &[usize],
-    rigs: usize,
-    out: &Path,
-) -> Result<(), Failure> {
-    let (width, height) = (1600.0f32, 1000.0f32);
-    let mut canvas = Canvas::new(width as u32, height as u32, [250, 250, 247]);
+    roots: &[Vec3],
+    shown: &[bool],
+    centre: Vec3,
+    (drawn, objects): (usize, usize),
+) -> Picture {
+    let mut pic = Picture::new(1600, 1000, PAPER);
+    pic.text(
+        (30.0, 44.0),
+        "hecs-scene demo: the last frame",
+        24.0,
+        INK,
+        Anchor::Start,
+    );
+    let in_view = shown.iter().filter(|&&s| s).count();
+    let line = format!(
+        "{drawn} of {objects} joint boxes in the camera's render list; {in_view} of {} rigs in view",
+        roots.len()
+    );
+    pic.text((30.0, 72.0), &line, 16.0, MUTED, Anchor::Start);
+    crowd_view(&mut pic, roots, shown, centre, (30.0, 110.0, 820.0));
+    let featured: Vec<usize> = (0..shown.len())
+        .filter(|&r| shown[r])
+        .take(FEATURED)
+        .collect();
+    pic.text(
+        (900.0, 134.0),
+        "rigs in view, from the front",
+        16.0,
+        INK,
+        Anchor::Start,
+    );
     let joints = HUMANOID68.len();
     let rig = |r: usize| &positions[r * joints..((r + 1) * joints).min(positions.len())];
-    // One scale for all rigs (the largest half-extent of any rig's
-    // bounding box); each rig is centred on its own box.
-    let bounds = |rig: &[Vec3]| {
-        rig.iter().fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        )
-    };
-    let mut extent = 1e-6f32;
-    for &r in visible {
-        let (lo, hi) = bounds(rig(r));
-        let d = (hi - lo) * 0.5;
-        extent = extent.max(d.x).max(d.y);
-    }
-    let draw = |canvas: &mut Canvas, rig: &[Vec3], cx: f32, cy: f32, half: f32, alpha: f32| {
-        let scale = half / extent;
-        let (lo, hi) = bounds(rig);
-        let centre = (lo + hi) * 0.5;
-        let project = |p: Vec3| (cx + (p.x - centre.x) * scale, cy - (p.y - centre.y) * scale);
-        for (j, &(_, parent)) in HUMANOID68.iter().enumerate() {
-            if parent < 0 || j >= rig.len() {
-                continue;
-            }
-            let (x0, y0) = project(rig[parent as usize]);
-            let (x1, y1) = project(rig[j]);
-            canvas.line(x0, y0, x1, y1, [40, 60, 120], alpha);
-        }
-        if half >= 12.0 {
-            let (x, y) = project(rig[0]);
-            canvas.disc(x, y, (half / 40.0).clamp(1.5, 4.0), [200, 60, 40]);
-        }
-    };
-    // Top band: the first rigs in view, large.
-    let band_top = 50.0;
-    let band = 300.0;
-    let featured = visible.len().min(8);
-    for (k, &r) in visible.iter().take(featured).enumerate() {
-        let cell = width / featured as f32;
-        draw(
-            &mut canvas,
-            rig(r),
-            (k as f32 + 0.5) * cell,
-            band_top + band * 0.5,
-            0.45 * band.min(cell),
-            1.0,
+    let extent = featured
+        .iter()
+        .map(|&r| half_extent(rig(r)))
+        .fold(1e-6f32, f32::max);
+    for (k, &r) in featured.iter().enumerate() {
+        let (cx, cy) = (
+            900.0 + 110.0 + (k % 3) as f32 * 220.0,
+            300.0 + (k / 3) as f32 * 380.0,
+        );
+        stick_figure(&mut pic, rig(r), (cx, cy), 150.0 / extent);
+        pic.text(
+            (cx, cy + 185.0),
+            &format!("rig {r}"),
+            14.0,
+            MUTED,
+            Anchor::Middle,
         );
     }
-    canvas.rect(
-        0,
-        (band_top + band + 10.0) as i64,
-        width as i64,
-        1,
-        [200, 200, 195],
-    );
-    // The rigs in view at their places in the crowd.
-    let top = band_top + band + 30.0;
-    let (mut c0, mut c1, mut r0, mut r1) = (usize::MAX, 0, usize::MAX, 0);
-    for &r in visible {
-        let (c, row) = (r % CROWD_ROW, r / CROWD_ROW);
-        (c0, c1, r0, r1) = (c0.min(c), c1.max(c), r0.min(row), r1.max(row));
-    }
-    if !visible.is_empty() {
-        let (cols, rows) = (c1 - c0 + 1, r1 - r0 + 1);
-        let cell = (width / cols as f32).min((height - top) / rows as f32);
-        let left = 0.5 * (width - cell * cols as f32);
-        for &r in visible {
-            let (c, row) = (r % CROWD_ROW - c0, r / CROWD_ROW - r0);
-            draw(
-                &mut canvas,
-                rig(r),
-                left + c as f32 * cell + cell * 0.5,
-                top + row as f32 * cell + cell * 0.5,
-                0.45 * cell,
-                0.9,
-            );
+    pic
+}
+
+/// The largest half-extent of a rig's box across and up (front view).
+fn half_extent(rig: &[Vec3]) -> f32 {
+    let (lo, hi) = bounds(rig);
+    let d = (hi - lo) * 0.5;
+    d.x.max(d.y)
+}
+
+fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
+    points.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
+}
+
+/// A rig from the front (x right, y up), centred on `(cx, cy)`: each joint
+/// joined to its parent, the head marked.
+fn stick_figure(pic: &mut Picture, rig: &[Vec3], (cx, cy): (f32, f32), scale: f32) {
+    let (lo, hi) = bounds(rig);
+    let c = (lo + hi) * 0.5;
+    let at = |p: Vec3| (cx + (p.x - c.x) * scale, cy - (p.y - c.y) * scale);
+    for (j, &(name, parent)) in HUMANOID68.iter().enumerate() {
+        if let (Ok(p), Some(&q)) = (usize::try_from(parent), rig.get(j)) {
+            pic.line(at(rig[p]), at(q), FIGURE, 2.5);
+        }
+        if name == "head" && j < rig.len() {
+            let (x, y) = at(rig[j]);
+            pic.circle(x, y, 6.0, HEAD);
         }
     }
-    canvas.text(
-        10,
-        12,
-        &format!(
-            "hecs-scene demo: last frame, the {} of {rigs} rigs in view, front view (first {featured} above, below in crowd order)",
-            visible.len()
-        ),
-        2,
-        [30, 30, 30],
+}
+
+/// The crowd from above in the square `(left, top, side)`: x right, z
+/// down, every rig a dot (in view or culled) and the camera's footprint.
+fn crowd_view(
+    pic: &mut Picture,
+    roots: &[Vec3],
+    shown: &[bool],
+    centre: Vec3,
+    (left, top, side): (f32, f32, f32),
+) {
+    let (lo, hi) = bounds(roots);
+    let (foot_lo, foot_hi) = crowd_footprint(centre);
+    let (lo, hi) = (lo.min(foot_lo) - Vec3::ONE, hi.max(foot_hi) + Vec3::ONE);
+    let scale = side / (hi.x - lo.x).max(hi.z - lo.z);
+    let at = |p: Vec3| (left + (p.x - lo.x) * scale, top + (p.z - lo.z) * scale);
+    pic.rect((left, top, side, side), MUTED, 1.0);
+    pic.text(
+        (left, top + side + 28.0),
+        "the crowd from above (x right, z down)",
+        16.0,
+        INK,
+        Anchor::Start,
     );
-    canvas
-        .write_png(out)
-        .map_err(|e| Failure::input(format!("cannot write the picture: {e}")))
+    let r = (0.6 * scale).clamp(1.0, 6.0);
+    for (p, &s) in roots.iter().zip(shown) {
+        let (x, y) = at(*p);
+        pic.circle(x, y, r, if s { IN_VIEW } else { CULLED });
+    }
+    let (a, b) = (at(foot_lo), at(foot_hi));
+    pic.rect((a.0, a.1, b.0 - a.0, b.1 - a.1), CAMERA, 2.5);
+    let (cx, cy) = at(centre);
+    pic.line((cx - 8.0, cy), (cx + 8.0, cy), CAMERA, 2.0);
+    pic.line((cx, cy - 8.0), (cx, cy + 8.0), CAMERA, 2.0);
+    // The legend, each entry after the one before.
+    let y = top + side + 56.0;
+    let mut x = left;
+    for (text, colour, dot) in [
+        ("rig in view", IN_VIEW, true),
+        ("culled", CULLED, true),
+        ("ground the camera sees", CAMERA, false),
+    ] {
+        if dot {
+            pic.circle(x + 8.0, y - 5.0, 5.0, colour);
+        } else {
+            pic.rect((x, y - 12.0, 18.0, 14.0), colour, 2.5);
+        }
+        pic.text((x + 26.0, y), text, 14.0, INK, Anchor::Start);
+        x += 26.0 + text_width(text, 14.0) + 30.0;
+    }
+}
+
+/// One frame of the `--gif`: the crowd from above, smaller.
+fn crowd_picture(roots: &[Vec3], shown: &[bool], centre: Vec3, frame: usize) -> Picture {
+    let mut pic = Picture::new(520, 600, PAPER);
+    pic.text(
+        (20.0, 32.0),
+        &format!("hecs-scene demo, frame {frame}"),
+        18.0,
+        INK,
+        Anchor::Start,
+    );
+    crowd_view(&mut pic, roots, shown, centre, (20.0, 50.0, 480.0));
+    pic
 }

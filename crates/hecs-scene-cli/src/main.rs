@@ -44,12 +44,12 @@ macro_rules! outln {
 mod bench;
 mod convert;
 mod demo;
+mod draw;
 mod inspect;
 mod load;
 mod plot;
 mod pose;
 mod query;
-mod raster;
 mod sample;
 
 use clap::{Parser, Subcommand};
@@ -90,6 +90,9 @@ enum Command {
         /// Where to write the picture of the last frame (PNG).
         #[arg(long, default_value = "hecs-scene-demo.png")]
         out: PathBuf,
+        /// Also write the run as an animated GIF (the top view of the crowd and the camera, every few frames).
+        #[arg(long, value_name = "FILE")]
+        gif: Option<PathBuf>,
     },
     /// Evaluate a scene file (.json) or glTF file (.gltf, .glb) at clip times; print JSON.
     ///
@@ -241,6 +244,9 @@ enum Command {
         /// The picture to write: FILE.png or FILE.svg.
         #[arg(long)]
         out: PathBuf,
+        /// With --scene and --animation: also write the scene over the clip as an animated GIF.
+        #[arg(long, value_name = "FILE", requires = "scene")]
+        gif: Option<PathBuf>,
     },
     /// Time a standard scene and workload.
     Bench {
@@ -379,18 +385,21 @@ fn main() -> ExitCode {
         frames: demo::DEFAULT_FRAMES,
         threads: default_threads(),
         out: PathBuf::from("hecs-scene-demo.png"),
+        gif: None,
     }) {
         Command::Demo {
             rigs,
             frames,
             threads,
             out,
+            gif,
         } => with_threads(threads, || {
             demo::run(&demo::DemoArgs {
                 rigs,
                 frames,
                 threads,
                 out,
+                gif,
             })
         }),
         Command::Sample {
@@ -450,6 +459,7 @@ fn main() -> ExitCode {
             scene,
             time,
             out,
+            gif,
         } => plot::run(&plot::PlotArgs {
             file,
             animation,
@@ -457,6 +467,7 @@ fn main() -> ExitCode {
             scene,
             time,
             out,
+            gif,
         }),
         Command::Bench {
             scene,

@@ -1,11 +1,13 @@
-//! `hecs-scene plot`: a node's channels over a clip, as PNG or SVG.
+//! `hecs-scene plot`: a node's channels over a clip, or the posed scene
+//! from the front and the top, as PNG or SVG (and the scene over its clip
+//! as an animated GIF). The pictures are drawn by [`crate::draw`].
 
 use crate::Failure;
-use crate::load::load;
+use crate::draw::{Anchor, Picture, Rgb, is_gif, text_width, write_gif};
+use crate::load::{Loaded, load};
 use crate::pose::{Playback, Pose};
-use crate::raster::{Canvas, Rgb, Svg};
 use glam::Vec3;
-use hecs_scene::animation::{Track, TrackSample, sample_track};
+use hecs_scene::animation::{ClipEnd, Track, TrackSample, sample_track};
 use hecs_scene::{Aabb, SceneGraphExt, Visible, WorldTransform};
 use std::path::{Path, PathBuf};
 
@@ -20,28 +22,20 @@ pub(crate) struct PlotArgs {
     /// With `scene`: the clip time (default 0).
     pub(crate) time: Option<f32>,
     pub(crate) out: PathBuf,
+    /// With `scene` and `animation`: also write the scene over the clip as
+    /// an animated GIF.
+    pub(crate) gif: Option<PathBuf>,
 }
 
-/// One panel's channel: title, component names, key times (if the track
-/// has the channel) and how to read its components from a sample.
-type ChannelPlot<'a> = (
-    &'static str,
-    &'static [&'static str],
-    Option<&'a [f32]>,
-    fn(&TrackSample) -> Option<Vec<f32>>,
-);
-
-/// Drawing primitives, rendered to either backend.
-enum Prim {
-    Line(f32, f32, f32, f32, Rgb),
-    Poly(Vec<(f32, f32)>, Rgb),
-    Dot(f32, f32, Rgb),
-    /// A rectangle's outline: left, top, width, height.
-    Rect(f32, f32, f32, f32, Rgb),
-    /// Text at its top-left corner, pixel-font scale.
-    Text(f32, f32, String, Rgb),
-    /// Smaller text (labels) at its top-left corner.
-    Small(f32, f32, String, Rgb),
+/// One channel's panel: title, the vertical axis's title (with its unit),
+/// component names, key times, and how to read the components from a
+/// sample.
+struct Channel<'a> {
+    title: &'static str,
+    axis: &'static str,
+    names: &'static [&'static str],
+    keys: &'a [f32],
+    read: fn(&TrackSample) -> Option<Vec<f32>>,
 }
 
 const COLOURS: [Rgb; 4] = [
@@ -51,7 +45,14 @@ const COLOURS: [Rgb; 4] = [
     [148, 103, 189],
 ];
 const INK: Rgb = [40, 40, 40];
-const GRID: Rgb = [210, 210, 205];
+const MUTED: Rgb = [110, 110, 110];
+const GRID: Rgb = [225, 225, 220];
+const WHITE: Rgb = [255, 255, 255];
+
+/// Text sizes: title, axis titles and legends, tick labels.
+const TITLE: f32 = 20.0;
+const LABEL: f32 = 14.0;
+const TICK: f32 = 12.0;
 
 fn label(x: f32) -> String {
     let s = format!("{x:.3}");
@@ -59,63 +60,111 @@ fn label(x: f32) -> String {
     if s == "-0" { "0".to_owned() } else { s }
 }
 
-/// One panel: curves of `components` values over `times`, keys marked.
-#[allow(clippy::too_many_arguments)]
+/// Round tick values between `lo` and `hi`: steps of 1, 2 or 5 times a
+/// power of ten, about six of them.
+fn ticks(lo: f32, hi: f32) -> Vec<f32> {
+    let span = hi - lo;
+    if !(span.is_finite() && span > 0.0) {
+        return Vec::new();
+    }
+    let raw = span / 6.0;
+    let power = 10f32.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * power)
+        .find(|&s| s >= raw)
+        .unwrap_or(10.0 * power);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|k| k as f32 * step).collect()
+}
+
+/// The range a panel shows for `values`: padded, then widened to whole
+/// tick steps so that the axis ends on labelled ticks.
+fn value_range(values: impl Iterator<Item = f32>) -> (f32, f32) {
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        (lo, hi) = (0.0, 1.0);
+    }
+    if hi - lo < 1e-6 {
+        (lo, hi) = (lo - 0.5, hi + 0.5);
+    }
+    let pad = 0.05 * (hi - lo);
+    let (lo, hi) = (lo - pad, hi + pad);
+    let t = ticks(lo, hi);
+    let step = match t.as_slice() {
+        [a, b, ..] => b - a,
+        _ => return (lo, hi),
+    };
+    ((lo / step).floor() * step, (hi / step).ceil() * step)
+}
+
+/// A panel's place: left, top, width, height.
+type Frame = (f32, f32, f32, f32);
+
+/// One panel: the curves of a channel's components over `times`, keys
+/// marked, with labelled axes and a legend above its right end.
 fn panel(
-    prims: &mut Vec<Prim>,
-    title: &str,
-    names: &[&str],
+    pic: &mut Picture,
+    ch: &Channel<'_>,
     times: &[f32],
     values: &[Vec<f32>],
     keys: &[(f32, Vec<f32>)],
     length: f32,
-    (x0, y0, w, h): (f32, f32, f32, f32),
+    (x0, y0, w, h): Frame,
 ) {
-    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-    for v in values.iter().flatten() {
-        lo = lo.min(*v);
-        hi = hi.max(*v);
-    }
-    if !(lo.is_finite() && hi.is_finite()) {
-        lo = 0.0;
-        hi = 1.0;
-    }
-    if hi - lo < 1e-6 {
-        lo -= 0.5;
-        hi += 0.5;
-    }
-    let pad = 0.08 * (hi - lo);
-    let (lo, hi) = (lo - pad, hi + pad);
+    let (lo, hi) = value_range(values.iter().flatten().copied());
     let span = if length > 0.0 { length } else { 1.0 };
     let px = |t: f32| x0 + t / span * w;
     let py = |v: f32| y0 + h - (v - lo) / (hi - lo) * h;
-    for k in 0..=4 {
-        let v = lo + (hi - lo) * k as f32 / 4.0;
-        prims.push(Prim::Line(x0, py(v), x0 + w, py(v), GRID));
-        prims.push(Prim::Text(x0 - 70.0, py(v) - 5.0, label(v), INK));
+    for v in ticks(lo, hi) {
+        pic.line((x0, py(v)), (x0 + w, py(v)), GRID, 1.0);
+        pic.text((x0 - 8.0, py(v) + 4.0), &label(v), TICK, INK, Anchor::End);
     }
-    for k in 0..=5 {
-        let t = span * k as f32 / 5.0;
-        prims.push(Prim::Line(px(t), y0, px(t), y0 + h, GRID));
-        prims.push(Prim::Text(px(t) - 12.0, y0 + h + 6.0, label(t), INK));
+    for t in ticks(0.0, span) {
+        pic.line((px(t), y0), (px(t), y0 + h), GRID, 1.0);
+        pic.line((px(t), y0 + h), (px(t), y0 + h + 5.0), INK, 1.0);
+        pic.text((px(t), y0 + h + 20.0), &label(t), TICK, INK, Anchor::Middle);
     }
-    prims.push(Prim::Line(x0, y0, x0, y0 + h, INK));
-    prims.push(Prim::Line(x0, y0 + h, x0 + w, y0 + h, INK));
-    prims.push(Prim::Text(x0, y0 - 22.0, title.to_owned(), INK));
-    let mut legend = x0 + w - 40.0 * names.len() as f32;
-    for (c, name) in names.iter().enumerate() {
+    pic.rect((x0, y0, w, h), INK, 1.0);
+    pic.text((x0, y0 - 12.0), ch.title, LABEL + 2.0, INK, Anchor::Start);
+    pic.text(
+        (x0 + 0.5 * w, y0 + h + 42.0),
+        "clip time (s)",
+        LABEL,
+        MUTED,
+        Anchor::Middle,
+    );
+    pic.vertical_text((x0 - 62.0, y0 + 0.5 * h), ch.axis, LABEL, MUTED);
+    let mut legend = x0 + w;
+    for (c, name) in ch.names.iter().enumerate().rev() {
+        let colour = COLOURS[c % COLOURS.len()];
+        legend -= text_width(name, LABEL) + 40.0;
+        pic.line((legend, y0 - 17.0), (legend + 24.0, y0 - 17.0), colour, 2.5);
+        pic.text(
+            (legend + 30.0, y0 - 12.0),
+            name,
+            LABEL,
+            colour,
+            Anchor::Start,
+        );
+    }
+    for (c, series) in values.iter().enumerate() {
         let colour = COLOURS[c % COLOURS.len()];
         let points = times
             .iter()
-            .zip(&values[c])
+            .zip(series)
             .map(|(&t, &v)| (px(t), py(v)))
             .collect();
-        prims.push(Prim::Poly(points, colour));
+        pic.polyline(points, colour, 2.0);
         for (t, v) in keys {
-            prims.push(Prim::Dot(px(*t), py(v[c]), colour));
+            pic.circle(px(*t), py(v[c]), 4.0, colour);
+            pic.circle(px(*t), py(v[c]), 2.0, WHITE);
         }
-        prims.push(Prim::Text(legend, y0 - 22.0, (*name).to_owned(), colour));
-        legend += 40.0;
     }
 }
 
@@ -135,10 +184,22 @@ fn is_svg(out: &Path) -> Result<bool, Failure> {
     }
 }
 
+fn file_name(path: &Path) -> &str {
+    path.file_name().and_then(|f| f.to_str()).unwrap_or("?")
+}
+
 pub(crate) fn run(args: &PlotArgs) -> Result<(), Failure> {
-    let svg = is_svg(&args.out)?;
+    is_svg(&args.out)?;
+    if let Some(gif) = &args.gif
+        && (!is_gif(gif) || !args.scene || args.animation.is_none())
+    {
+        return Err(Failure::usage(format!(
+            "--gif {}: goes with --scene and --animation, and ends in .gif",
+            gif.display()
+        )));
+    }
     if args.scene {
-        return run_scene(args, svg);
+        return run_scene(args);
     }
     let (Some(animation), Some(node_key)) = (&args.animation, &args.node) else {
         return Err(Failure::usage(
@@ -171,155 +232,113 @@ pub(crate) fn run(args: &PlotArgs) -> Result<(), Failure> {
                 a.name,
             ))
         })?;
-    let length = clip.length();
-    let end = clip.end(a.mode);
-    let steps = 600;
-    let times: Vec<f32> = (0..=steps)
-        .map(|k| length * k as f32 / steps as f32)
-        .collect();
-    let mut cursors = [0u32; 3];
-    let samples: Vec<_> = times
-        .iter()
-        .map(|&t| sample_track(track, t, end, &mut cursors))
-        .collect();
-
-    let (width, height) = (1200.0f32, 960.0f32);
-    let mut prims = vec![Prim::Text(
-        20.0,
-        14.0,
-        format!(
-            "{} / {} / node {}",
-            args.file
-                .file_name()
-                .and_then(|f| f.to_str())
-                .unwrap_or("?"),
-            a.name,
-            node_key
-        ),
-        INK,
-    )];
-    let mut y = 80.0;
-    let panel_h = 210.0;
-    let mut drawn = 0;
-    let channels: [ChannelPlot<'_>; 3] = [
-        (
-            "translation",
-            &["x", "y", "z"],
-            track.translation().map(|c| c.times()),
-            |s| s.translation.map(|v| v.to_array().to_vec()),
-        ),
-        (
-            "rotation (quaternion)",
-            &["x", "y", "z", "w"],
-            track.rotation().map(|c| c.times()),
-            |s| s.rotation.map(|q| q.to_array().to_vec()),
-        ),
-        (
-            "scale",
-            &["x", "y", "z"],
-            track.scale().map(|c| c.times()),
-            |s| s.scale.map(|v| v.to_array().to_vec()),
-        ),
-    ];
-    for (title, names, key_times, extract) in channels {
-        let Some(key_times) = key_times else { continue };
-        let per_time: Vec<Vec<f32>> = samples.iter().filter_map(extract).collect();
-        let values: Vec<Vec<f32>> = (0..names.len())
-            .map(|c| per_time.iter().map(|v| v[c]).collect())
-            .collect();
-        let keys: Vec<(f32, Vec<f32>)> = key_times
-            .iter()
-            .filter_map(|&t| extract(&sample_track(track, t, end, &mut [0; 3])).map(|v| (t, v)))
-            .collect();
-        panel(
-            &mut prims,
-            title,
-            names,
-            &times,
-            &values,
-            &keys,
-            length,
-            (100.0, y, width - 140.0, panel_h),
-        );
-        y += panel_h + 80.0;
-        drawn += 1;
-    }
-    if drawn == 0 {
+    let channels = channels(track);
+    if channels.is_empty() {
         return Err(Failure::input(format!(
             "{}: the track for node `{node_key}` has no channel",
             args.file.display(),
         )));
     }
-    render(&prims, (width, height), &args.out, svg)?;
+    let title = format!(
+        "{}: animation {}, node {node_key}",
+        file_name(&args.file),
+        a.name
+    );
+    let note = format!(
+        "{} s, {:?} mode; lines: the sampled channel, circles: its keys",
+        label(clip.length()),
+        a.mode
+    );
+    let pic = channel_plot(
+        track,
+        &channels,
+        clip.length(),
+        clip.end(a.mode),
+        (&title, &note),
+    );
+    pic.write(&args.out)
+        .map_err(|e| Failure::input(format!("cannot write the plot: {e}")))?;
     outln!("plot written to {}", args.out.display());
     Ok(())
 }
 
-/// Draws `prims` on a white `width × height` picture and writes it to
-/// `out` as SVG or PNG.
-fn render(
-    prims: &[Prim],
-    (width, height): (f32, f32),
-    out: &Path,
-    svg: bool,
-) -> Result<(), Failure> {
-    let write = |e: String| Failure::input(format!("cannot write the plot: {e}"));
-    if svg {
-        let mut doc = Svg::new(width as u32, height as u32, [255, 255, 255]);
-        for p in prims {
-            match p {
-                Prim::Line(a, b, c, d, col) => doc.line(*a, *b, *c, *d, *col, 1.0),
-                Prim::Poly(pts, col) => doc.polyline(pts, *col, 1.5),
-                Prim::Dot(x, y, col) => doc.circle(*x, *y, 3.5, *col),
-                Prim::Rect(x, y, w, h, col) => doc.rect(*x, *y, *w, *h, *col, 1.5),
-                Prim::Text(x, y, s, col) => doc.text(*x, *y + 11.0, s, 13.0, *col),
-                Prim::Small(x, y, s, col) => doc.text(*x, *y + 8.0, s, 10.0, *col),
-            }
-        }
-        doc.write(out).map_err(write)
-    } else {
-        let mut canvas = Canvas::new(width as u32, height as u32, [255, 255, 255]);
-        for p in prims {
-            match p {
-                Prim::Line(a, b, c, d, col) => canvas.line(*a, *b, *c, *d, *col, 1.0),
-                Prim::Poly(pts, col) => {
-                    for w in pts.windows(2) {
-                        canvas.line(w[0].0, w[0].1, w[1].0, w[1].1, *col, 1.0);
-                    }
-                }
-                Prim::Dot(x, y, col) => canvas.disc(*x, *y, 3.5, *col),
-                Prim::Rect(x, y, w, h, col) => {
-                    let (x1, y1) = (x + w, y + h);
-                    canvas.line(*x, *y, x1, *y, *col, 1.0);
-                    canvas.line(x1, *y, x1, y1, *col, 1.0);
-                    canvas.line(x1, y1, *x, y1, *col, 1.0);
-                    canvas.line(*x, y1, *x, *y, *col, 1.0);
-                }
-                Prim::Text(x, y, s, col) => canvas.text(*x as i64, *y as i64, s, 2, *col),
-                Prim::Small(x, y, s, col) => canvas.text(*x as i64, *y as i64, s, 1, *col),
-            }
-        }
-        canvas.write_png(out).map_err(write)
+/// The channels `track` has, in the order translation, rotation, scale.
+fn channels(track: &Track) -> Vec<Channel<'_>> {
+    let mut out = Vec::new();
+    if let Some(c) = track.translation() {
+        out.push(Channel {
+            title: "translation",
+            axis: "position (scene units)",
+            names: &["x", "y", "z"],
+            keys: c.times(),
+            read: |s| s.translation.map(|v| v.to_array().to_vec()),
+        });
     }
+    if let Some(c) = track.rotation() {
+        out.push(Channel {
+            title: "rotation (unit quaternion)",
+            axis: "component (no unit)",
+            names: &["x", "y", "z", "w"],
+            keys: c.times(),
+            read: |s| s.rotation.map(|q| q.to_array().to_vec()),
+        });
+    }
+    if let Some(c) = track.scale() {
+        out.push(Channel {
+            title: "scale",
+            axis: "factor (no unit)",
+            names: &["x", "y", "z"],
+            keys: c.times(),
+            read: |s| s.scale.map(|v| v.to_array().to_vec()),
+        });
+    }
+    out
 }
 
-/// Round tick values between `lo` and `hi`: steps of 1, 2 or 5 times a
-/// power of ten, about six of them.
-fn ticks(lo: f32, hi: f32) -> Vec<f32> {
-    let span = hi - lo;
-    if !(span.is_finite() && span > 0.0) {
-        return Vec::new();
+/// The channel plot: one panel per channel the track has, stacked.
+fn channel_plot(
+    track: &Track,
+    channels: &[Channel<'_>],
+    length: f32,
+    end: ClipEnd,
+    (title, note): (&str, &str),
+) -> Picture {
+    const STEPS: usize = 600;
+    let times: Vec<f32> = (0..=STEPS)
+        .map(|k| length * k as f32 / STEPS as f32)
+        .collect();
+    let mut cursors = [0u32; 3];
+    let samples: Vec<TrackSample> = times
+        .iter()
+        .map(|&t| sample_track(track, t, end, &mut cursors))
+        .collect();
+    let (width, top, panel_h, gap) = (1200.0f32, 110.0f32, 230.0f32, 105.0f32);
+    let height = top + channels.len() as f32 * (panel_h + gap) - 30.0;
+    let mut pic = Picture::new(width as u32, height as u32, WHITE);
+    pic.text((24.0, 36.0), title, TITLE, INK, Anchor::Start);
+    pic.text((24.0, 60.0), note, LABEL, MUTED, Anchor::Start);
+    for (k, ch) in channels.iter().enumerate() {
+        let per_time: Vec<Vec<f32>> = samples.iter().filter_map(ch.read).collect();
+        let values: Vec<Vec<f32>> = (0..ch.names.len())
+            .map(|c| per_time.iter().map(|v| v[c]).collect())
+            .collect();
+        let keys: Vec<(f32, Vec<f32>)> = ch
+            .keys
+            .iter()
+            .filter_map(|&t| (ch.read)(&sample_track(track, t, end, &mut [0; 3])).map(|v| (t, v)))
+            .collect();
+        let y = top + k as f32 * (panel_h + gap);
+        panel(
+            &mut pic,
+            ch,
+            &times,
+            &values,
+            &keys,
+            length,
+            (110.0, y, width - 150.0, panel_h),
+        );
     }
-    let raw = span / 6.0;
-    let power = 10f32.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .into_iter()
-        .map(|m| m * power)
-        .find(|&s| s >= raw)
-        .unwrap_or(10.0 * power);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    (first..=last).map(|k| k as f32 * step).collect()
+    pic
 }
 
 /// Colours of the scene plot.
@@ -331,11 +350,15 @@ const HIDDEN: Rgb = [230, 120, 20];
 /// Most nodes whose names are written beside their dots.
 const MAX_LABELS: usize = 16;
 
+/// Frames of a `--gif` over one clip.
+const GIF_FRAMES: usize = 40;
+
 /// `plot --scene`: the posed scene from the front (x right, y up) and from
 /// the top (x right, z down: looking down −y), side by side at one scale:
 /// nodes as dots, bones as parent–child lines, objects' world boxes as
-/// rectangles (visible and hidden ones in two colours), with a legend.
-fn run_scene(args: &PlotArgs, svg: bool) -> Result<(), Failure> {
+/// rectangles (visible and hidden ones in two colours), with a legend;
+/// with `--gif`, the same over the clip.
+fn run_scene(args: &PlotArgs) -> Result<(), Failure> {
     let time = args.time.unwrap_or(0.0);
     if !time.is_finite() {
         return Err(Failure::usage(format!(
@@ -345,214 +368,295 @@ fn run_scene(args: &PlotArgs, svg: bool) -> Result<(), Failure> {
     let mut loaded = load(&args.file)?;
     let mut pose = Pose::new(&mut loaded, args.animation.as_deref(), &args.file)?;
     pose.at(&mut loaded, Playback::at(time), &args.file)?;
-    let bounds = pose.bounds();
-    let parents = loaded.parent_indices();
+    let write = |e: String| Failure::input(format!("cannot write the plot: {e}"));
+    scene_picture(&loaded, &pose, args, time)
+        .write(&args.out)
+        .map_err(write)?;
+    outln!("plot written to {}", args.out.display());
+    let (Some(gif), Some(animation)) = (&args.gif, &args.animation) else {
+        return Ok(());
+    };
+    let a = &loaded.animations[loaded.find_animation(animation, &args.file)?];
+    let length = loaded.library.get(a.id).map_or(0.0, |c| c.length());
+    let mut frames = Vec::with_capacity(GIF_FRAMES);
+    for k in 0..GIF_FRAMES {
+        let t = length * k as f32 / GIF_FRAMES as f32;
+        pose.at(&mut loaded, Playback::at(t), &args.file)?;
+        frames.push(scene_picture(&loaded, &pose, args, t));
+    }
+    // Hundredths of a second a frame, so that the GIF plays in clip time.
+    let delay = (100.0 * length / GIF_FRAMES as f32)
+        .round()
+        .clamp(2.0, 100.0) as u16;
+    write_gif(&frames, delay, gif).map_err(write)?;
+    outln!("animation written to {}", gif.display());
+    Ok(())
+}
+
+/// What the scene plot shows: every node's position, every object's world
+/// box with its visibility, and the counts.
+struct SceneContent {
+    nodes: Vec<(usize, Vec3)>,
+    boxes: Vec<(Aabb, bool)>,
+    objects: usize,
+    hidden: usize,
+}
+
+fn scene_content(loaded: &Loaded, pose: &Pose) -> SceneContent {
     let position = |e: hecs::Entity| {
         loaded
             .world
             .get::<&WorldTransform>(e)
             .map_or(Vec3::ZERO, |w| w.translation)
     };
-    // (index, position) of every node; (box, visible) of every object with one.
-    let nodes: Vec<(usize, Vec3)> = loaded
+    let nodes = loaded
         .nodes
         .iter()
         .enumerate()
         .filter_map(|(i, e)| e.map(|e| (i, position(e))))
         .collect();
-    let mut boxes: Vec<(Aabb, bool)> = Vec::new();
-    let mut hidden_count = 0;
-    let mut object_count = 0;
+    let mut content = SceneContent {
+        nodes,
+        boxes: Vec::new(),
+        objects: 0,
+        hidden: 0,
+    };
     for e in loaded.nodes.iter().flatten() {
-        for o in loaded
+        let objects = loaded
             .world
             .node(*e)
             .map(|n| n.objects())
-            .unwrap_or_default()
-        {
-            object_count += 1;
+            .unwrap_or_default();
+        for o in objects {
+            content.objects += 1;
             let visible = loaded.world.get::<&Visible>(o).map_or(true, |v| v.0);
-            if !visible {
-                hidden_count += 1;
-            }
-            if let Some(b) = bounds.object_bounds(o) {
-                boxes.push((b, visible));
+            content.hidden += usize::from(!visible);
+            if let Some(b) = pose.bounds().object_bounds(o) {
+                content.boxes.push((b, visible));
             }
         }
     }
+    content
+}
+
+/// The world box the views show: everything drawn, padded.
+fn extent(content: &SceneContent) -> (Vec3, Vec3) {
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for p in nodes
-        .iter()
-        .map(|n| n.1)
-        .chain(boxes.iter().flat_map(|(b, _)| [b.min(), b.max()]))
-    {
-        if p.is_finite() {
-            lo = lo.min(p);
-            hi = hi.max(p);
-        }
+    let points = content.nodes.iter().map(|n| n.1);
+    let corners = content.boxes.iter().flat_map(|(b, _)| [b.min(), b.max()]);
+    for p in points.chain(corners).filter(|p| p.is_finite()) {
+        lo = lo.min(p);
+        hi = hi.max(p);
     }
     if !(lo.is_finite() && hi.is_finite()) {
         (lo, hi) = (Vec3::splat(-1.0), Vec3::ONE);
     }
-    let span = (hi - lo).max_element().max(1e-3);
-    let pad = 0.08 * span;
-    let (lo, hi) = (lo - Vec3::splat(pad), hi + Vec3::splat(pad));
+    let pad = Vec3::splat(0.08 * (hi - lo).max_element().max(1e-3));
+    (lo - pad, hi + pad)
+}
 
-    let (width, height) = (1400.0f32, 860.0f32);
-    let (panel, top) = (600.0f32, 100.0f32);
-    let lefts = [70.0f32, 70.0 + panel + 90.0];
+/// One view: its title, the world axes it shows across and up the
+/// picture, whether its vertical axis points up, and its left edge.
+struct View {
+    title: &'static str,
+    h_axis: usize,
+    v_axis: usize,
+    up: bool,
+    left: f32,
+}
+
+const PANEL: f32 = 600.0;
+const TOP: f32 = 110.0;
+
+fn scene_picture(loaded: &Loaded, pose: &Pose, args: &PlotArgs, time: f32) -> Picture {
+    let content = scene_content(loaded, pose);
+    let (lo, hi) = extent(&content);
     // One scale for both views, so that they compare; each view centred.
-    let scale = panel / (hi - lo).max_element();
+    let scale = PANEL / (hi - lo).max_element();
+    let mut pic = Picture::new(1400, 860, WHITE);
     let title = match &args.animation {
-        Some(a) => format!(", animation {a} at t={}", label(time)),
-        None => " at the rest pose".to_owned(),
+        Some(a) => format!(
+            "{}: animation {a} at t = {} s",
+            file_name(&args.file),
+            label(time)
+        ),
+        None => format!("{}: the rest pose", file_name(&args.file)),
     };
-    let mut prims = vec![
-        Prim::Text(
-            20.0,
-            14.0,
-            format!(
-                "{} / scene{title}",
-                args.file
-                    .file_name()
-                    .and_then(|f| f.to_str())
-                    .unwrap_or("?"),
-            ),
-            INK,
-        ),
-        Prim::Text(
-            20.0,
-            38.0,
-            format!(
-                "{} nodes, {object_count} objects ({hidden_count} hidden), after auto-tracking",
-                nodes.len()
-            ),
-            INK,
-        ),
-    ];
-    // Each view: (title, horizontal axis, vertical axis, vertical goes up).
+    pic.text((24.0, 36.0), &title, TITLE, INK, Anchor::Start);
+    let counts = format!(
+        "{} nodes, {} objects ({} hidden); world positions after auto-tracking, in scene units",
+        content.nodes.len(),
+        content.objects,
+        content.hidden
+    );
+    pic.text((24.0, 60.0), &counts, LABEL, MUTED, Anchor::Start);
     let views = [
-        ("front view (x right, y up)", 0usize, 1usize, true),
-        ("top view (x right, z down)", 0, 2, false),
+        View {
+            title: "front view (x right, y up)",
+            h_axis: 0,
+            v_axis: 1,
+            up: true,
+            left: 80.0,
+        },
+        View {
+            title: "top view (x right, z down)",
+            h_axis: 0,
+            v_axis: 2,
+            up: false,
+            left: 80.0 + PANEL + 100.0,
+        },
     ];
     let mut labels: Vec<((i64, i64), f32, f32, String)> = Vec::new();
-    for (&(view_title, h_axis, v_axis, up), &left) in views.iter().zip(&lefts) {
-        // The world window the panel shows: centred on the content.
-        let half = 0.5 * panel / scale;
-        let (hc, vc) = (
-            0.5 * (lo[h_axis] + hi[h_axis]),
-            0.5 * (lo[v_axis] + hi[v_axis]),
+    for view in &views {
+        draw_view(
+            &mut pic,
+            view,
+            loaded,
+            &content,
+            (lo, hi, scale),
+            &mut labels,
         );
-        let (h0, h1, v0, v1) = (hc - half, hc + half, vc - half, vc + half);
-        let px = move |p: Vec3| left + (p[h_axis] - h0) * scale;
-        let py = move |p: Vec3| {
-            if up {
-                top + (v1 - p[v_axis]) * scale
-            } else {
-                top + (p[v_axis] - v0) * scale
-            }
-        };
-        prims.push(Prim::Text(left, top - 22.0, view_title.to_owned(), INK));
-        let mut p = Vec3::ZERO;
-        for h in ticks(h0, h1) {
-            p[h_axis] = h;
-            let x = px(p);
-            prims.push(Prim::Line(x, top, x, top + panel, GRID));
-            prims.push(Prim::Line(x, top + panel, x, top + panel + 5.0, INK));
-            let text = label(h);
-            let w = 6.0 * text.len() as f32;
-            prims.push(Prim::Small(x - 0.5 * w, top + panel + 9.0, text, INK));
+    }
+    for (_, x, y, name) in labels {
+        pic.text((x + 7.0, y - 7.0), &name, TICK, NODE, Anchor::Start);
+    }
+    legend(&mut pic, TOP + PANEL + 75.0);
+    pic
+}
+
+/// Draws one view: its frame, ticks and axis names, the boxes, the bones
+/// and the nodes; collects the node labels (nodes drawn at one place
+/// share a label).
+fn draw_view(
+    pic: &mut Picture,
+    view: &View,
+    loaded: &Loaded,
+    content: &SceneContent,
+    (lo, hi, scale): (Vec3, Vec3, f32),
+    labels: &mut Vec<((i64, i64), f32, f32, String)>,
+) {
+    let View {
+        title,
+        h_axis,
+        v_axis,
+        up,
+        left,
+    } = *view;
+    let half = 0.5 * PANEL / scale;
+    let (hc, vc) = (
+        0.5 * (lo[h_axis] + hi[h_axis]),
+        0.5 * (lo[v_axis] + hi[v_axis]),
+    );
+    let (h0, h1, v0, v1) = (hc - half, hc + half, vc - half, vc + half);
+    let px = move |p: Vec3| left + (p[h_axis] - h0) * scale;
+    let py = move |p: Vec3| {
+        if up {
+            TOP + (v1 - p[v_axis]) * scale
+        } else {
+            TOP + (p[v_axis] - v0) * scale
         }
-        for v in ticks(v0, v1) {
-            p[v_axis] = v;
-            let y = py(p);
-            prims.push(Prim::Line(left, y, left + panel, y, GRID));
-            prims.push(Prim::Line(left - 5.0, y, left, y, INK));
-            let text = label(v);
-            let w = 6.0 * text.len() as f32;
-            prims.push(Prim::Small(left - 9.0 - w, y - 3.0, text, INK));
-        }
-        prims.push(Prim::Rect(left, top, panel, panel, INK));
-        let axis_names = ["x", "y", "z"];
-        prims.push(Prim::Text(
-            left + panel * 0.5 - 6.0,
-            top + panel + 24.0,
-            axis_names[h_axis].to_owned(),
+    };
+    pic.text((left, TOP - 12.0), title, LABEL + 2.0, INK, Anchor::Start);
+    let mut p = Vec3::ZERO;
+    for h in ticks(h0, h1) {
+        p[h_axis] = h;
+        let x = px(p);
+        pic.line((x, TOP), (x, TOP + PANEL), GRID, 1.0);
+        pic.line((x, TOP + PANEL), (x, TOP + PANEL + 5.0), INK, 1.0);
+        pic.text(
+            (x, TOP + PANEL + 20.0),
+            &label(h),
+            TICK,
             INK,
-        ));
-        prims.push(Prim::Text(
-            left - 66.0,
-            top + panel * 0.5 - 7.0,
-            axis_names[v_axis].to_owned(),
-            INK,
-        ));
-        for (b, visible) in &boxes {
-            let (a, c) = (b.min(), b.max());
-            let (x0, x1) = (px(a), px(c));
-            let (y0, y1) = (py(a).min(py(c)), py(a).max(py(c)));
-            let colour = if *visible { SHOWN } else { HIDDEN };
-            prims.push(Prim::Rect(x0, y0, x1 - x0, y1 - y0, colour));
+            Anchor::Middle,
+        );
+    }
+    for v in ticks(v0, v1) {
+        p[v_axis] = v;
+        let y = py(p);
+        pic.line((left, y), (left + PANEL, y), GRID, 1.0);
+        pic.line((left - 5.0, y), (left, y), INK, 1.0);
+        pic.text((left - 8.0, y + 4.0), &label(v), TICK, INK, Anchor::End);
+    }
+    pic.rect((left, TOP, PANEL, PANEL), INK, 1.0);
+    let axis_names = ["x", "y", "z"];
+    pic.text(
+        (left + 0.5 * PANEL, TOP + PANEL + 42.0),
+        axis_names[h_axis],
+        LABEL,
+        MUTED,
+        Anchor::Middle,
+    );
+    pic.vertical_text(
+        (left - 50.0, TOP + 0.5 * PANEL),
+        axis_names[v_axis],
+        LABEL,
+        MUTED,
+    );
+    for (b, visible) in &content.boxes {
+        let (a, c) = (b.min(), b.max());
+        let (x0, x1) = (px(a), px(c));
+        let (y0, y1) = (py(a).min(py(c)), py(a).max(py(c)));
+        pic.rect(
+            (x0, y0, x1 - x0, y1 - y0),
+            if *visible { SHOWN } else { HIDDEN },
+            1.5,
+        );
+    }
+    let parents = loaded.parent_indices();
+    let position_of = |i: usize| content.nodes.iter().find(|n| n.0 == i).map(|n| n.1);
+    for &(i, q) in &content.nodes {
+        if let Some(p) = parents[i].and_then(position_of) {
+            pic.line((px(p), py(p)), (px(q), py(q)), BONE, 1.5);
         }
-        for &(i, p) in &nodes {
-            if let Some(parent) = parents[i]
-                && let Some(pe) = loaded.nodes[parent]
-            {
-                let q = position(pe);
-                prims.push(Prim::Line(px(q), py(q), px(p), py(p), BONE));
-            }
-        }
-        for &(i, p) in &nodes {
-            let (x, y) = (px(p), py(p));
-            prims.push(Prim::Dot(x, y, NODE));
-            if nodes.len() <= MAX_LABELS {
-                // Nodes drawn at the same place share one label.
-                let key = ((x / 4.0).round() as i64, (y / 4.0).round() as i64);
-                let name = loaded.node_label(i);
-                match labels.iter_mut().find(|l| l.0 == key) {
-                    Some(l) => {
-                        l.3.push_str(", ");
-                        l.3.push_str(&name);
-                    }
-                    None => labels.push((key, x, y, name)),
+    }
+    for &(i, q) in &content.nodes {
+        let (x, y) = (px(q), py(q));
+        pic.circle(x, y, 3.5, NODE);
+        if content.nodes.len() <= MAX_LABELS {
+            let key = ((x / 4.0).round() as i64, (y / 4.0).round() as i64);
+            let name = loaded.node_label(i);
+            match labels.iter_mut().find(|l| l.0 == key) {
+                Some(l) => {
+                    l.3.push_str(", ");
+                    l.3.push_str(&name);
                 }
+                None => labels.push((key, x, y, name)),
             }
         }
     }
-    let mut labels: Vec<Prim> = labels
-        .into_iter()
-        .map(|(_, x, y, name)| Prim::Small(x + 6.0, y - 10.0, name, NODE))
-        .collect();
-    prims.append(&mut labels);
-    // Legend.
-    let y = top + panel + 60.0;
-    let mut x = 70.0;
-    prims.push(Prim::Dot(x + 6.0, y + 7.0, NODE));
-    prims.push(Prim::Text(x + 18.0, y, "node".to_owned(), INK));
-    x += 130.0;
-    prims.push(Prim::Line(x, y + 7.0, x + 30.0, y + 7.0, BONE));
-    prims.push(Prim::Text(
-        x + 40.0,
-        y,
-        "bone (parent to child)".to_owned(),
+}
+
+/// The legend of the scene plot, on one line at `y`.
+fn legend(pic: &mut Picture, y: f32) {
+    let mut x = 80.0;
+    pic.circle(x + 6.0, y - 5.0, 3.5, NODE);
+    pic.text((x + 18.0, y), "node", LABEL, INK, Anchor::Start);
+    x += 100.0;
+    pic.line((x, y - 5.0), (x + 30.0, y - 5.0), BONE, 1.5);
+    pic.text(
+        (x + 40.0, y),
+        "bone (parent to child)",
+        LABEL,
         INK,
-    ));
-    x += 340.0;
-    prims.push(Prim::Rect(x, y, 24.0, 14.0, SHOWN));
-    prims.push(Prim::Text(
-        x + 34.0,
-        y,
-        "visible object's world box".to_owned(),
+        Anchor::Start,
+    );
+    x += 240.0;
+    pic.rect((x, y - 12.0, 24.0, 14.0), SHOWN, 1.5);
+    pic.text(
+        (x + 34.0, y),
+        "visible object's world box",
+        LABEL,
         SHOWN,
-    ));
-    x += 380.0;
-    prims.push(Prim::Rect(x, y, 24.0, 14.0, HIDDEN));
-    prims.push(Prim::Text(
-        x + 34.0,
-        y,
-        "hidden object's world box".to_owned(),
+        Anchor::Start,
+    );
+    x += 260.0;
+    pic.rect((x, y - 12.0, 24.0, 14.0), HIDDEN, 1.5);
+    pic.text(
+        (x + 34.0, y),
+        "hidden object's world box",
+        LABEL,
         HIDDEN,
-    ));
-    render(&prims, (width, height), &args.out, svg)?;
-    outln!("plot written to {}", args.out.display());
-    Ok(())
+        Anchor::Start,
+    );
 }

@@ -301,6 +301,124 @@ fn plot_writes_png_and_svg() {
     }
 }
 
+/// The width and height a PNG's header gives.
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let at = |i: usize| u32::from_be_bytes(bytes[i..i + 4].try_into().expect("4 bytes"));
+    (at(16), at(20))
+}
+
+/// The size and the number of frames of a GIF.
+fn gif_frames(path: &Path) -> (u16, u16, usize) {
+    let file = std::fs::File::open(path).expect("gif written");
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::Indexed);
+    let mut decoder = options.read_info(file).expect("a GIF");
+    let (w, h) = (decoder.width(), decoder.height());
+    let mut frames = 0;
+    while decoder.read_next_frame().expect("a frame").is_some() {
+        frames += 1;
+    }
+    (w, h, frames)
+}
+
+#[test]
+fn plot_draws_one_panel_per_channel_the_track_has_with_titled_axes() {
+    let fox = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/gltf/Fox.glb");
+    let fox = fox.to_str().unwrap();
+    // b_Spine01_02 has rotation keys only; b_Hip_01 translation and rotation.
+    let mut heights = Vec::new();
+    for node in ["b_Spine01_02", "b_Hip_01"] {
+        let out = temp(&format!("fox-{node}.png"));
+        let args = [
+            "plot",
+            fox,
+            "--animation",
+            "Walk",
+            "--node",
+            node,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        heights.push(png_size(&std::fs::read(&out).expect("written")));
+    }
+    // 110 above the panels, 335 a panel (230 high, 105 below), less 30.
+    assert_eq!(heights, [(1200, 415), (1200, 750)]);
+
+    let out = temp("fox.svg");
+    let args = [
+        "plot",
+        fox,
+        "--animation",
+        "Walk",
+        "--node",
+        "b_Hip_01",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    assert_eq!(run(&args).status.code(), Some(0));
+    let text = std::fs::read_to_string(&out).expect("written");
+    for needle in [
+        "clip time (s)",
+        "position (scene units)",
+        "rotation (unit quaternion)",
+        "text-anchor=\"end\"",
+        "rotate(-90",
+    ] {
+        assert!(text.contains(needle), "`{needle}` missing");
+    }
+    assert!(
+        !text.contains(">scale<"),
+        "no panel for a channel the track lacks"
+    );
+}
+
+#[test]
+fn a_gif_goes_with_a_scene_and_a_clip_and_ends_in_gif() {
+    let scene = oracle("cases/ogre_interpolation.json");
+    let scene = scene.to_str().unwrap();
+    let png = temp("g.png");
+    let png = png.to_str().unwrap();
+    for args in [
+        vec!["plot", scene, "--scene", "--out", png, "--gif", "x.gif"],
+        vec![
+            "plot",
+            scene,
+            "--scene",
+            "--animation",
+            "spline_closed_nlerp",
+            "--out",
+            png,
+            "--gif",
+            "x.png",
+        ],
+        vec![
+            "demo", "--rigs", "2", "--frames", "2", "--out", png, "--gif", "x.png",
+        ],
+    ] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--gif"), "{}", stderr(&o));
+    }
+    let gif = temp("scene.gif");
+    let args = [
+        "plot",
+        scene,
+        "--scene",
+        "--animation",
+        "spline_closed_nlerp",
+        "--out",
+        png,
+        "--gif",
+        gif.to_str().unwrap(),
+    ];
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(gif_frames(&gif), (1400, 860, 40));
+}
+
 #[test]
 fn bench_json_prints_one_line_with_every_field() {
     let o = run(&[
@@ -380,6 +498,7 @@ fn demo_on_two_threads_draws_the_same_last_frame_as_on_one() {
     let mut pictures = Vec::new();
     for threads in ["1", "2"] {
         let out = temp(&format!("demo-threads-{threads}.png"));
+        let gif = temp(&format!("demo-threads-{threads}.gif"));
         let o = run(&[
             "demo",
             "--rigs",
@@ -390,6 +509,8 @@ fn demo_on_two_threads_draws_the_same_last_frame_as_on_one() {
             threads,
             "--out",
             out.to_str().unwrap(),
+            "--gif",
+            gif.to_str().unwrap(),
         ]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
         let text = stdout(&o);
@@ -400,10 +521,17 @@ fn demo_on_two_threads_draws_the_same_last_frame_as_on_one() {
         };
         assert!(text.contains(expected), "`{expected}` missing:\n{text}");
         pictures.push(std::fs::read(&out).expect("picture written"));
+        pictures.push(std::fs::read(&gif).expect("animation written"));
+        assert_eq!(gif_frames(&gif), (520, 600, 30), "one GIF frame a frame");
     }
-    assert_eq!(
-        pictures[0], pictures[1],
-        "the thread count changed the pose"
+    // [png on 1 thread, gif on 1, png on 2, gif on 2]
+    assert!(
+        pictures[0] == pictures[2],
+        "the thread count changed the last frame"
+    );
+    assert!(
+        pictures[1] == pictures[3],
+        "the thread count changed the GIF"
     );
 }
 

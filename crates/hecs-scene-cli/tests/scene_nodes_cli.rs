@@ -887,7 +887,9 @@ fn plot_scene_writes_a_png_and_an_svg() {
         "visible object",
         "hidden object",
         "<circle",
-        "<line",
+        "<polyline",
+        "font-family=\"DejaVu Sans",
+        "scene units",
     ] {
         assert!(text.contains(needle), "`{needle}` missing");
     }

@@ -670,16 +670,35 @@ pub fn crowd_frustum() -> Frustum {
     crowd_frustum_over(Vec3::new(16.0, 0.0, 16.0))
 }
 
+/// Height of the crowd camera's eye above the ground.
+pub const CROWD_EYE_HEIGHT: f32 = 60.0;
+
+/// The tangent of half the crowd camera's field of view (both ways: its
+/// aspect is 1).
+pub const CROWD_TAN_HALF_FOV: f32 = 1.0 / 3.0;
+
+/// The ground square (`y = 0`) the camera of [`crowd_frustum_over`]
+/// `(centre)` sees: its two corners, `centre ± 20` in `x` and `z`.
+#[must_use]
+pub fn crowd_footprint(centre: Vec3) -> (Vec3, Vec3) {
+    let half = CROWD_EYE_HEIGHT * CROWD_TAN_HALF_FOV;
+    let c = Vec3::new(centre.x, 0.0, centre.z);
+    (
+        c - Vec3::new(half, 0.0, half),
+        c + Vec3::new(half, 0.0, half),
+    )
+}
+
 /// The camera of [`crowd_frustum`] moved to look down at `centre` (its
 /// `x` and `z`; the eye stays 60 above the ground).
 #[must_use]
 pub fn crowd_frustum_over(centre: Vec3) -> Frustum {
     let view = glam::camera::rh::view::look_at_mat4(
-        Vec3::new(centre.x, 60.0, centre.z),
+        Vec3::new(centre.x, CROWD_EYE_HEIGHT, centre.z),
         Vec3::new(centre.x, 0.0, centre.z),
         Vec3::NEG_Z,
     );
-    let fov = 2.0 * (1.0f32 / 3.0).atan();
+    let fov = 2.0 * CROWD_TAN_HALF_FOV.atan();
     let proj = glam::camera::rh::proj::directx::perspective(fov, 1.0, 0.1, 1000.0);
     match Frustum::from_view_projection(proj * view) {
         Ok(f) => f,
