@@ -51,6 +51,19 @@ impl std::error::Error for GltfError {
 
 /// What is wrong with a glTF file. Indices are glTF indices (into the
 /// document's `nodes`, `animations`, `accessors`, … arrays).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_gltf::{GltfErrorKind, ImportOptions, import_slice};
+///
+/// let (mut world, mut library) = (hecs::World::new(), Default::default());
+/// let err = import_slice(b"not a model", None, "x.gltf", &mut world, &mut library, &ImportOptions::default())
+///     .unwrap_err();
+/// assert_eq!(err.file, "x.gltf");
+/// assert!(!matches!(err.kind, GltfErrorKind::Io(_)), "{err}");
+/// assert_eq!(world.len(), 0);
+/// ```
 #[derive(Debug)]
 #[non_exhaustive]
 pub enum GltfErrorKind {

@@ -161,16 +161,50 @@ impl TrsPath {
 /// `f32` (a ten-minute, 30 fps take of 100 joints with TRS keys has about
 /// 23 million). Beyond it the import fails with [`GltfErrorKind::TooLarge`]
 /// rather than exhausting memory.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_gltf::MAX_KEY_COMPONENTS;
+///
+/// // 512 MiB of f32 key data at most, whatever the budget.
+/// assert_eq!(MAX_KEY_COMPONENTS * 4, 512 << 20);
+/// ```
 pub const MAX_KEY_COMPONENTS: u64 = 1 << 27;
 
 /// The default decoding budget ([`ImportOptions::max_decoded_bytes`]) per
 /// byte read: accessor data decodes to at most 4 bytes per byte it is
 /// stored in (normalised bytes to `f32`), so 16 leaves room for accessors
 /// that share a buffer view.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_gltf::{DEFAULT_DECODED_BYTES_PER_INPUT_BYTE, MIN_DEFAULT_DECODED_BYTES};
+///
+/// // A 10 MB file may decode 160 MB of key data by default.
+/// let budget = (10_000_000 * DEFAULT_DECODED_BYTES_PER_INPUT_BYTE).max(MIN_DEFAULT_DECODED_BYTES);
+/// assert_eq!(budget, 160_000_000);
+/// ```
 pub const DEFAULT_DECODED_BYTES_PER_INPUT_BYTE: u64 = 16;
 
 /// The smallest default decoding budget (16 MiB, four million keyed
 /// vectors), for small files.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_gltf::{GltfErrorKind, ImportOptions, MIN_DEFAULT_DECODED_BYTES, import_file};
+///
+/// assert_eq!(MIN_DEFAULT_DECODED_BYTES, 16 * 1024 * 1024);
+/// // The fox (160 KB) fits the default budget, not one of 1 KiB.
+/// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/gltf/Fox.glb");
+/// let (mut world, mut library) = (hecs::World::new(), Default::default());
+/// assert!(import_file(&path, &mut world, &mut library, &ImportOptions::default()).is_ok());
+/// let tight = ImportOptions { max_decoded_bytes: Some(1024), ..ImportOptions::default() };
+/// let err = import_file(&path, &mut hecs::World::new(), &mut library, &tight).unwrap_err();
+/// assert!(matches!(err.kind, GltfErrorKind::OverBudget { .. }), "{err}");
+/// ```
 pub const MIN_DEFAULT_DECODED_BYTES: u64 = 16 << 20;
 
 const IDENTITY_MATRIX: [f32; 16] = [

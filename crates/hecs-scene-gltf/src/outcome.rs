@@ -3,6 +3,23 @@ use hecs_scene_animation::{BindError, ClipLibrary, LoadedClip, StateId};
 use std::fmt;
 
 /// What to import from a glTF document.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_gltf::{GltfErrorKind, ImportOptions, import_slice};
+///
+/// let gltf = br#"{ "asset": { "version": "2.0" }, "nodes": [{ "name": "a" }, { "name": "b" }],
+///   "scenes": [{ "nodes": [0] }, { "nodes": [1] }] }"#;
+/// let (mut world, mut library) = (hecs::World::new(), Default::default());
+/// let second = ImportOptions { scene: Some(1), ..ImportOptions::default() };
+/// let import = import_slice(gltf, None, "two.gltf", &mut world, &mut library, &second)?;
+/// assert_eq!((import.scene, import.node(0).is_some(), import.node(1).is_some()), (Some(1), false, true));
+/// let tight = ImportOptions { scene: Some(7), ..ImportOptions::default() };
+/// let err = import_slice(gltf, None, "two.gltf", &mut world, &mut library, &tight).unwrap_err();
+/// assert!(!matches!(err.kind, GltfErrorKind::Io(_)), "{err}");
+/// # Ok::<(), hecs_scene_gltf::GltfError>(())
+/// ```
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ImportOptions {
     /// The scene to import (an index into the document's `scenes`). `None`:
@@ -31,6 +48,21 @@ pub struct ImportOptions {
 /// What an import made: the spawned nodes by glTF node index, the root
 /// nodes, one clip per glTF animation, and everything the importer met but
 /// did not import.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_gltf::{ImportOptions, import_slice};
+///
+/// let gltf = br#"{ "asset": { "version": "2.0" }, "nodes": [{ "name": "root", "children": [1] }, { "name": "tip" }],
+///   "scenes": [{ "nodes": [0] }] }"#;
+/// let (mut world, mut library) = (hecs::World::new(), Default::default());
+/// let import = import_slice(gltf, None, "tree.gltf", &mut world, &mut library, &ImportOptions::default())?;
+/// assert_eq!(import.roots, [import.node(0).unwrap()]);
+/// assert_eq!(import.labels, ["root", "tip"]);
+/// assert!(import.clips.is_empty() && import.not_imported.is_empty());
+/// # Ok::<(), hecs_scene_gltf::GltfError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct GltfImport {
     /// The scene imported (`None`: the document has no scenes and every
@@ -63,6 +95,21 @@ pub struct GltfImport {
 
 impl GltfImport {
     /// The node spawned for glTF node `index`, if it was imported.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_gltf::{ImportOptions, import_slice};
+    ///
+    /// let gltf = br#"{ "asset": { "version": "2.0" }, "nodes": [{ "name": "in" }, { "name": "out" }],
+    ///   "scenes": [{ "nodes": [0] }] }"#;
+    /// let (mut world, mut library) = (hecs::World::new(), Default::default());
+    /// let import = import_slice(gltf, None, "a.gltf", &mut world, &mut library, &ImportOptions::default())?;
+    /// assert!(import.node(0).is_some());
+    /// assert_eq!(import.node(1), None); // not in the imported scene
+    /// assert_eq!(import.node(99), None);
+    /// # Ok::<(), hecs_scene_gltf::GltfError>(())
+    /// ```
     #[must_use]
     pub fn node(&self, index: usize) -> Option<Entity> {
         self.nodes.get(index).copied().flatten()
@@ -70,6 +117,20 @@ impl GltfImport {
 
     /// The index (into [`clips`](Self::clips)) of the first clip named
     /// `name`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_gltf::{ImportOptions, import_file};
+    ///
+    /// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/gltf/Fox.glb");
+    /// let (mut world, mut library) = (hecs::World::new(), Default::default());
+    /// let fox = import_file(&path, &mut world, &mut library, &ImportOptions::default())?;
+    /// let run = fox.clip_index("Run").expect("the fox runs");
+    /// assert_eq!(fox.clips[run].name, "Run");
+    /// assert_eq!(fox.clip_index("Fly"), None);
+    /// # Ok::<(), hecs_scene_gltf::GltfError>(())
+    /// ```
     #[must_use]
     pub fn clip_index(&self, name: &str) -> Option<usize> {
         self.clips.iter().position(|c| c.name == name)
@@ -120,6 +181,19 @@ impl GltfImport {
 
 /// Something in the document the importer did not import. Nothing is
 /// dropped without one of these.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_gltf::{ImportOptions, NotImported, import_file};
+///
+/// let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/gltf/Fox.glb");
+/// let (mut world, mut library) = (hecs::World::new(), Default::default());
+/// let fox = import_file(&path, &mut world, &mut library, &ImportOptions::default())?;
+/// // The fox's skin is listed, not silently dropped; its joints are nodes.
+/// assert!(fox.not_imported.contains(&NotImported::Skin { skin: 0 }));
+/// # Ok::<(), hecs_scene_gltf::GltfError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum NotImported {

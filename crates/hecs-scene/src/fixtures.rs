@@ -8,6 +8,22 @@
 //! [`FlatHierarchy`] is a hierarchy as plain arrays (parent index and local
 //! transform per node, nodes in spawn order, each parent before its
 //! children), and [`FlatHierarchy::spawn`] builds it in a `World`.
+//!
+//! # Examples
+//!
+//! ```
+//! use hecs_scene::fixtures::{Fixture, Workload};
+//! use hecs_scene::prelude::*;
+//!
+//! let mut plan = Fixture::Forest.plan();
+//! let mut world = hecs::World::new();
+//! let entities = plan.spawn(&mut world);
+//! let mut cache = TransformCache::new();
+//! propagate_transforms(&mut world, &mut cache);
+//! Workload::Sparse.apply(&mut world, &entities, &mut plan, 1);
+//! let stats = propagate_transforms(&mut world, &mut cache);
+//! assert!(stats.updated < entities.len() / 10); // a sparse frame
+//! ```
 
 use glam::{Quat, Vec3};
 use hecs::{Entity, World};
@@ -22,6 +38,16 @@ use std::str::FromStr;
 /// The 68-joint humanoid skeleton of the `humanoids` scene: joint name and
 /// parent joint index (`-1` for the rig's root). Copied from the project's
 /// `assets/bench/humanoid68.json`.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::HUMANOID68;
+///
+/// assert_eq!(HUMANOID68[0], ("root", -1));
+/// // Every joint's parent comes before it.
+/// assert!(HUMANOID68.iter().enumerate().all(|(j, &(_, p))| p < j as i32));
+/// ```
 pub const HUMANOID68: [(&str, i32); 68] = [
     ("root", -1),
     ("hips", 0),
@@ -97,6 +123,17 @@ pub const HUMANOID68: [(&str, i32); 68] = [
 const FOREST_FANOUT: [usize; 6] = [4, 4, 3, 3, 2, 2];
 
 /// One of the five standard benchmark hierarchies (docs/SCENES.md).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::Fixture;
+///
+/// let forest: Fixture = "forest".parse()?;
+/// assert_eq!(forest, Fixture::Forest);
+/// assert!("meadow".parse::<Fixture>().is_err());
+/// # Ok::<(), hecs_scene::fixtures::UnknownName>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Fixture {
     /// 48 trees of 1,077 nodes (fan-out 4, 4, 3, 3, 2, 2), spawned depth
@@ -114,6 +151,15 @@ pub enum Fixture {
 
 impl Fixture {
     /// All five, in the order of the table.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::Fixture;
+    ///
+    /// let names: Vec<&str> = Fixture::ALL.iter().map(|f| f.name()).collect();
+    /// assert_eq!(names, ["forest", "humanoids", "wide", "chain", "random"]);
+    /// ```
     pub const ALL: [Self; 5] = [
         Self::Forest,
         Self::Humanoids,
@@ -123,6 +169,15 @@ impl Fixture {
     ];
 
     /// The scene's name as written in the table (`forest`, …).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::Fixture;
+    ///
+    /// assert_eq!(Fixture::Humanoids.name(), "humanoids");
+    /// assert_eq!(Fixture::Humanoids.to_string(), "humanoids");
+    /// ```
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
@@ -135,6 +190,16 @@ impl Fixture {
     }
 
     /// The fixture's hierarchy as plain arrays.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::Fixture;
+    ///
+    /// let plan = Fixture::Forest.plan();
+    /// assert_eq!(plan.len(), 63_696);
+    /// assert!(plan.parents.iter().enumerate().all(|(i, &p)| p == hecs_scene::NO_PARENT || (p as usize) < i));
+    /// ```
     #[must_use]
     pub fn plan(self) -> FlatHierarchy {
         let parents = match self {
@@ -159,6 +224,16 @@ impl fmt::Display for Fixture {
 }
 
 /// An unknown fixture or workload name.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::Workload;
+///
+/// let err = "spinning".parse::<Workload>().unwrap_err();
+/// assert_eq!(err.name, "spinning");
+/// assert!(err.to_string().contains("dynamic"), "{err}");
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct UnknownName {
     /// What was asked for.
@@ -219,6 +294,17 @@ fn forest_parents() -> Vec<u32> {
 ///
 /// If `68 · rigs` does not fit node indices (`u32`); the CLI bounds its
 /// `--rigs` far below that.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::{HUMANOID68, humanoid_parents};
+///
+/// let parents = humanoid_parents(2);
+/// assert_eq!(parents.len(), 136);
+/// assert_eq!(parents[68], hecs_scene::NO_PARENT); // rig 1's root
+/// assert_eq!(parents[68 + 1], 68 + HUMANOID68[1].1 as u32);
+/// ```
 #[must_use]
 pub fn humanoid_parents(rigs: usize) -> Vec<u32> {
     assert!(
@@ -239,17 +325,46 @@ pub fn humanoid_parents(rigs: usize) -> Vec<u32> {
 }
 
 /// The xorshift64 generator of docs/SCENES.md.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::XorShift64;
+///
+/// let (mut a, mut b) = (XorShift64::new(), XorShift64::new());
+/// assert_eq!(a.next_u64(), b.next_u64()); // the same sequence from the same seed
+/// assert_ne!(a.next_u64(), a.next_u64());
+/// ```
 #[derive(Clone, Debug)]
 pub struct XorShift64(u64);
 
 impl XorShift64 {
     /// The generator with the scenes' seed `0x9E3779B97F4A7C15`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::XorShift64;
+    ///
+    /// let mut rng = XorShift64::new();
+    /// assert_ne!(rng.next_u64(), 0x9E37_79B9_7F4A_7C15); // the seed is not an output
+    /// ```
     #[must_use]
     pub fn new() -> Self {
         Self(0x9E37_79B9_7F4A_7C15)
     }
 
     /// The next output.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::XorShift64;
+    ///
+    /// let mut rng = XorShift64::new();
+    /// let draws: Vec<u64> = (0..4).map(|_| rng.next_u64()).collect();
+    /// assert!(draws.windows(2).all(|w| w[0] != w[1]));
+    /// ```
     pub fn next_u64(&mut self) -> u64 {
         let mut s = self.0;
         s ^= s << 13;
@@ -271,6 +386,17 @@ impl Default for XorShift64 {
 /// before it in its tree. `random_plan(1_000_000)` is
 /// [`Fixture::Random`]'s plan; the other sizes show how the cost per
 /// node scales (docs/PERFORMANCE.md).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::random_plan;
+///
+/// let plan = random_plan(2_500);
+/// assert_eq!(plan.len(), 2_500);
+/// let roots = plan.parents.iter().filter(|&&p| p == hecs_scene::NO_PARENT).count();
+/// assert_eq!(roots, 3); // trees of 1,000, the last one shorter
+/// ```
 #[must_use]
 pub fn random_plan(nodes: u32) -> FlatHierarchy {
     FlatHierarchy::from_parents(random_parents(nodes))
@@ -291,6 +417,17 @@ fn random_parents(n: u32) -> Vec<u32> {
 }
 
 /// The local transform of node `i` in every standard scene.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::standard_local;
+///
+/// let a = standard_local(5);
+/// assert_eq!(a, standard_local(5));
+/// assert!((a.rotation.length() - 1.0).abs() < 1e-6);
+/// assert_eq!(a.scale, glam::Vec3::ONE);
+/// ```
 #[must_use]
 pub fn standard_local(i: usize) -> LocalTransform {
     LocalTransform::new(
@@ -301,6 +438,17 @@ pub fn standard_local(i: usize) -> LocalTransform {
 }
 
 /// A hierarchy as plain arrays, nodes in spawn order.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::FlatHierarchy;
+/// use hecs_scene::NO_PARENT;
+///
+/// let plan = FlatHierarchy::from_parents(vec![NO_PARENT, 0, 1]);
+/// assert_eq!((plan.len(), plan.locals.len()), (3, 3));
+/// assert!(plan.is_descendant(2, 0));
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct FlatHierarchy {
     /// Parent index of each node ([`NO_PARENT`] for roots); always smaller
@@ -316,6 +464,19 @@ pub struct FlatHierarchy {
 /// (cleared first). Choosing is the fixture's work (it walks the plan's
 /// ancestors), not the library's: the benches time [`apply_reparents`]
 /// and the pass.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::{Fixture, choose_reparents};
+///
+/// let mut plan = Fixture::Forest.plan();
+/// let mut edits = Vec::new();
+/// choose_reparents(&mut plan, 0, &mut edits);
+/// assert!(!edits.is_empty());
+/// // No node goes under itself or one of its descendants.
+/// assert!(edits.iter().all(|&(node, parent)| node != parent && !plan.is_descendant(parent, node)));
+/// ```
 pub fn choose_reparents(plan: &mut FlatHierarchy, frame: usize, edits: &mut Vec<(usize, usize)>) {
     edits.clear();
     let n = plan.len();
@@ -338,6 +499,20 @@ pub fn choose_reparents(plan: &mut FlatHierarchy, frame: usize, edits: &mut Vec<
 /// Makes `edits` through the API (`set_parent_keep_world`, what a game
 /// does): the timed part of a `Reparent` frame. Returns how many failed
 /// (none in a standard scene: the choice avoids cycles, and no scale is 0).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::{FlatHierarchy, apply_reparents};
+/// use hecs_scene::NO_PARENT;
+///
+/// let plan = FlatHierarchy::from_parents(vec![NO_PARENT, 0, NO_PARENT]);
+/// let mut world = hecs::World::new();
+/// let entities = plan.spawn(&mut world);
+/// assert_eq!(apply_reparents(&mut world, &entities, &[(1, 2)]), 0); // node 1 under node 2
+/// assert_eq!(hecs_scene::parent_of(&world, entities[1]), Some(entities[2]));
+/// assert_eq!(apply_reparents(&mut world, &entities, &[(2, 1)]), 1); // a cycle: refused
+/// ```
 pub fn apply_reparents(world: &mut World, entities: &[Entity], edits: &[(usize, usize)]) -> usize {
     edits
         .iter()
@@ -352,6 +527,24 @@ pub fn apply_reparents(world: &mut World, entities: &[Entity], edits: &[(usize, 
 /// Copies what `edits` did in the world back into the plan (the kept-world
 /// local transforms, and the old parent back where an edit failed), so a
 /// plain-array baseline can replay the frame.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::{FlatHierarchy, apply_reparents, mirror_reparents};
+/// use hecs_scene::NO_PARENT;
+///
+/// let mut plan = FlatHierarchy::from_parents(vec![NO_PARENT, 0, NO_PARENT]);
+/// let mut world = hecs::World::new();
+/// let entities = plan.spawn(&mut world);
+/// // Recorded in the plan as `choose_reparents` does; the second makes a
+/// // loop (node 1 is under node 2 by then), which the world refuses.
+/// let edits = [(1, 2), (2, 1)];
+/// (plan.parents[1], plan.parents[2]) = (2, 1);
+/// assert_eq!(apply_reparents(&mut world, &entities, &edits), 1);
+/// mirror_reparents(&world, &entities, &mut plan, &edits);
+/// assert_eq!((plan.parents[1], plan.parents[2]), (2, NO_PARENT));
+/// ```
 pub fn mirror_reparents(
     world: &World,
     entities: &[Entity],
@@ -380,6 +573,16 @@ pub fn mirror_reparents(
 
 impl FlatHierarchy {
     /// A plan with the standard local transforms.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::{FlatHierarchy, standard_local};
+    /// use hecs_scene::NO_PARENT;
+    ///
+    /// let plan = FlatHierarchy::from_parents(vec![NO_PARENT, 0]);
+    /// assert_eq!(plan.locals, [standard_local(0), standard_local(1)]);
+    /// ```
     #[must_use]
     pub fn from_parents(parents: Vec<u32>) -> Self {
         let locals = (0..parents.len()).map(standard_local).collect();
@@ -387,12 +590,29 @@ impl FlatHierarchy {
     }
 
     /// Number of nodes.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::FlatHierarchy;
+    ///
+    /// assert_eq!(FlatHierarchy::from_parents(vec![hecs_scene::NO_PARENT; 4]).len(), 4);
+    /// ```
     #[must_use]
     pub fn len(&self) -> usize {
         self.parents.len()
     }
 
     /// Whether the plan has no nodes.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::FlatHierarchy;
+    ///
+    /// assert!(FlatHierarchy::from_parents(Vec::new()).is_empty());
+    /// assert!(!FlatHierarchy::from_parents(vec![hecs_scene::NO_PARENT]).is_empty());
+    /// ```
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.parents.is_empty()
@@ -400,6 +620,18 @@ impl FlatHierarchy {
 
     /// Spawns the nodes in index order through the hierarchy API and
     /// returns their entities, `entities[i]` for node `i`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::FlatHierarchy;
+    /// use hecs_scene::NO_PARENT;
+    ///
+    /// let plan = FlatHierarchy::from_parents(vec![NO_PARENT, 0, 0]);
+    /// let mut world = hecs::World::new();
+    /// let e = plan.spawn(&mut world);
+    /// assert_eq!(world.get::<&hecs_scene::Children>(e[0]).map(|c| c.to_vec()).ok(), Some(vec![e[1], e[2]]));
+    /// ```
     pub fn spawn(&self, world: &mut World) -> Vec<Entity> {
         let mut entities: Vec<Entity> = Vec::with_capacity(self.len());
         for (&p, &local) in self.parents.iter().zip(&self.locals) {
@@ -417,6 +649,15 @@ impl FlatHierarchy {
 }
 
 /// What changes before each measured frame (docs/SCENES.md, "Workloads").
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::Workload;
+///
+/// assert_eq!("sparse".parse::<Workload>(), Ok(Workload::Sparse));
+/// assert_eq!(Workload::Sparse.name(), "sparse");
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Workload {
     /// Every node's local translation.x += 0.0001.
@@ -432,9 +673,26 @@ pub enum Workload {
 
 impl Workload {
     /// The workloads of the graph benches.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::Workload;
+    ///
+    /// let names: Vec<&str> = Workload::ALL.iter().map(|w| w.name()).collect();
+    /// assert_eq!(names, ["dynamic", "sparse", "static", "reparent"]);
+    /// ```
     pub const ALL: [Self; 4] = [Self::Dynamic, Self::Sparse, Self::Static, Self::Reparent];
 
     /// The workload's name (`dynamic`, …).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::Workload;
+    ///
+    /// assert_eq!(Workload::Reparent.name(), "reparent");
+    /// ```
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
@@ -451,6 +709,21 @@ impl Workload {
     /// every node for `Dynamic`, the moved 1 % for `Sparse`, none for
     /// `Static` and `Reparent` (whose edits go through the API, which
     /// marks).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::{FlatHierarchy, Workload};
+    ///
+    /// let plan = FlatHierarchy::from_parents(vec![hecs_scene::NO_PARENT; 250]);
+    /// let entities = plan.spawn(&mut hecs::World::new());
+    /// let mut out = Vec::new();
+    /// Workload::Sparse.changed_nodes(&entities, 3, &mut out);
+    /// assert_eq!(out, [entities[3], entities[103], entities[203]]);
+    /// out.clear();
+    /// Workload::Static.changed_nodes(&entities, 3, &mut out);
+    /// assert!(out.is_empty());
+    /// ```
     pub fn changed_nodes(self, entities: &[Entity], frame: usize, out: &mut Vec<Entity>) {
         out.clear();
         match self {
@@ -468,6 +741,23 @@ impl Workload {
     /// is not a root; its new parent is the first node `j`, counting up
     /// from `(i + n/2 + frame) mod n` and wrapping, that is neither `i`, its
     /// current parent nor one of its descendants.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::{FlatHierarchy, Workload};
+    /// use hecs_scene::prelude::*;
+    ///
+    /// let mut plan = FlatHierarchy::from_parents(vec![hecs_scene::NO_PARENT; 2]);
+    /// let mut world = hecs::World::new();
+    /// let entities = plan.spawn(&mut world);
+    /// let before = world.get::<&LocalTransform>(entities[1])?.translation.x;
+    /// Workload::Dynamic.apply(&mut world, &entities, &mut plan, 0);
+    /// let after = world.get::<&LocalTransform>(entities[1])?.translation.x;
+    /// assert!((after - before - 0.0001).abs() < 1e-6);
+    /// assert_eq!(plan.locals[1].translation.x, after); // mirrored into the plan
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn apply(
         self,
         world: &mut World,
@@ -505,6 +795,17 @@ impl Workload {
 
 impl FlatHierarchy {
     /// Whether `node` is `ancestor` or lies below it.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::fixtures::FlatHierarchy;
+    /// use hecs_scene::NO_PARENT;
+    ///
+    /// let plan = FlatHierarchy::from_parents(vec![NO_PARENT, 0, 1, NO_PARENT]);
+    /// assert!(plan.is_descendant(2, 0) && plan.is_descendant(2, 2));
+    /// assert!(!plan.is_descendant(0, 2) && !plan.is_descendant(3, 0));
+    /// ```
     #[must_use]
     pub fn is_descendant(&self, node: usize, ancestor: usize) -> bool {
         let mut cur = node as u32;
@@ -551,6 +852,16 @@ impl FromStr for Workload {
 /// # Panics
 ///
 /// Never: the clip is valid by construction (checked by a unit test).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::{HUMANOID68, animated_clip};
+///
+/// let clip = animated_clip();
+/// assert_eq!((clip.length(), clip.tracks().len()), (1.0, HUMANOID68.len()));
+/// assert_eq!(clip.tracks()[0].target(), "root");
+/// ```
 #[must_use]
 pub fn animated_clip() -> Clip {
     let mut builder = Clip::builder("animated", 1.0);
@@ -591,6 +902,21 @@ pub fn animated_clip() -> Clip {
 ///
 /// A [`BindError`] if `entities` is not a whole number of rigs or its nodes
 /// are already animated.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::{FlatHierarchy, humanoid_parents, setup_animated};
+/// use hecs_scene::prelude::*;
+///
+/// let mut world = hecs::World::new();
+/// let mut scene = Scene::new();
+/// let joints = FlatHierarchy::from_parents(humanoid_parents(2)).spawn(&mut world);
+/// let players = setup_animated(&mut world, &mut scene.clips, &joints)?;
+/// assert_eq!(players.len(), 2);
+/// assert_eq!(scene.update(&mut world, 0.1).sampling.nodes_written, 136);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn setup_animated(
     world: &mut World,
     library: &mut ClipLibrary,
@@ -620,9 +946,40 @@ pub fn setup_animated(
 }
 
 /// Half the size of the box attached to every joint of the crowd.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::{FlatHierarchy, JOINT_BOX_HALF, humanoid_parents, setup_crowd};
+/// use hecs_scene::LocalBounds;
+///
+/// let mut plan = FlatHierarchy::from_parents(humanoid_parents(1));
+/// let mut world = hecs::World::new();
+/// let joints = plan.spawn(&mut world);
+/// let objects = setup_crowd(&mut world, &joints, &mut plan);
+/// let b = world.get::<&LocalBounds>(objects[0])?.0;
+/// assert_eq!(b.max(), glam::Vec3::splat(JOINT_BOX_HALF));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub const JOINT_BOX_HALF: f32 = 0.05;
 
 /// Rigs per row of the crowd's grid.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::{CROWD_ROW, FlatHierarchy, humanoid_parents, setup_crowd};
+/// use hecs_scene::LocalTransform;
+///
+/// let mut plan = FlatHierarchy::from_parents(humanoid_parents(CROWD_ROW + 1));
+/// let mut world = hecs::World::new();
+/// let joints = plan.spawn(&mut world);
+/// setup_crowd(&mut world, &joints, &mut plan);
+/// // Rig 64 starts the second row.
+/// let root = joints[CROWD_ROW * 68];
+/// assert_eq!(world.get::<&LocalTransform>(root)?.translation, glam::Vec3::new(0.0, 0.5, 2.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub const CROWD_ROW: usize = 64;
 
 /// The crowd of the `bounds` and `cull` workloads (docs/SCENES.md), made
@@ -631,6 +988,20 @@ pub const CROWD_ROW: usize = 64;
 /// `plan`), and every joint gets one attached object, an entity with a
 /// [`LocalBounds`] box of half size [`JOINT_BOX_HALF`] around its node's
 /// origin. Returns the objects, `objects[i]` on node `i`.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::{FlatHierarchy, humanoid_parents, setup_crowd};
+///
+/// let mut plan = FlatHierarchy::from_parents(humanoid_parents(2));
+/// let mut world = hecs::World::new();
+/// let joints = plan.spawn(&mut world);
+/// let objects = setup_crowd(&mut world, &joints, &mut plan);
+/// assert_eq!(objects.len(), joints.len());
+/// assert_eq!(hecs_scene::attached_node(&world, objects[70]), Some(joints[70]));
+/// assert_eq!(plan.locals[68].translation, glam::Vec3::new(2.0, 0.5, 0.0)); // rig 1's root
+/// ```
 pub fn setup_crowd(
     world: &mut World,
     entities: &[Entity],
@@ -665,20 +1036,62 @@ pub fn setup_crowd(
 /// looking straight down at `(16, 0, 16)` with up `−Z`, vertical field of
 /// view `2 atan(1/3)` (36.87°), aspect 1, near 0.1, far 1000, depth `0 .. 1`.
 /// It sees about a tenth of the rigs.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::crowd_frustum;
+/// use hecs_scene::Aabb;
+/// use glam::Vec3;
+///
+/// let frustum = crowd_frustum();
+/// let near = Aabb::new(Vec3::new(15.0, 0.0, 15.0), Vec3::new(17.0, 2.0, 17.0))?;
+/// let far = Aabb::new(Vec3::new(80.0, 0.0, 80.0), Vec3::new(82.0, 2.0, 82.0))?;
+/// assert!(frustum.intersects(&near) && !frustum.intersects(&far));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[must_use]
 pub fn crowd_frustum() -> Frustum {
     crowd_frustum_over(Vec3::new(16.0, 0.0, 16.0))
 }
 
 /// Height of the crowd camera's eye above the ground.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::{CROWD_EYE_HEIGHT, CROWD_TAN_HALF_FOV, crowd_footprint};
+///
+/// let (lo, hi) = crowd_footprint(glam::Vec3::ZERO);
+/// assert_eq!(hi.x - lo.x, 2.0 * CROWD_EYE_HEIGHT * CROWD_TAN_HALF_FOV);
+/// ```
 pub const CROWD_EYE_HEIGHT: f32 = 60.0;
 
 /// The tangent of half the crowd camera's field of view (both ways: its
 /// aspect is 1).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::CROWD_TAN_HALF_FOV;
+///
+/// let fov_degrees = 2.0 * CROWD_TAN_HALF_FOV.atan().to_degrees();
+/// assert!((fov_degrees - 36.87).abs() < 0.01);
+/// ```
 pub const CROWD_TAN_HALF_FOV: f32 = 1.0 / 3.0;
 
 /// The ground square (`y = 0`) the camera of [`crowd_frustum_over`]
 /// `(centre)` sees: its two corners, `centre ± 20` in `x` and `z`.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::crowd_footprint;
+/// use glam::Vec3;
+///
+/// let (lo, hi) = crowd_footprint(Vec3::new(16.0, 5.0, 16.0));
+/// assert_eq!((lo, hi), (Vec3::new(-4.0, 0.0, -4.0), Vec3::new(36.0, 0.0, 36.0)));
+/// ```
 #[must_use]
 pub fn crowd_footprint(centre: Vec3) -> (Vec3, Vec3) {
     let half = CROWD_EYE_HEIGHT * CROWD_TAN_HALF_FOV;
@@ -691,6 +1104,20 @@ pub fn crowd_footprint(centre: Vec3) -> (Vec3, Vec3) {
 
 /// The camera of [`crowd_frustum`] moved to look down at `centre` (its
 /// `x` and `z`; the eye stays 60 above the ground).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::fixtures::crowd_frustum_over;
+/// use hecs_scene::Aabb;
+/// use glam::Vec3;
+///
+/// let frustum = crowd_frustum_over(Vec3::new(100.0, 0.0, 0.0));
+/// let under = Aabb::new(Vec3::new(99.0, 0.0, -1.0), Vec3::new(101.0, 2.0, 1.0))?;
+/// let origin = Aabb::new(Vec3::splat(-1.0), Vec3::ONE)?;
+/// assert!(frustum.intersects(&under) && !frustum.intersects(&origin));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[must_use]
 pub fn crowd_frustum_over(centre: Vec3) -> Frustum {
     let view = glam::camera::rh::view::look_at_mat4(

@@ -31,6 +31,20 @@ pub use rayon;
 pub use scene::{FrameReport, PhaseTimes, Scene};
 
 /// The names a game needs, in one `use`.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::prelude::*;
+///
+/// let mut world = hecs::World::new();
+/// let root = world.spawn_node(LocalTransform::from_translation(glam::Vec3::X));
+/// let child = world.spawn((ChildOf(root),)); // granted by the next update
+/// world.insert(child, node_bundle(LocalTransform::IDENTITY))?;
+/// Scene::new().update(&mut world, 0.0);
+/// assert_eq!(world.get::<&WorldTransform>(child)?.translation, glam::Vec3::X);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub mod prelude {
     pub use crate::{FrameReport, Scene};
     pub use hecs_scene_animation::{

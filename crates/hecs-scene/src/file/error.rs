@@ -4,12 +4,36 @@ use std::fmt;
 
 /// The file name [`save_scene`](super::save_scene) errors carry (saving
 /// reads a `World`, not a file).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::{SAVE_SOURCE, save_scene};
+/// use hecs_scene::prelude::*;
+///
+/// let mut world = hecs::World::new();
+/// let unnamed = world.spawn_node(LocalTransform::IDENTITY);
+/// let err = save_scene(&world, &[unnamed], &ClipLibrary::new(), &[]).unwrap_err();
+/// assert_eq!(err.file(), SAVE_SOURCE);
+/// ```
 pub const SAVE_SOURCE: &str = "(save)";
 
 /// Where in a scene file a problem is. Every part is optional; the
 /// [`Display`](fmt::Display) form lists those present, e.g.
 /// `animation "walk", track 0 (node "hips"), keyframe 2, field "time"` or
 /// `node "shelf", object 1 "crate", field "objects.bounds"`.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::SceneFile;
+///
+/// let err = SceneFile::from_json(r#"{ "nodes": [{ "name": "a", "scale": "big" }] }"#, "a.json").unwrap_err();
+/// let place = err.place();
+/// assert_eq!(place.node.as_ref().map(|n| n.0), Some(0));
+/// assert_eq!(place.field.as_deref(), Some("scale"));
+/// assert!(place.line_column.is_some());
+/// ```
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
 pub struct Place {
@@ -37,6 +61,20 @@ pub struct Place {
 
 impl Place {
     /// Whether no part is known (a problem with the whole file).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::SceneFile;
+    ///
+    /// let whole = SceneFile::from_json("{", "cut.json").unwrap_err();
+    /// assert!(!whole.place().is_empty()); // a syntax error has its line and column
+    /// let ok = SceneFile::from_json(r#"{ "nodes": [{ "name": "a", "parent": "b" }] }"#, "a.json")?;
+    /// let err = ok.validate("a.json").unwrap_err();
+    /// assert!(!err.place().is_empty());
+    /// assert!(hecs_scene::file::Place::default().is_empty());
+    /// # Ok::<(), hecs_scene::file::SceneFileError>(())
+    /// ```
     #[must_use]
     pub fn is_empty(&self) -> bool {
         *self == Self::default()
@@ -118,6 +156,16 @@ impl fmt::Display for Place {
 }
 
 /// What is wrong (the problem part of a [`SceneFileError`]).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::{Problem, load_scene_file};
+///
+/// let err = load_scene_file(std::path::Path::new("no/such/file.json"), &mut hecs::World::new(), &mut Default::default())
+///     .unwrap_err();
+/// assert!(matches!(err.problem(), Problem::Io { kind: std::io::ErrorKind::NotFound, .. }), "{err}");
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Problem {
@@ -343,6 +391,17 @@ impl fmt::Display for Problem {
 /// Displayed as `FILE: PLACE: PROBLEM`, e.g.
 /// `walk.json: animation "walk", track 0 (node "hips"), keyframe 2, field "time": times are not increasing (0.5 after 1.0)`
 /// (`FILE: PROBLEM` when the place is the whole file).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::load_scene;
+///
+/// let json = r#"{ "nodes": [{ "name": "a", "parent": "b" }] }"#;
+/// let err = load_scene(json, "a.json", &mut hecs::World::new(), &mut Default::default()).unwrap_err();
+/// assert_eq!(err.to_string(), r#"a.json: node "a", field "parent": unknown parent "b""#);
+/// let _: &dyn std::error::Error = &err;
+/// ```
 #[derive(Clone, PartialEq)]
 pub struct SceneFileError {
     // Boxed: a `Result` carrying it stays small.
@@ -369,18 +428,47 @@ impl SceneFileError {
 
     /// The file: the `source` given to the loader, the path, or
     /// [`SAVE_SOURCE`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::SceneFile;
+    ///
+    /// let err = SceneFile::from_json("[1, 2", "broken.json").unwrap_err();
+    /// assert_eq!(err.file(), "broken.json");
+    /// ```
     #[must_use]
     pub fn file(&self) -> &str {
         &self.inner.file
     }
 
     /// Where the problem is.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::SceneFile;
+    ///
+    /// let err = SceneFile::from_json(r#"{ "nodes": [{ "name": "a" }, { "name": "b", "translation": [1, 2] }] }"#, "ab.json")
+    ///     .unwrap_err();
+    /// assert_eq!(err.place().node, Some((1, Some("b".to_owned()))));
+    /// assert_eq!(err.place().field.as_deref(), Some("translation"));
+    /// ```
     #[must_use]
     pub fn place(&self) -> &Place {
         &self.inner.place
     }
 
     /// What the problem is.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::{Problem, SceneFile};
+    ///
+    /// let err = SceneFile::from_json("{ nodes", "broken.json").unwrap_err();
+    /// assert!(matches!(err.problem(), Problem::Syntax(_)), "{err}");
+    /// ```
     #[must_use]
     pub fn problem(&self) -> &Problem {
         &self.inner.problem

@@ -16,6 +16,20 @@ use std::collections::HashMap;
 use std::path::Path;
 
 /// What [`load_scene`] spawned and added.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::load_scene;
+///
+/// let json = r#"{ "nodes": [{ "name": "arm" }, { "name": "hand", "parent": "arm" }] }"#;
+/// let mut world = hecs::World::new();
+/// let loaded = load_scene(json, "arm.json", &mut world, &mut Default::default())?;
+/// assert_eq!(loaded.names, ["arm", "hand"]);
+/// assert_eq!(loaded.nodes.len(), 2);
+/// assert!(loaded.objects.is_empty() && loaded.animations.is_empty());
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct LoadedFile {
     /// The node entities, in file order.
@@ -34,6 +48,18 @@ pub struct LoadedFile {
 
 impl LoadedFile {
     /// The node with this name.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::load_scene;
+    ///
+    /// let json = r#"{ "nodes": [{ "name": "arm" }, { "name": "hand", "parent": "arm" }] }"#;
+    /// let loaded = load_scene(json, "arm.json", &mut hecs::World::new(), &mut Default::default())?;
+    /// assert_eq!(loaded.node("hand"), Some(loaded.nodes[1]));
+    /// assert_eq!(loaded.node("leg"), None);
+    /// # Ok::<(), hecs_scene::file::SceneFileError>(())
+    /// ```
     #[must_use]
     pub fn node(&self, name: &str) -> Option<Entity> {
         self.names
@@ -84,6 +110,20 @@ impl LoadedFile {
     /// The index of the animation named `name_or_index`, or else, if it is
     /// a number below the animation count, that index (a name wins: an
     /// animation may be called `"1"`); see [`LoadedClip::find`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::load_scene;
+    ///
+    /// let json = r#"{ "nodes": [{ "name": "n" }], "animations": [
+    ///   { "name": "idle", "length": 1 }, { "name": "walk", "length": 1 }] }"#;
+    /// let loaded = load_scene(json, "n.json", &mut hecs::World::new(), &mut Default::default())?;
+    /// assert_eq!(loaded.find_animation("walk"), Some(1));
+    /// assert_eq!(loaded.find_animation("0"), Some(0));
+    /// assert_eq!(loaded.find_animation("run"), None);
+    /// # Ok::<(), hecs_scene::file::SceneFileError>(())
+    /// ```
     #[must_use]
     pub fn find_animation(&self, name_or_index: &str) -> Option<usize> {
         LoadedClip::find(&self.animations, name_or_index)
@@ -97,6 +137,25 @@ impl LoadedFile {
     /// As [`bind_clip`](hecs_scene_animation::bind_clip) (for example
     /// [`BindError::AlreadyAnimated`]); an index past the end gives
     /// [`BindError::NoSuchClipIndex`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::load_scene;
+    /// use hecs_scene::prelude::*;
+    ///
+    /// let json = r#"{ "nodes": [{ "name": "n" }], "animations": [{ "name": "up", "length": 1, "tracks": [
+    ///   { "node": "n", "keyframes": [{ "time": 0 }, { "time": 1, "translation": [0, 1, 0] }] }] }] }"#;
+    /// let mut world = hecs::World::new();
+    /// let mut scene = Scene::new();
+    /// let loaded = load_scene(json, "n.json", &mut world, &mut scene.clips)?;
+    /// let player = world.spawn(());
+    /// loaded.play(&mut world, &scene.clips, player, 0)?;
+    /// scene.update(&mut world, 0.5);
+    /// let y = world.get::<&WorldTransform>(loaded.nodes[0])?.translation.y;
+    /// assert!((y - 0.5).abs() < 1e-6);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn play(
         &self,
         world: &mut World,
@@ -109,6 +168,22 @@ impl LoadedFile {
 
     /// Every animation's clip and mode, as [`save_scene`](super::save_scene)
     /// takes them.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::animation::ApplyMode;
+    /// use hecs_scene::file::load_scene;
+    ///
+    /// let json = r#"{ "animations": [{ "name": "a", "length": 1, "mode": "absolute" }] }"#;
+    /// let mut library = Default::default();
+    /// let loaded = load_scene(json, "a.json", &mut hecs::World::new(), &mut library)?;
+    /// let clips = loaded.clips();
+    /// assert_eq!(clips.len(), 1);
+    /// assert_eq!(clips[0].1, ApplyMode::Absolute);
+    /// assert_eq!(library.get(clips[0].0).map(|c| c.name()), Some("a"));
+    /// # Ok::<(), hecs_scene::file::SceneFileError>(())
+    /// ```
     #[must_use]
     pub fn clips(&self) -> Vec<(ClipId, ApplyMode)> {
         self.animations.iter().map(|a| (a.id, a.mode)).collect()
@@ -178,6 +253,20 @@ pub fn load_scene(
 ///
 /// [`Problem::Io`] when the file cannot be read (or is not UTF-8), else as
 /// [`load_scene`].
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::load_scene_file;
+///
+/// let path = std::env::temp_dir().join(format!("hecs-scene-doc-{}.json", std::process::id()));
+/// std::fs::write(&path, r#"{ "nodes": [{ "name": "root" }] }"#)?;
+/// let mut world = hecs::World::new();
+/// let loaded = load_scene_file(&path, &mut world, &mut Default::default())?;
+/// assert_eq!(loaded.names, ["root"]);
+/// std::fs::remove_file(&path)?;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn load_scene_file(
     path: &Path,
     world: &mut World,

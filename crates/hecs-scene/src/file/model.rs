@@ -12,6 +12,20 @@ use serde::{Deserialize, Serialize};
 /// (types, unknown fields, syntax); [`validate`](Self::validate) and
 /// [`spawn`](Self::spawn) check the meaning (names, parents, numbers, key
 /// times). [`save_scene`](super::save_scene) produces one from a `World`.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::SceneFile;
+///
+/// let file = SceneFile::from_json(r#"{ "nodes": [{ "name": "a" }, { "name": "b", "parent": "a" }] }"#, "ab.json")?;
+/// assert_eq!(file.nodes.len(), 2);
+/// assert!(file.animations.is_empty());
+/// let mut world = hecs::World::new();
+/// let loaded = file.spawn("ab.json", &mut world, &mut hecs_scene::animation::ClipLibrary::new())?;
+/// assert_eq!(hecs_scene::parent_of(&world, loaded.nodes[1]), Some(loaded.nodes[0]));
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
@@ -74,6 +88,18 @@ impl SceneFile {
     /// A value that is not finite (possible only in a hand-built
     /// `SceneFile`; [`save_scene`](super::save_scene) refuses them) is
     /// written as `null`, which loading rejects.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::{NodeDesc, SceneFile};
+    ///
+    /// let file = SceneFile { nodes: vec![NodeDesc::new("hips")], ..SceneFile::default() };
+    /// let text = file.to_json_pretty();
+    /// assert!(text.contains("\"name\": \"hips\""));
+    /// assert_eq!(SceneFile::from_json(&text, "hips.json")?, file);
+    /// # Ok::<(), hecs_scene::file::SceneFileError>(())
+    /// ```
     #[must_use]
     pub fn to_json_pretty(&self) -> String {
         // Serialising plain structs, strings, numbers and bools into a
@@ -87,6 +113,18 @@ impl SceneFile {
     /// # Errors
     ///
     /// As [`spawn`](Self::spawn).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::{NodeDesc, Problem, SceneFile};
+    ///
+    /// let mut file = SceneFile { nodes: vec![NodeDesc::new("a"), NodeDesc::new("a")], ..SceneFile::default() };
+    /// let err = file.validate("twins.json").unwrap_err();
+    /// assert!(matches!(err.problem(), Problem::DuplicateName { .. }), "{err}");
+    /// file.nodes[1].name = "b".into();
+    /// assert!(file.validate("twins.json").is_ok());
+    /// ```
     pub fn validate(&self, source: &str) -> Result<(), SceneFileError> {
         plan(self, source).map(|_| ())
     }
@@ -102,6 +140,23 @@ impl SceneFile {
     /// quaternions, negative lengths, key times that are unsorted,
     /// duplicated or outside the length, tracks without keyframes, two
     /// tracks for one node. Nothing is spawned or added then.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::{NodeDesc, SceneFile};
+    /// use hecs_scene::prelude::*;
+    ///
+    /// let mut hand = NodeDesc::new("hand");
+    /// hand.parent = Some("arm".into());
+    /// hand.translation = [0.0, 2.0, 0.0];
+    /// let file = SceneFile { nodes: vec![hand, NodeDesc::new("arm")], ..SceneFile::default() };
+    /// let mut world = hecs::World::new();
+    /// let loaded = file.spawn("arm.json", &mut world, &mut ClipLibrary::new())?;
+    /// let hand = loaded.node("hand").expect("loaded");
+    /// assert_eq!(world.get::<&LocalTransform>(hand)?.translation, glam::Vec3::new(0.0, 2.0, 0.0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn spawn(
         &self,
         source: &str,
@@ -114,6 +169,18 @@ impl SceneFile {
 }
 
 /// One scene node. Everything but `name` may be left out.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::SceneFile;
+///
+/// let file = SceneFile::from_json(r#"{ "nodes": [{ "name": "n", "scale": [2, 2, 2], "inherit_scale": false }] }"#, "n.json")?;
+/// let n = &file.nodes[0];
+/// assert_eq!((n.scale, n.inherit_scale, n.inherit_orientation), ([2.0; 3], false, true));
+/// assert_eq!(n.rotation, [0.0, 0.0, 0.0, 1.0]); // left out: the identity
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NodeDesc {
@@ -160,6 +227,18 @@ pub struct NodeDesc {
 /// [`Name`](crate::Name), a [`LocalBounds`](crate::LocalBounds) when
 /// `bounds` is given, [`Visible`](crate::Visible) and
 /// [`QueryMask`](crate::QueryMask). Everything but `name` may be left out.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::SceneFile;
+///
+/// let json = r#"{ "nodes": [{ "name": "n", "objects": [{ "name": "flag", "visible": false }] }] }"#;
+/// let object = &SceneFile::from_json(json, "n.json")?.nodes[0].objects[0];
+/// assert_eq!((object.name.as_str(), object.visible, object.query_mask), ("flag", false, u32::MAX));
+/// assert!(object.bounds.is_none());
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectDesc {
@@ -179,6 +258,16 @@ pub struct ObjectDesc {
 
 impl ObjectDesc {
     /// A visible object named `name`, without a box, with every query bit.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::ObjectDesc;
+    ///
+    /// let object = ObjectDesc::new("crate");
+    /// assert_eq!((object.visible, object.query_mask), (true, u32::MAX));
+    /// assert!(object.bounds.is_none());
+    /// ```
     #[must_use]
     pub fn new(name: impl Into<String>) -> Self {
         Self {
@@ -191,6 +280,17 @@ impl ObjectDesc {
 }
 
 /// An axis-aligned box: finite corners, `min ≤ max` on every axis.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::{BoundsDesc, SceneFile};
+///
+/// let json = r#"{ "nodes": [{ "name": "n", "objects": [{ "name": "box", "bounds": { "min": [-1, 0, -1], "max": [1, 2, 1] } }] }] }"#;
+/// let bounds = SceneFile::from_json(json, "n.json")?.nodes[0].objects[0].bounds;
+/// assert_eq!(bounds, Some(BoundsDesc { min: [-1.0, 0.0, -1.0], max: [1.0, 2.0, 1.0] }));
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoundsDesc {
@@ -203,6 +303,18 @@ pub struct BoundsDesc {
 /// A node's auto-tracking ([`AutoTrack`](crate::AutoTrack)): every frame,
 /// after propagation, the node turns `local_direction` towards the derived
 /// position of `target` plus `offset` (docs/SEMANTICS.md §7).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::SceneFile;
+///
+/// let json = r#"{ "nodes": [{ "name": "eye", "auto_track": { "target": "ship" } }, { "name": "ship" }] }"#;
+/// let track = SceneFile::from_json(json, "eye.json")?.nodes[0].auto_track.clone().expect("given");
+/// assert_eq!(track.target, "ship");
+/// assert_eq!((track.local_direction, track.offset), ([0.0, 0.0, -1.0], [0.0; 3]));
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AutoTrackDesc {
@@ -221,6 +333,16 @@ pub struct AutoTrackDesc {
 
 impl AutoTrackDesc {
     /// Tracking `target` with the default direction (`-Z`) and no offset.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::AutoTrackDesc;
+    ///
+    /// let track = AutoTrackDesc::new("ship");
+    /// assert_eq!(track.target, "ship");
+    /// assert_eq!((track.local_direction, track.offset), ([0.0, 0.0, -1.0], [0.0; 3]));
+    /// ```
     #[must_use]
     pub fn new(target: impl Into<String>) -> Self {
         Self {
@@ -232,6 +354,17 @@ impl AutoTrackDesc {
 }
 
 /// A translation, rotation and scale; every field may be left out.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::SceneFile;
+///
+/// let json = r#"{ "nodes": [{ "name": "n", "translation": [1, 0, 0], "initial": { "translation": [0, 0, 0] } }] }"#;
+/// let initial = SceneFile::from_json(json, "n.json")?.nodes[0].initial.expect("given");
+/// assert_eq!((initial.translation, initial.scale), ([0.0; 3], [1.0; 3]));
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrsDesc {
@@ -248,6 +381,16 @@ pub struct TrsDesc {
 
 impl NodeDesc {
     /// A root node at the origin with every default.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::NodeDesc;
+    ///
+    /// let node = NodeDesc::new("hips");
+    /// assert_eq!((node.translation, node.rotation, node.scale), ([0.0; 3], [0.0, 0.0, 0.0, 1.0], [1.0; 3]));
+    /// assert!(node.parent.is_none() && node.objects.is_empty());
+    /// ```
     #[must_use]
     pub fn new(name: impl Into<String>) -> Self {
         Self {
@@ -267,6 +410,19 @@ impl NodeDesc {
 }
 
 /// One animation: a clip and the mode it is played in.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::{ApplyModeDesc, InterpolationDesc, SceneFile};
+///
+/// let json = r#"{ "nodes": [{ "name": "n" }], "animations": [{ "name": "bob", "length": 2,
+///   "tracks": [{ "node": "n", "keyframes": [{ "time": 0 }, { "time": 2, "translation": [0, 1, 0] }] }] }] }"#;
+/// let a = &SceneFile::from_json(json, "bob.json")?.animations[0];
+/// assert_eq!((a.name.as_str(), a.length), ("bob", 2.0));
+/// assert_eq!((a.interpolation, a.mode), (InterpolationDesc::Linear, ApplyModeDesc::Relative));
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AnimationDesc {
@@ -297,6 +453,17 @@ pub struct AnimationDesc {
 }
 
 /// A named time of an animation.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::{MarkerDesc, SceneFile};
+///
+/// let json = r#"{ "animations": [{ "name": "walk", "length": 1, "markers": [{ "name": "step", "time": 0.5 }] }] }"#;
+/// let markers = &SceneFile::from_json(json, "walk.json")?.animations[0].markers;
+/// assert_eq!(markers, &[MarkerDesc { name: "step".into(), time: 0.5 }]);
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MarkerDesc {
@@ -311,6 +478,19 @@ pub struct MarkerDesc {
 /// animation's interpolation), or channels (`translation`, `rotation`,
 /// `scale`, each with its own times, values and interpolation, as glTF
 /// has them). A track has one form or the other, not both.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::SceneFile;
+///
+/// let json = r#"{ "nodes": [{ "name": "n" }], "animations": [{ "name": "a", "length": 1, "tracks": [
+///   { "node": "n", "translation": { "times": [0, 1], "values": [[0, 0, 0], [1, 0, 0]] } }] }] }"#;
+/// let track = &SceneFile::from_json(json, "a.json")?.animations[0].tracks[0];
+/// assert_eq!(track.node, "n");
+/// assert!(track.keyframes.is_empty() && track.translation.is_some() && track.rotation.is_none());
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrackDesc {
@@ -336,6 +516,17 @@ pub struct TrackDesc {
 
 impl TrackDesc {
     /// A track of `node` in the keyframes form.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::{KeyframeDesc, TrackDesc};
+    ///
+    /// let key = |time| KeyframeDesc { time, translation: None, rotation: None, scale: None };
+    /// let track = TrackDesc::keyframes("hips", vec![key(0.0), key(1.0)]);
+    /// assert_eq!((track.node.as_str(), track.keyframes.len()), ("hips", 2));
+    /// assert!(!track.has_channels());
+    /// ```
     #[must_use]
     pub fn keyframes(node: impl Into<String>, keyframes: Vec<KeyframeDesc>) -> Self {
         Self {
@@ -349,6 +540,20 @@ impl TrackDesc {
     }
 
     /// Whether the track has any channel (the channels form).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::SceneFile;
+    ///
+    /// let json = r#"{ "nodes": [{ "name": "n" }], "animations": [{ "name": "a", "length": 1, "tracks": [
+    ///   { "node": "n", "scale": { "times": [0], "values": [[2, 2, 2]] } },
+    ///   { "node": "n", "keyframes": [{ "time": 0 }] }] }] }"#;
+    /// let tracks = &SceneFile::from_json(json, "a.json")?.animations[0].tracks;
+    /// assert!(tracks[0].has_channels());
+    /// assert!(!tracks[1].has_channels());
+    /// # Ok::<(), hecs_scene::file::SceneFileError>(())
+    /// ```
     #[must_use]
     pub fn has_channels(&self) -> bool {
         self.translation.is_some() || self.rotation.is_some() || self.scale.is_some()
@@ -358,6 +563,21 @@ impl TrackDesc {
 /// One channel of a track in the channels form: key times and one value
 /// per time; `cubic` channels also have one in and one out tangent per
 /// key (glTF `CUBICSPLINE`).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::{InterpolationDesc, SceneFile};
+///
+/// let json = r#"{ "nodes": [{ "name": "n" }], "animations": [{ "name": "a", "length": 1, "tracks": [
+///   { "node": "n", "translation": { "interpolation": "step", "times": [0, 1], "values": [[0, 0, 0], [1, 0, 0]] } }] }] }"#;
+/// let file = SceneFile::from_json(json, "a.json")?;
+/// let channel = file.animations[0].tracks[0].translation.as_ref().expect("given");
+/// assert_eq!(channel.interpolation, Some(InterpolationDesc::Step));
+/// assert_eq!((channel.times.len(), channel.values[1]), (2, [1.0, 0.0, 0.0]));
+/// assert!(channel.in_tangents.is_empty());
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChannelDesc<T> {
@@ -379,6 +599,18 @@ pub struct ChannelDesc<T> {
 /// One keyframe (OGRE's `TransformKeyFrame`): it sets all three channels
 /// at its time. A field left out (or `null`) is the identity in relative
 /// mode and the node's value in the file in absolute mode (docs/SEMANTICS.md §5).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::SceneFile;
+///
+/// let json = r#"{ "nodes": [{ "name": "n" }], "animations": [{ "name": "a", "length": 1, "tracks": [
+///   { "node": "n", "keyframes": [{ "time": 0.5, "scale": [2, 2, 2] }] }] }] }"#;
+/// let key = &SceneFile::from_json(json, "a.json")?.animations[0].tracks[0].keyframes[0];
+/// assert_eq!((key.time, key.scale, key.translation), (0.5, Some([2.0; 3]), None));
+/// # Ok::<(), hecs_scene::file::SceneFileError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct KeyframeDesc {
@@ -396,6 +628,18 @@ pub struct KeyframeDesc {
 }
 
 /// The `interpolation` of an animation.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::animation::Interpolation;
+/// use hecs_scene::file::InterpolationDesc;
+///
+/// let spline: InterpolationDesc = serde_json::from_str("\"spline\"")?;
+/// assert_eq!(spline, InterpolationDesc::Spline);
+/// assert_eq!(Interpolation::from(spline), Interpolation::Spline);
+/// # Ok::<(), serde_json::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum InterpolationDesc {
@@ -435,6 +679,16 @@ impl From<Interpolation> for InterpolationDesc {
 }
 
 /// The `after_last_key` of an animation (docs/SEMANTICS.md §5).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::AfterLastKeyDesc;
+///
+/// assert_eq!(serde_json::from_str::<AfterLastKeyDesc>("\"wrap\"")?, AfterLastKeyDesc::Wrap);
+/// assert!(serde_json::from_str::<AfterLastKeyDesc>("\"loop\"").is_err());
+/// # Ok::<(), serde_json::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum AfterLastKeyDesc {
@@ -463,6 +717,16 @@ impl From<AfterLastKey> for AfterLastKeyDesc {
 }
 
 /// The `rotation_interpolation` of an animation.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::RotationInterpolationDesc;
+///
+/// assert_eq!(RotationInterpolationDesc::default(), RotationInterpolationDesc::Linear);
+/// assert_eq!(serde_json::to_string(&RotationInterpolationDesc::Spherical)?, "\"spherical\"");
+/// # Ok::<(), serde_json::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum RotationInterpolationDesc {
@@ -492,6 +756,16 @@ impl From<RotationMode> for RotationInterpolationDesc {
 }
 
 /// The `mode` of an animation.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::ApplyModeDesc;
+///
+/// assert_eq!(ApplyModeDesc::default(), ApplyModeDesc::Relative);
+/// assert_eq!(serde_json::from_str::<ApplyModeDesc>("\"absolute\"")?, ApplyModeDesc::Absolute);
+/// # Ok::<(), serde_json::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ApplyModeDesc {

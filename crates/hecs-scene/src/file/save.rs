@@ -401,6 +401,20 @@ impl SceneFile {
     /// # Errors
     ///
     /// [`Problem::Write`] naming `path`, with nothing replaced.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene::file::{NodeDesc, SceneFile, load_scene_file};
+    ///
+    /// let path = std::env::temp_dir().join(format!("hecs-scene-doc-write-{}.json", std::process::id()));
+    /// let file = SceneFile { nodes: vec![NodeDesc::new("root")], ..SceneFile::default() };
+    /// file.write_file(&path)?;
+    /// let loaded = load_scene_file(&path, &mut hecs::World::new(), &mut Default::default())?;
+    /// assert_eq!(loaded.names, ["root"]);
+    /// std::fs::remove_file(&path)?;
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn write_file(&self, path: &Path) -> Result<(), SceneFileError> {
         write_atomically(path, (self.to_json_pretty() + "\n").as_bytes()).map_err(|e| {
             SceneFileError::new(
@@ -424,6 +438,21 @@ impl SceneFile {
 /// # Errors
 ///
 /// The I/O error of creating, writing, flushing or renaming.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene::file::write_atomically;
+///
+/// let path = std::env::temp_dir().join(format!("hecs-scene-doc-atomic-{}.txt", std::process::id()));
+/// write_atomically(&path, b"first")?;
+/// write_atomically(&path, b"second")?; // replaces it whole
+/// assert_eq!(std::fs::read(&path)?, b"second");
+/// // A folder that does not exist: an error, and nothing written.
+/// assert!(write_atomically(&path.join("no/such/dir/x"), b"x").is_err());
+/// std::fs::remove_file(&path)?;
+/// # Ok::<(), std::io::Error>(())
+/// ```
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
     static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
