@@ -1048,3 +1048,21 @@ proptest! {
         }
     }
 }
+
+/// A hand-made end before the last key (`Clip::end` never makes one):
+/// `Wrap` then holds the last key instead of extrapolating past it.
+#[test]
+fn an_end_before_the_last_key_holds_it() {
+    let channel = RawChannel::new(Interpolation::Linear, [(0.0, Vec3::ZERO), (2.0, Vec3::X)]);
+    let clip = Clip::builder("long", 2.0)
+        .translation_channel("n", channel)
+        .build()
+        .expect("valid");
+    let track = &clip.tracks()[0];
+    for length in [1.0, f32::NAN] {
+        let end = ClipEnd::new(length, AfterLastKey::Wrap);
+        assert_eq!(locate(&[0.0, 2.0], 3.0, end, &mut 0), (1, 0.0), "{length}");
+        let at = sample_vec3(track.translation().expect("a channel"), 3.0, end, &mut 0);
+        assert_eq!(at, Vec3::X, "{length}");
+    }
+}

@@ -585,3 +585,21 @@ fn a_zero_step_still_applies_a_changed_loop_mode() {
     p.advance(0.0, &[]);
     assert_eq!(p.time(), 0.0, "set_time(L) wraps to 0 when looping");
 }
+
+/// A ping-pong playback on its way back switched to `Loop` or `Once`:
+/// the time moves on from where it was shown, and the markers it passes
+/// are reported (they were looked for from the ping-pong phase, and lost).
+#[test]
+fn markers_are_found_along_the_time_after_a_switch_away_from_ping_pong() {
+    let list = markers(2.0, &[("early", 0.25), ("late", 1.75)]);
+    for (mode, time, ended) in [(LoopMode::Loop, 0.0, false), (LoopMode::Once, 2.0, true)] {
+        let mut p = playback(2.0, LoopMode::PingPong, 1.0, 0.0);
+        p.set_time(2.5); // on the way back: time 1.5
+        assert_eq!(p.time(), 1.5);
+        p.loop_mode = mode;
+        let a = p.advance(0.5, &list);
+        assert_eq!(p.time(), time, "{mode:?}");
+        assert_eq!(names(&a), ["late"], "{mode:?}");
+        assert_eq!(a.ended, ended, "{mode:?}");
+    }
+}

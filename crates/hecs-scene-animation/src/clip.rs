@@ -5,6 +5,24 @@ use glam::{Quat, Vec3};
 use std::fmt;
 
 /// How a channel interpolates between keys (docs/SEMANTICS.md §5).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{sample_vec3, Clip, ClipEnd, Interpolation};
+///
+/// let keys = [(0.0, Vec3::ZERO), (1.0, Vec3::X)];
+/// let clip = Clip::builder("slide", 1.0)
+///     .translation("a", Interpolation::Step, keys)
+///     .translation("b", Interpolation::Linear, keys)
+///     .build()?;
+/// let at = |i: usize| sample_vec3(clip.tracks()[i].translation().unwrap(), 0.25, ClipEnd::HOLD, &mut 0);
+/// assert_eq!(at(0), Vec3::ZERO); // step: the key before
+/// assert_eq!(at(1), Vec3::new(0.25, 0.0, 0.0)); // linear: a quarter of the way
+/// assert_eq!(Interpolation::default(), Interpolation::Linear);
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Interpolation {
@@ -25,6 +43,25 @@ pub enum Interpolation {
 
 /// How a rotation channel interpolates linearly, and how a relative-mode
 /// clip weights its rotation (OGRE's `RotationInterpolationMode`).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Quat;
+/// use hecs_scene_animation::{sample_quat, Clip, ClipEnd, Interpolation, RotationMode};
+///
+/// let keys = [(0.0, Quat::IDENTITY), (1.0, Quat::from_rotation_z(2.0))];
+/// let clip = Clip::builder("turn", 1.0)
+///     .rotation("head", Interpolation::Linear, RotationMode::Slerp, keys)
+///     .build()?;
+/// let channel = clip.tracks()[0].rotation().unwrap();
+/// let at = |mode| sample_quat(channel, mode, 0.25, ClipEnd::HOLD, &mut 0);
+/// // Slerp turns at a constant rate: a quarter of the time, a quarter of the angle.
+/// assert!(at(RotationMode::Slerp).abs_diff_eq(Quat::from_rotation_z(0.5), 1e-5));
+/// // Nlerp does not.
+/// assert!(!at(RotationMode::Nlerp).abs_diff_eq(Quat::from_rotation_z(0.5), 1e-3));
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum RotationMode {
@@ -41,6 +78,23 @@ pub enum RotationMode {
 /// A clip that does not choose gets [`AfterLastKey::default_for`] the mode
 /// it is played in: `Wrap` in [`ApplyMode::Relative`] (OGRE's model),
 /// `Hold` in [`ApplyMode::Absolute`] (glTF's).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{sample_vec3, AfterLastKey, Clip, ClipEnd, Interpolation};
+///
+/// // The last key (1 s) comes before the end (2 s).
+/// let clip = Clip::builder("reach", 2.0)
+///     .translation("hand", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)])
+///     .build()?;
+/// let channel = clip.tracks()[0].translation().unwrap();
+/// let at = |rule| sample_vec3(channel, 1.5, ClipEnd::new(2.0, rule), &mut 0);
+/// assert_eq!(at(AfterLastKey::Hold), Vec3::X);
+/// assert_eq!(at(AfterLastKey::Wrap), Vec3::new(0.5, 0.0, 0.0)); // half way back to the first key
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum AfterLastKey {
@@ -56,6 +110,15 @@ pub enum AfterLastKey {
 impl AfterLastKey {
     /// The rule for a clip played in `mode` that did not choose one:
     /// `Wrap` for [`ApplyMode::Relative`], `Hold` for [`ApplyMode::Absolute`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::{AfterLastKey, ApplyMode};
+    ///
+    /// assert_eq!(AfterLastKey::default_for(ApplyMode::Relative), AfterLastKey::Wrap);
+    /// assert_eq!(AfterLastKey::default_for(ApplyMode::Absolute), AfterLastKey::Hold);
+    /// ```
     #[must_use]
     pub fn default_for(mode: ApplyMode) -> Self {
         match mode {
@@ -66,6 +129,21 @@ impl AfterLastKey {
 }
 
 /// One of a track's three channels.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Quat;
+/// use hecs_scene_animation::{ChannelKind, Clip, Interpolation, RotationMode};
+///
+/// let zero = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+/// let err = Clip::builder("spin", 1.0)
+///     .rotation("wheel", Interpolation::Linear, RotationMode::Nlerp, [(0.0, zero)])
+///     .build()
+///     .unwrap_err();
+/// assert_eq!(err.channel, Some(ChannelKind::Rotation));
+/// assert_eq!(ChannelKind::Rotation.to_string(), "rotation");
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ChannelKind {
     /// Translation.
@@ -87,6 +165,23 @@ impl fmt::Display for ChannelKind {
 }
 
 /// Unvalidated keys of one channel, the input of [`Clip::new`].
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{Clip, ClipErrorKind, Interpolation, RawChannel};
+///
+/// let channel = RawChannel {
+///     interpolation: Interpolation::Step,
+///     times: vec![0.0, 1.0],
+///     values: vec![Vec3::ZERO, Vec3::Y],
+///     tangents: vec![(Vec3::ZERO, Vec3::ZERO); 2],
+/// };
+/// // Only cubic channels take tangents.
+/// let err = Clip::builder("lift", 1.0).translation_channel("box", channel).build().unwrap_err();
+/// assert_eq!(err.kind, ClipErrorKind::UnexpectedTangents);
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RawChannel<T> {
@@ -102,6 +197,18 @@ pub struct RawChannel<T> {
 
 impl<T> RawChannel<T> {
     /// A channel from `(time, value)` keys.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Interpolation, RawChannel};
+    ///
+    /// let c = RawChannel::new(Interpolation::Linear, [(0.0, Vec3::ZERO), (0.5, Vec3::X)]);
+    /// assert_eq!(c.times, [0.0, 0.5]);
+    /// assert_eq!(c.values, [Vec3::ZERO, Vec3::X]);
+    /// assert!(c.tangents.is_empty());
+    /// ```
     pub fn new(interpolation: Interpolation, keys: impl IntoIterator<Item = (f32, T)>) -> Self {
         let (times, values) = keys.into_iter().unzip();
         Self {
@@ -113,6 +220,20 @@ impl<T> RawChannel<T> {
     }
 
     /// A `Cubic` channel from `(time, in_tangent, value, out_tangent)` keys.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Interpolation, RawChannel};
+    ///
+    /// // (time, in-tangent, value, out-tangent)
+    /// let c = RawChannel::cubic([(0.0, Vec3::ZERO, Vec3::ZERO, Vec3::X), (1.0, Vec3::X, Vec3::ONE, Vec3::ZERO)]);
+    /// assert_eq!(c.interpolation, Interpolation::Cubic);
+    /// assert_eq!(c.times, [0.0, 1.0]);
+    /// assert_eq!(c.values, [Vec3::ZERO, Vec3::ONE]);
+    /// assert_eq!(c.tangents, [(Vec3::ZERO, Vec3::X), (Vec3::X, Vec3::ZERO)]);
+    /// ```
     pub fn cubic(keys: impl IntoIterator<Item = (f32, T, T, T)>) -> Self {
         let mut c = Self {
             interpolation: Interpolation::Cubic,
@@ -130,6 +251,25 @@ impl<T> RawChannel<T> {
 }
 
 /// Unvalidated track: the channels that drive one target node.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Quat;
+/// use hecs_scene_animation::{Clip, ClipErrorKind, Interpolation, RawChannel, RawClip, RawTrack, RotationMode};
+///
+/// let arm = RawTrack {
+///     target: "arm".into(),
+///     rotation: Some(RawChannel::new(Interpolation::Linear, [(0.0, Quat::IDENTITY), (1.0, Quat::from_rotation_x(1.0))])),
+///     rotation_mode: RotationMode::Slerp,
+///     ..RawTrack::default()
+/// };
+/// let leg = RawTrack { target: "leg".into(), ..RawTrack::default() };
+/// let raw = RawClip { name: "lift".into(), length: 1.0, tracks: vec![arm, leg], ..RawClip::default() };
+/// // A track needs at least one channel.
+/// let err = Clip::new(raw).unwrap_err();
+/// assert_eq!((err.track, err.kind), (Some((1, "leg".to_string())), ClipErrorKind::NoChannels));
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RawTrack {
@@ -146,6 +286,25 @@ pub struct RawTrack {
 }
 
 /// Unvalidated clip, the input of [`Clip::new`] (ozz's `RawAnimation`).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{Clip, Interpolation, RawChannel, RawClip, RawTrack};
+///
+/// let body = RawTrack {
+///     target: "body".into(),
+///     translation: Some(RawChannel::new(Interpolation::Linear, [(0.0, Vec3::ZERO), (0.5, Vec3::Y)])),
+///     ..RawTrack::default()
+/// };
+/// let markers = vec![("land".to_string(), 1.0), ("jump".to_string(), 0.0)];
+/// let raw = RawClip { name: "hop".into(), length: 1.0, tracks: vec![body], markers, after_last_key: None };
+/// let clip = Clip::new(raw)?;
+/// assert_eq!((clip.name(), clip.length()), ("hop", 1.0));
+/// assert_eq!(clip.markers()[0].name, "jump"); // sorted by time
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RawClip {
@@ -163,6 +322,20 @@ pub struct RawClip {
 }
 
 /// What is wrong with a [`RawClip`].
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{Clip, ClipErrorKind, Interpolation};
+///
+/// let err = Clip::builder("late", 1.0)
+///     .scale("box", Interpolation::Linear, [(0.0, Vec3::ONE), (1.5, Vec3::ONE)])
+///     .build()
+///     .unwrap_err();
+/// assert_eq!(err.kind, ClipErrorKind::TimeOutOfRange { time: 1.5, length: 1.0 });
+/// assert_eq!(err.key, Some(1));
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum ClipErrorKind {
@@ -223,6 +396,23 @@ pub enum ClipErrorKind {
 }
 
 /// A clip that failed validation, with where: clip, track, channel, key.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{ChannelKind, Clip, ClipErrorKind, Interpolation};
+///
+/// let err = Clip::builder("twice", 1.0)
+///     .translation("hand", Interpolation::Linear, [(0.0, Vec3::ZERO), (0.0, Vec3::X)])
+///     .build()
+///     .unwrap_err();
+/// assert_eq!(err.clip, "twice");
+/// assert_eq!(err.track, Some((0, "hand".to_string())));
+/// assert_eq!((err.channel, err.key), (Some(ChannelKind::Translation), Some(1)));
+/// assert_eq!(err.kind, ClipErrorKind::DuplicateTime(0.0));
+/// assert_eq!(err.to_string(), "clip `twice`, track 0 (`hand`), translation channel, key 1: two keys at time 0");
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClipError {
     /// The clip's name.
@@ -286,6 +476,22 @@ impl std::error::Error for ClipError {}
 
 /// A validated channel: keys with strictly increasing times, finite values,
 /// unit rotations, and precomputed spline tangents.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Quat;
+/// use hecs_scene_animation::{Clip, Interpolation, RotationMode};
+///
+/// // Rotation keys are stored normalised.
+/// let clip = Clip::builder("nod", 1.0)
+///     .rotation("head", Interpolation::Step, RotationMode::Nlerp, [(0.0, Quat::from_xyzw(0.0, 0.0, 0.0, 2.0))])
+///     .build()?;
+/// let channel = clip.tracks()[0].rotation().unwrap();
+/// assert_eq!(channel.times(), [0.0]);
+/// assert_eq!(channel.values(), [Quat::IDENTITY]);
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Channel<T> {
     pub(crate) interpolation: Interpolation,
@@ -298,18 +504,53 @@ pub struct Channel<T> {
 
 impl<T: Copy> Channel<T> {
     /// The interpolation mode.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let clip = Clip::builder("blink", 1.0).scale("lid", Interpolation::Step, [(0.0, Vec3::ONE)]).build()?;
+    /// assert_eq!(clip.tracks()[0].scale().unwrap().interpolation(), Interpolation::Step);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn interpolation(&self) -> Interpolation {
         self.interpolation
     }
 
     /// The key times.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let keys = [(0.0, Vec3::ZERO), (0.25, Vec3::X), (1.0, Vec3::ZERO)];
+    /// let clip = Clip::builder("tap", 1.0).translation("key", Interpolation::Linear, keys).build()?;
+    /// assert_eq!(clip.tracks()[0].translation().unwrap().times(), [0.0, 0.25, 1.0]);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn times(&self) -> &[f32] {
         &self.times
     }
 
     /// The key values (rotations normalised).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let keys = [(0.0, Vec3::ONE), (1.0, Vec3::splat(2.0))];
+    /// let clip = Clip::builder("grow", 1.0).scale("box", Interpolation::Linear, keys).build()?;
+    /// assert_eq!(clip.tracks()[0].scale().unwrap().values(), [Vec3::ONE, Vec3::splat(2.0)]);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn values(&self) -> &[T] {
         &self.values
@@ -318,6 +559,24 @@ impl<T: Copy> Channel<T> {
     /// `Cubic` channels: each key's `(in, out)` tangents (a rotation key's
     /// tangents scaled with it to unit length); none for the other
     /// interpolations.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation, RawChannel};
+    ///
+    /// let keys = [(0.0, Vec3::ZERO, Vec3::ZERO, Vec3::X), (1.0, Vec3::Y, Vec3::ONE, Vec3::ZERO)];
+    /// let clip = Clip::builder("arc", 1.0)
+    ///     .translation_channel("ball", RawChannel::cubic(keys))
+    ///     .scale("ball", Interpolation::Linear, [(0.0, Vec3::ONE)])
+    ///     .build()?;
+    /// let track = &clip.tracks()[0];
+    /// let tangents: Vec<_> = track.translation().unwrap().cubic_tangents().collect();
+    /// assert_eq!(tangents, [(Vec3::ZERO, Vec3::X), (Vec3::Y, Vec3::ZERO)]);
+    /// assert_eq!(track.scale().unwrap().cubic_tangents().len(), 0); // not cubic
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     pub fn cubic_tangents(&self) -> impl ExactSizeIterator<Item = (T, T)> + '_ {
         let tangents: &[T] = match self.interpolation {
             Interpolation::Cubic => &self.tangents,
@@ -327,12 +586,35 @@ impl<T: Copy> Channel<T> {
     }
 
     /// Number of keys.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let keys = [(0.0, Vec3::ZERO), (0.5, Vec3::X), (1.0, Vec3::ZERO)];
+    /// let clip = Clip::builder("tap", 1.0).translation("key", Interpolation::Linear, keys).build()?;
+    /// assert_eq!(clip.tracks()[0].translation().unwrap().len(), 3);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn len(&self) -> usize {
         self.times.len()
     }
 
     /// Whether there is no key (never true for a built clip).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let clip = Clip::builder("still", 1.0).translation("key", Interpolation::Step, [(0.0, Vec3::ZERO)]).build()?;
+    /// assert!(!clip.tracks()[0].translation().unwrap().is_empty());
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.times.is_empty()
@@ -340,6 +622,23 @@ impl<T: Copy> Channel<T> {
 }
 
 /// A validated track.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{Clip, Interpolation};
+///
+/// let clip = Clip::builder("pulse", 1.0)
+///     .translation("heart", Interpolation::Linear, [(0.0, Vec3::ZERO)])
+///     .scale("heart", Interpolation::Linear, [(0.0, Vec3::ONE), (0.5, Vec3::splat(1.2))])
+///     .build()?;
+/// // Both channels of one target make one track.
+/// let [track] = clip.tracks() else { panic!("one track") };
+/// assert_eq!(track.target(), "heart");
+/// assert!(track.translation().is_some() && track.rotation().is_none() && track.scale().is_some());
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Track {
     pub(crate) target: String,
@@ -351,30 +650,94 @@ pub struct Track {
 
 impl Track {
     /// The target node's name.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let clip = Clip::builder("wave", 1.0).translation("hand", Interpolation::Step, [(0.0, Vec3::Y)]).build()?;
+    /// assert_eq!(clip.tracks()[0].target(), "hand");
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn target(&self) -> &str {
         &self.target
     }
 
     /// The translation channel.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let clip = Clip::builder("wave", 1.0).translation("hand", Interpolation::Step, [(0.5, Vec3::Y)]).build()?;
+    /// let channel = clip.tracks()[0].translation().unwrap();
+    /// assert_eq!((channel.times(), channel.values()), (&[0.5][..], &[Vec3::Y][..]));
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn translation(&self) -> Option<&Channel<Vec3>> {
         self.translation.as_ref()
     }
 
     /// The rotation channel.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_animation::{Clip, Interpolation, RotationMode};
+    ///
+    /// let turn = Quat::from_rotation_y(1.0);
+    /// let clip = Clip::builder("look", 1.0)
+    ///     .rotation("head", Interpolation::Linear, RotationMode::Nlerp, [(0.0, Quat::IDENTITY), (1.0, turn)])
+    ///     .scale("hand", Interpolation::Step, [(0.0, Vec3::ONE)])
+    ///     .build()?;
+    /// assert_eq!(clip.tracks()[0].rotation().unwrap().values(), [Quat::IDENTITY, turn]);
+    /// assert!(clip.tracks()[1].rotation().is_none());
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn rotation(&self) -> Option<&Channel<Quat>> {
         self.rotation.as_ref()
     }
 
     /// How rotations interpolate linearly and are weighted.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Quat;
+    /// use hecs_scene_animation::{Clip, Interpolation, RotationMode};
+    ///
+    /// let clip = Clip::builder("look", 1.0)
+    ///     .rotation("head", Interpolation::Linear, RotationMode::Slerp, [(0.0, Quat::IDENTITY)])
+    ///     .build()?;
+    /// assert_eq!(clip.tracks()[0].rotation_mode(), RotationMode::Slerp);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn rotation_mode(&self) -> RotationMode {
         self.rotation_mode
     }
 
     /// The scale channel.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let clip = Clip::builder("grow", 1.0).scale("box", Interpolation::Step, [(0.0, Vec3::splat(2.0))]).build()?;
+    /// assert_eq!(clip.tracks()[0].scale().unwrap().values(), [Vec3::splat(2.0)]);
+    /// assert!(clip.tracks()[0].translation().is_none());
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn scale(&self) -> Option<&Channel<Vec3>> {
         self.scale.as_ref()
@@ -382,6 +745,16 @@ impl Track {
 }
 
 /// A named time on a clip.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_animation::{Clip, Marker};
+///
+/// let clip = Clip::builder("walk", 2.0).marker("step", 1.0).build()?;
+/// assert_eq!(clip.markers(), [Marker { name: "step".into(), time: 1.0 }]);
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Marker {
     /// Its name.
@@ -393,6 +766,21 @@ pub struct Marker {
 /// A validated keyframe clip: a name, a length and tracks, each driving one
 /// node. Built once with [`Clip::new`] or [`ClipBuilder`]; sampling a built
 /// clip cannot fail.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{sample_track, ApplyMode, Clip, Interpolation};
+///
+/// let clip = Clip::builder("bob", 2.0)
+///     .translation("hips", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::Y), (2.0, Vec3::ZERO)])
+///     .build()?;
+/// let track = &clip.tracks()[clip.track_index("hips").unwrap()];
+/// let sample = sample_track(track, 1.5, clip.end(ApplyMode::Absolute), &mut [0; 3]);
+/// assert_eq!(sample.translation, Some(Vec3::new(0.0, 0.5, 0.0)));
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Clip {
     pub(crate) name: String,
@@ -418,6 +806,21 @@ impl Clip {
     /// non-finite values; zero quaternions; value or tangent counts that do
     /// not match the times; two tracks for one target; markers outside the
     /// clip.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, ClipErrorKind, Interpolation, RawClip};
+    ///
+    /// let raw = Clip::builder("hop", 1.0).translation("body", Interpolation::Linear, [(0.0, Vec3::ZERO)]).into_raw();
+    /// let clip = Clip::new(raw)?;
+    /// assert_eq!(clip.tracks()[0].target(), "body");
+    ///
+    /// let err = Clip::new(RawClip { name: "back".into(), length: -1.0, ..RawClip::default() }).unwrap_err();
+    /// assert_eq!(err.kind, ClipErrorKind::NegativeLength(-1.0));
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     pub fn new(raw: RawClip) -> Result<Self, ClipError> {
         let err = |track: Option<(usize, String)>,
                    channel: Option<ChannelKind>,
@@ -514,24 +917,77 @@ impl Clip {
     }
 
     /// The key times every channel shares, if they all have the same ones.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let keys = [(0.0, Vec3::ZERO), (1.0, Vec3::X)];
+    /// let same = Clip::builder("a", 1.0)
+    ///     .translation("hand", Interpolation::Linear, keys)
+    ///     .scale("foot", Interpolation::Linear, keys)
+    ///     .build()?;
+    /// assert_eq!(same.shared_times(), Some(&[0.0, 1.0][..]));
+    /// let other = Clip::builder("b", 1.0)
+    ///     .translation("hand", Interpolation::Linear, keys)
+    ///     .scale("foot", Interpolation::Linear, [(0.5, Vec3::ONE)])
+    ///     .build()?;
+    /// assert_eq!(other.shared_times(), None);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn shared_times(&self) -> Option<&[f32]> {
         self.shared_times.as_deref()
     }
 
     /// A builder for a clip of `length` seconds.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::Clip;
+    ///
+    /// let clip = Clip::builder("idle", 3.0).marker("breathe", 1.5).build()?;
+    /// assert_eq!((clip.name(), clip.length()), ("idle", 3.0));
+    /// assert_eq!(clip.markers()[0].time, 1.5);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn builder(name: impl Into<String>, length: f32) -> ClipBuilder {
         ClipBuilder::new(name, length)
     }
 
     /// The name.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::Clip;
+    ///
+    /// let clip = Clip::builder("idle", 1.0).build()?;
+    /// assert_eq!(clip.name(), "idle");
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn name(&self) -> &str {
         &self.name
     }
 
     /// The same clip under another name.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::Clip;
+    ///
+    /// let walk = Clip::builder("walk", 2.0).marker("step", 1.0).build()?;
+    /// let run = walk.clone().renamed("run");
+    /// assert_eq!(run.name(), "run");
+    /// assert_eq!((run.length(), run.markers()), (walk.length(), walk.markers()));
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn renamed(self, name: impl Into<String>) -> Self {
         Self {
@@ -541,24 +997,75 @@ impl Clip {
     }
 
     /// The length in seconds.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::Clip;
+    ///
+    /// let clip = Clip::builder("walk", 2.5).build()?;
+    /// assert_eq!(clip.length(), 2.5);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn length(&self) -> f32 {
         self.length
     }
 
     /// The tracks.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let clip = Clip::builder("clap", 1.0)
+    ///     .translation("left", Interpolation::Linear, [(0.0, Vec3::X)])
+    ///     .translation("right", Interpolation::Linear, [(0.0, Vec3::NEG_X)])
+    ///     .build()?;
+    /// let targets: Vec<_> = clip.tracks().iter().map(|t| t.target()).collect();
+    /// assert_eq!(targets, ["left", "right"]);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn tracks(&self) -> &[Track] {
         &self.tracks
     }
 
     /// The index of the track that targets `name`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let clip = Clip::builder("clap", 1.0)
+    ///     .translation("left", Interpolation::Linear, [(0.0, Vec3::X)])
+    ///     .translation("right", Interpolation::Linear, [(0.0, Vec3::NEG_X)])
+    ///     .build()?;
+    /// assert_eq!(clip.track_index("right"), Some(1));
+    /// assert_eq!(clip.track_index("head"), None);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn track_index(&self, name: &str) -> Option<usize> {
         self.tracks.iter().position(|t| t.target == name)
     }
 
     /// The markers, sorted by time.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::Clip;
+    ///
+    /// let clip = Clip::builder("walk", 2.0).marker("right", 1.5).marker("left", 0.5).build()?;
+    /// let names: Vec<_> = clip.markers().iter().map(|m| m.name.as_str()).collect();
+    /// assert_eq!(names, ["left", "right"]);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn markers(&self) -> &[Marker] {
         &self.markers
@@ -566,6 +1073,17 @@ impl Clip {
 
     /// The after-last-key rule the clip chose (`None`: the default of the
     /// mode it is played in).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::{AfterLastKey, Clip};
+    ///
+    /// assert_eq!(Clip::builder("a", 1.0).build()?.after_last_key(), None);
+    /// let held = Clip::builder("b", 1.0).after_last_key(AfterLastKey::Hold).build()?;
+    /// assert_eq!(held.after_last_key(), Some(AfterLastKey::Hold));
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn after_last_key(&self) -> Option<AfterLastKey> {
         self.after_last_key
@@ -797,6 +1315,20 @@ impl Clip {
     /// The clip as a [`RawClip`] that [`Clip::new`] builds back into an
     /// equal clip: values as stored (rotations unit), `Cubic` tangents as
     /// pairs, `Spline` tangents left to be recomputed, markers by time.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let keys = [(0.0, Vec3::ZERO), (1.0, Vec3::Y), (2.0, Vec3::ZERO)];
+    /// let clip = Clip::builder("bob", 2.0).translation("hips", Interpolation::Spline, keys).marker("top", 1.0).build()?;
+    /// let raw = clip.to_raw();
+    /// assert_eq!(raw.tracks[0].translation.as_ref().unwrap().times, [0.0, 1.0, 2.0]);
+    /// assert_eq!(Clip::new(raw)?, clip);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn to_raw(&self) -> RawClip {
         RawClip {
@@ -876,6 +1408,17 @@ pub struct ClipBuilder {
 
 impl ClipBuilder {
     /// A builder for a clip of `length` seconds.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::ClipBuilder;
+    ///
+    /// let clip = ClipBuilder::new("idle", 3.0).build()?;
+    /// assert_eq!((clip.name(), clip.length()), ("idle", 3.0));
+    /// assert!(clip.tracks().is_empty());
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn new(name: impl Into<String>, length: f32) -> Self {
         Self {
@@ -920,6 +1463,20 @@ impl ClipBuilder {
     }
 
     /// Sets the translation keys of `target`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{sample_track, ClipEnd, Clip, Interpolation};
+    ///
+    /// let clip = Clip::builder("slide", 1.0)
+    ///     .translation("box", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::new(0.0, 0.0, 4.0))])
+    ///     .build()?;
+    /// let sample = sample_track(&clip.tracks()[0], 0.25, ClipEnd::HOLD, &mut [0; 3]);
+    /// assert_eq!(sample.translation, Some(Vec3::new(0.0, 0.0, 1.0)));
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn translation(
         self,
@@ -931,6 +1488,20 @@ impl ClipBuilder {
     }
 
     /// Sets the translation channel of `target`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{sample_vec3, Clip, ClipEnd, RawChannel};
+    ///
+    /// // Cubic keys with flat tangents: the motion eases in.
+    /// let keys = [(0.0, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO), (1.0, Vec3::ZERO, Vec3::X, Vec3::ZERO)];
+    /// let clip = Clip::builder("ease", 1.0).translation_channel("box", RawChannel::cubic(keys)).build()?;
+    /// let at = sample_vec3(clip.tracks()[0].translation().unwrap(), 0.25, ClipEnd::HOLD, &mut 0);
+    /// assert!(at.abs_diff_eq(Vec3::new(0.15625, 0.0, 0.0), 1e-5)); // linear would be 0.25
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn translation_channel(self, target: &str, channel: RawChannel<Vec3>) -> Self {
         self.set(
@@ -942,6 +1513,21 @@ impl ClipBuilder {
     }
 
     /// Sets the rotation keys of `target` and its rotation mode.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Quat;
+    /// use hecs_scene_animation::{sample_track, Clip, ClipEnd, Interpolation, RotationMode};
+    ///
+    /// let clip = Clip::builder("turn", 1.0)
+    ///     .rotation("head", Interpolation::Linear, RotationMode::Slerp, [(0.0, Quat::IDENTITY), (1.0, Quat::from_rotation_y(1.0))])
+    ///     .build()?;
+    /// assert_eq!(clip.tracks()[0].rotation_mode(), RotationMode::Slerp);
+    /// let sample = sample_track(&clip.tracks()[0], 0.5, ClipEnd::HOLD, &mut [0; 3]);
+    /// assert!(sample.rotation.unwrap().abs_diff_eq(Quat::from_rotation_y(0.5), 1e-5));
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn rotation(
         self,
@@ -954,6 +1540,21 @@ impl ClipBuilder {
     }
 
     /// Sets the rotation channel of `target` and its rotation mode.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Quat;
+    /// use hecs_scene_animation::{Clip, Interpolation, RawChannel, RotationMode};
+    ///
+    /// let keys = [(0.0, Quat::IDENTITY), (1.0, Quat::from_rotation_x(1.0))];
+    /// let clip = Clip::builder("nod", 1.0)
+    ///     .rotation_channel("head", RotationMode::Slerp, RawChannel::new(Interpolation::Step, keys))
+    ///     .build()?;
+    /// let track = &clip.tracks()[0];
+    /// assert_eq!((track.rotation_mode(), track.rotation().unwrap().len()), (RotationMode::Slerp, 2));
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn rotation_channel(
         mut self,
@@ -966,6 +1567,20 @@ impl ClipBuilder {
     }
 
     /// Sets the scale keys of `target`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{sample_track, Clip, ClipEnd, Interpolation};
+    ///
+    /// let clip = Clip::builder("grow", 1.0)
+    ///     .scale("box", Interpolation::Linear, [(0.0, Vec3::ONE), (1.0, Vec3::splat(3.0))])
+    ///     .build()?;
+    /// let sample = sample_track(&clip.tracks()[0], 0.5, ClipEnd::HOLD, &mut [0; 3]);
+    /// assert_eq!(sample.scale, Some(Vec3::splat(2.0)));
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn scale(
         self,
@@ -977,12 +1592,37 @@ impl ClipBuilder {
     }
 
     /// Sets the scale channel of `target`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation, RawChannel};
+    ///
+    /// let channel = RawChannel::new(Interpolation::Step, [(0.0, Vec3::ONE), (0.5, Vec3::splat(2.0))]);
+    /// let clip = Clip::builder("pop", 1.0).scale_channel("box", channel).build()?;
+    /// assert_eq!(clip.tracks()[0].scale().unwrap().interpolation(), Interpolation::Step);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn scale_channel(self, target: &str, channel: RawChannel<Vec3>) -> Self {
         self.set(target, ChannelKind::Scale, |t| &mut t.scale, channel)
     }
 
     /// Adds a marker.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::{Clip, ClipErrorKind};
+    ///
+    /// let clip = Clip::builder("walk", 2.0).marker("step", 1.0).build()?;
+    /// assert_eq!(clip.markers()[0].name, "step");
+    /// // Markers must lie on the clip.
+    /// let err = Clip::builder("walk", 2.0).marker("late", 3.0).build().unwrap_err();
+    /// assert_eq!(err.kind, ClipErrorKind::MarkerOutOfRange { name: "late".into(), time: 3.0 });
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn marker(mut self, name: impl Into<String>, time: f32) -> Self {
         self.raw.markers.push((name.into(), time));
@@ -992,6 +1632,22 @@ impl ClipBuilder {
     /// Chooses what the channels read after their last key (without it,
     /// the default of the mode the clip is played in:
     /// [`AfterLastKey::default_for`]).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{sample_track, AfterLastKey, ApplyMode, Clip, Interpolation};
+    ///
+    /// let clip = Clip::builder("reach", 2.0)
+    ///     .translation("hand", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)])
+    ///     .after_last_key(AfterLastKey::Hold)
+    ///     .build()?;
+    /// // Relative clips wrap by default; this one holds its last key.
+    /// let sample = sample_track(&clip.tracks()[0], 1.5, clip.end(ApplyMode::Relative), &mut [0; 3]);
+    /// assert_eq!(sample.translation, Some(Vec3::X));
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn after_last_key(mut self, rule: AfterLastKey) -> Self {
         self.raw.after_last_key = Some(rule);
@@ -999,6 +1655,18 @@ impl ClipBuilder {
     }
 
     /// The raw clip built so far.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, Interpolation};
+    ///
+    /// let raw = Clip::builder("hop", 1.0).translation("body", Interpolation::Linear, [(0.0, Vec3::Y)]).into_raw();
+    /// assert_eq!((raw.name.as_str(), raw.length), ("hop", 1.0));
+    /// assert_eq!(raw.tracks[0].target, "body");
+    /// assert_eq!(raw.tracks[0].translation.as_ref().unwrap().values, [Vec3::Y]);
+    /// ```
     #[must_use]
     pub fn into_raw(self) -> RawClip {
         self.raw
@@ -1010,6 +1678,23 @@ impl ClipBuilder {
     ///
     /// As [`Clip::new`], plus [`ClipErrorKind::DuplicateChannel`] when one
     /// channel of one target was set twice.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{Clip, ClipErrorKind, Interpolation};
+    ///
+    /// let clip = Clip::builder("hop", 1.0).translation("body", Interpolation::Linear, [(0.0, Vec3::Y)]).build()?;
+    /// assert_eq!(clip.tracks().len(), 1);
+    /// let err = Clip::builder("hop", 1.0)
+    ///     .translation("body", Interpolation::Linear, [(0.0, Vec3::Y)])
+    ///     .translation("body", Interpolation::Linear, [(0.0, Vec3::X)])
+    ///     .build()
+    ///     .unwrap_err();
+    /// assert_eq!(err.kind, ClipErrorKind::DuplicateChannel);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     pub fn build(self) -> Result<Clip, ClipError> {
         if let Some((i, kind)) = self.duplicate {
             return Err(ClipError {

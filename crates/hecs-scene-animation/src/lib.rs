@@ -71,6 +71,15 @@ pub use clip::{
 };
 /// The one threshold of every parallel pass: below this many nodes (bound
 /// nodes, for sampling) a pass stays on the calling thread.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_animation::{SampleScratch, DEFAULT_MIN_PARALLEL_NODES};
+///
+/// assert_eq!(DEFAULT_MIN_PARALLEL_NODES, 8192);
+/// assert_eq!(SampleScratch::new().min_parallel_nodes(), DEFAULT_MIN_PARALLEL_NODES);
+/// ```
 pub use hecs_scene_graph::DEFAULT_MIN_PARALLEL_NODES;
 pub use library::{ClipId, ClipLibrary};
 pub use loaded::LoadedClip;

@@ -1,6 +1,23 @@
 use crate::clip::Marker;
 
 /// What happens at the ends of a clip.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_animation::{LoopMode, Playback};
+///
+/// let mut p = Playback::new(2.0);
+/// assert_eq!(p.loop_mode, LoopMode::Loop);
+/// p.set_time(2.5);
+/// assert_eq!(p.time(), 0.5); // wrapped
+/// p.loop_mode = LoopMode::Once;
+/// p.set_time(2.5);
+/// assert_eq!(p.time(), 2.0); // clamped
+/// p.loop_mode = LoopMode::PingPong;
+/// p.set_time(2.5);
+/// assert_eq!(p.time(), 1.5); // on the way back
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum LoopMode {
@@ -15,6 +32,18 @@ pub enum LoopMode {
 }
 
 /// A marker crossed by [`Playback::advance`].
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_animation::{Clip, MarkerHit, Playback};
+///
+/// let clip = Clip::builder("walk", 2.0).marker("left", 0.5).marker("right", 1.5).build()?;
+/// let mut p = Playback::new(clip.length());
+/// let step = p.advance(1.0, clip.markers());
+/// assert_eq!(step.markers, [MarkerHit { marker: 0, name: "left".into(), time: 0.5 }]);
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct MarkerHit {
     /// Index into [`Clip::markers`](crate::Clip::markers).
@@ -27,9 +56,36 @@ pub struct MarkerHit {
 
 /// At most this many markers are reported by one `advance`; the rest are
 /// counted in [`Advance::markers_dropped`].
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_animation::{Marker, Playback, MAX_MARKER_HITS};
+///
+/// let markers = [Marker { name: "tick".into(), time: 0.5 }];
+/// let mut p = Playback::new(1.0);
+/// // 5,000 laps of the clip in one step: 5,000 crossings.
+/// let step = p.advance(5000.0, &markers);
+/// assert_eq!(step.markers.len(), MAX_MARKER_HITS);
+/// assert_eq!(step.markers_dropped, 5000 - MAX_MARKER_HITS as u64);
+/// ```
 pub const MAX_MARKER_HITS: usize = 4096;
 
 /// What one [`Playback::advance`] did.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_animation::{LoopMode, Marker, Playback};
+///
+/// let markers = [Marker { name: "hit".into(), time: 1.0 }];
+/// let mut p = Playback::new(1.0);
+/// p.loop_mode = LoopMode::Once;
+/// let step = p.advance(1.5, &markers);
+/// assert_eq!((step.markers.len(), step.markers_dropped), (1, 0)); // moving onto a marker crosses it
+/// assert!(step.ended);
+/// assert!(!p.advance(1.0, &markers).ended, "a clip ends once");
+/// ```
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Advance {
     /// Markers crossed, in the order playback met them.
@@ -46,6 +102,18 @@ pub struct Advance {
 /// of a played clip lives in its [`ClipState`](crate::ClipState) and is set
 /// with [`AnimationPlayer::set_enabled`](crate::AnimationPlayer::set_enabled),
 /// which also records the enable order.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_animation::Playback;
+///
+/// let mut p = Playback::new(2.0);
+/// assert_eq!((p.weight, p.speed), (1.0, 1.0));
+/// p.speed = -1.0; // backwards
+/// p.advance(0.5, &[]);
+/// assert_eq!(p.time(), 1.5);
+/// ```
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -69,6 +137,18 @@ pub struct Playback {
 impl Playback {
     /// A state at time 0 for a clip of `length` seconds (a non-finite or
     /// negative length is taken as 0): looping, weight 1, speed 1.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::Playback;
+    ///
+    /// let p = Playback::new(3.0);
+    /// assert_eq!((p.time(), p.length()), (0.0, 3.0));
+    /// assert!(p.is_looping());
+    /// assert_eq!(Playback::new(-1.0).length(), 0.0);
+    /// assert_eq!(Playback::new(f32::NAN).length(), 0.0);
+    /// ```
     #[must_use]
     pub fn new(length: f32) -> Self {
         let length = if length.is_finite() && length > 0.0 {
@@ -87,18 +167,49 @@ impl Playback {
     }
 
     /// The current clip time, in `[0, L)` when looping, `[0, L]` otherwise.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::Playback;
+    ///
+    /// let mut p = Playback::new(2.0);
+    /// p.advance(0.25, &[]);
+    /// assert_eq!(p.time(), 0.25);
+    /// ```
     #[must_use]
     pub fn time(&self) -> f32 {
         self.time
     }
 
     /// The clip length.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::Playback;
+    ///
+    /// let mut p = Playback::new(2.0);
+    /// p.set_time(5.0);
+    /// assert_eq!((p.length(), p.time()), (2.0, 1.0));
+    /// ```
     #[must_use]
     pub fn length(&self) -> f32 {
         self.length
     }
 
     /// Whether the loop mode is [`LoopMode::Loop`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::{LoopMode, Playback};
+    ///
+    /// let mut p = Playback::new(2.0);
+    /// assert!(p.is_looping());
+    /// p.loop_mode = LoopMode::PingPong;
+    /// assert!(!p.is_looping());
+    /// ```
     #[must_use]
     pub fn is_looping(&self) -> bool {
         self.loop_mode == LoopMode::Loop
@@ -108,6 +219,23 @@ impl Playback {
     /// `Once` → `x` clamped to `[0, L]`; `PingPong` → `x mod 2L` folded back
     /// into `[0, L]`. With `L = 0` the time is always 0; a NaN `x` is
     /// ignored.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::{LoopMode, Playback};
+    ///
+    /// let mut p = Playback::new(2.0);
+    /// p.set_time(2.0);
+    /// assert_eq!(p.time(), 0.0); // x = L wraps to 0
+    /// p.set_time(-0.5);
+    /// assert_eq!(p.time(), 1.5);
+    /// p.set_time(f32::NAN);
+    /// assert_eq!(p.time(), 1.5); // ignored
+    /// p.loop_mode = LoopMode::Once;
+    /// p.set_time(-0.5);
+    /// assert_eq!(p.time(), 0.0);
+    /// ```
     pub fn set_time(&mut self, x: f32) {
         if x.is_nan() {
             return;
@@ -139,6 +267,19 @@ impl Playback {
     }
 
     /// `!looping && t ≥ L` (a ping-pong clip never ends).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::{LoopMode, Playback};
+    ///
+    /// let mut p = Playback::new(2.0);
+    /// p.set_time(3.0);
+    /// assert!(!p.has_ended()); // looping clips never end
+    /// p.loop_mode = LoopMode::Once;
+    /// p.set_time(3.0);
+    /// assert!(p.has_ended());
+    /// ```
     #[must_use]
     pub fn has_ended(&self) -> bool {
         self.loop_mode == LoopMode::Once && self.time >= self.length
@@ -148,6 +289,20 @@ impl Playback {
     /// way, in order, in both directions and across any number of wraps.
     /// A marker is crossed when playback moves onto or past it (a marker at
     /// the start time is not re-reported).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::{Marker, Playback};
+    ///
+    /// let markers = [Marker { name: "left".into(), time: 0.5 }, Marker { name: "right".into(), time: 1.5 }];
+    /// let mut p = Playback::new(2.0);
+    /// p.set_time(1.0);
+    /// let step = p.advance(2.0, &markers); // 1.0 → 3.0, wrapping at 2.0
+    /// let names: Vec<_> = step.markers.iter().map(|h| h.name.as_str()).collect();
+    /// assert_eq!(names, ["right", "left"]);
+    /// assert_eq!(p.time(), 1.0);
+    /// ```
     pub fn advance(&mut self, dt: f32, markers: &[Marker]) -> Advance {
         let mut out = Advance::default();
         let d = self.speed * dt;
@@ -167,24 +322,24 @@ impl Playback {
         }
         let was_ended = self.has_ended();
         let l = self.length;
-        if l > 0.0 && !markers.is_empty() {
-            match self.loop_mode {
-                LoopMode::Loop => {
-                    crossings(self.phase, d, l, &plain(markers), false, &mut out);
-                }
-                LoopMode::Once => {
-                    let end = (self.phase + d).clamp(0.0, l);
-                    let points = plain(markers);
-                    crossings(self.phase, end - self.phase, l, &points, true, &mut out);
-                }
-                LoopMode::PingPong => ping_pong_crossings(self.phase, d, l, markers, &mut out),
-            }
-        }
+        // Where the time moves from: the ping-pong phase, or the time (the
+        // two differ after a switch away from ping-pong on its way back;
+        // markers are found along the same path the time takes).
         let from = if self.loop_mode == LoopMode::PingPong {
             self.phase
         } else {
             self.time
         };
+        if l > 0.0 && !markers.is_empty() {
+            match self.loop_mode {
+                LoopMode::Loop => crossings(from, d, l, &plain(markers), false, &mut out),
+                LoopMode::Once => {
+                    let end = (from + d).clamp(0.0, l);
+                    crossings(from, end - from, l, &plain(markers), true, &mut out);
+                }
+                LoopMode::PingPong => ping_pong_crossings(from, d, l, markers, &mut out),
+            }
+        }
         self.set_time(from + d);
         out.ended = !was_ended && self.has_ended();
         out

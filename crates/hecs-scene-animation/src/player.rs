@@ -11,6 +11,27 @@ use std::fmt;
 /// and [`release_stale_claims`]. A node carries at most one, so at most one
 /// player drives it (the seed's rule: two players on one node would each
 /// start from the initial state and one's effect would be lost).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, AnimatedBy, ApplyMode, BindError, Binding, Clip, ClipLibrary, Interpolation};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+/// let player = world.spawn(());
+/// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// assert_eq!(world.get::<&AnimatedBy>(node)?.get(), player);
+/// // Another player cannot take the node.
+/// let other = world.spawn(());
+/// let err = bind_clip(&mut world, other, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative);
+/// assert_eq!(err, Err(BindError::AlreadyAnimated { node, by: player }));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Debug, PartialEq, Eq, Hash)]
@@ -18,6 +39,23 @@ pub struct AnimatedBy(pub(crate) Entity);
 
 impl AnimatedBy {
     /// The player entity.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{bind_clip, AnimatedBy, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// assert_eq!(world.get::<&AnimatedBy>(node)?.get(), player);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn get(&self) -> Entity {
         self.0
@@ -25,6 +63,28 @@ impl AnimatedBy {
 }
 
 /// How a clip state's samples reach the node (docs/SEMANTICS.md §5).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, sample_animations, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, SampleScratch};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let (mut world, mut library) = (hecs::World::new(), ClipLibrary::new());
+/// let clip = library.add(Clip::builder("up", 1.0).translation("n", Interpolation::Step, [(0.0, Vec3::Y)]).build()?);
+/// let mut pose = |mode| -> Result<Vec3, Box<dyn std::error::Error>> {
+///     let node = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+///     world.node_mut(node)?.set_initial_state();
+///     let player = world.spawn(());
+///     bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), mode)?;
+///     sample_animations(&mut world, &library, &mut SampleScratch::new());
+///     Ok(world.get::<&LocalTransform>(node)?.translation)
+/// };
+/// assert_eq!(pose(ApplyMode::Relative)?, Vec3::new(1.0, 1.0, 0.0)); // added to the initial state
+/// assert_eq!(pose(ApplyMode::Absolute)?, Vec3::Y); // replaces it
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum ApplyMode {
@@ -39,6 +99,26 @@ pub enum ApplyMode {
 }
 
 /// How several enabled states of one player combine their weights.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, sample_animations, AnimationPlayer, ApplyMode, Binding, BlendMode, Clip, ClipLibrary, Interpolation, SampleScratch};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let (mut world, mut library) = (hecs::World::new(), ClipLibrary::new());
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let to = |v: Vec3| Clip::builder("to", 1.0).translation("n", Interpolation::Step, [(0.0, v)]).build();
+/// let (a, b) = (library.add(to(Vec3::X)?), library.add(to(Vec3::Y)?));
+/// let player = world.spawn(());
+/// for clip in [a, b] { bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Absolute)?; }
+/// // Two full weights: `Cumulative` would give (1, 1, 0), `Average` halves them.
+/// world.get::<&mut AnimationPlayer>(player)?.blend = BlendMode::Average;
+/// sample_animations(&mut world, &library, &mut SampleScratch::new());
+/// assert_eq!(world.get::<&LocalTransform>(node)?.translation, Vec3::new(0.5, 0.5, 0.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum BlendMode {
@@ -52,6 +132,26 @@ pub enum BlendMode {
 
 /// Identifies a clip state within its player. Ids are never reused by
 /// the same player.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, unbind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+/// let player = world.spawn(());
+/// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// unbind_clip(&mut world, player, state);
+/// let again = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// assert_ne!(again, state); // ids are not reused
+/// assert!(world.get::<&AnimationPlayer>(player)?.state(state).is_none());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -61,6 +161,26 @@ pub struct StateId(pub(crate) u32);
 pub(crate) const NO_SLOT: u32 = u32::MAX;
 
 /// One clip played by a player: its playback state and its bindings.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+/// let player = world.spawn(());
+/// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// let p = world.get::<&AnimationPlayer>(player)?;
+/// let s = &p.states()[0];
+/// assert_eq!((s.id(), s.clip(), s.mode), (state, clip, ApplyMode::Relative));
+/// assert_eq!((s.playback.time(), s.playback.length()), (0.0, 1.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Debug)]
 pub struct ClipState {
@@ -86,24 +206,98 @@ pub struct ClipState {
 
 impl ClipState {
     /// This state's id.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{bind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// assert_eq!(world.get::<&AnimationPlayer>(player)?.states()[0].id(), state);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn id(&self) -> StateId {
         self.id
     }
 
     /// The clip it plays.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{bind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// assert_eq!(world.get::<&AnimationPlayer>(player)?.state(state).unwrap().clip(), clip);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn clip(&self) -> ClipId {
         self.clip
     }
 
     /// Whether it contributes to the pose (and advances).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{bind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// let mut p = world.get::<&mut AnimationPlayer>(player)?;
+    /// assert!(p.state(state).unwrap().is_enabled()); // bound states start enabled
+    /// p.set_enabled(state, false);
+    /// assert!(!p.state(state).unwrap().is_enabled());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn is_enabled(&self) -> bool {
         self.enabled
     }
 
     /// The node bound to each track (`None` once a node has disappeared).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{bind_clip, sample_animations, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, SampleScratch};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// assert_eq!(world.get::<&AnimationPlayer>(player)?.state(state).unwrap().targets(), [Some(node)]);
+    /// world.despawn(node)?;
+    /// sample_animations(&mut world, &library, &mut SampleScratch::new());
+    /// assert_eq!(world.get::<&AnimationPlayer>(player)?.state(state).unwrap().targets(), [None]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn targets(&self) -> &[Option<Entity>] {
         &self.targets
@@ -132,6 +326,26 @@ pub(crate) struct Fade {
 /// pose of the one sampled last, in `hecs` query order, on any number of
 /// threads. To play the same clips on other nodes, bind a fresh player:
 /// [`bind_clip`] checks the claims.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{advance_players, bind_clip, sample_animations, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, SampleScratch};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+/// let player = world.spawn(());
+/// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// world.get::<&mut AnimationPlayer>(player)?.state_mut(state).unwrap().playback.speed = 2.0;
+/// advance_players(&mut world, &library, 0.25, &mut Vec::new());
+/// sample_animations(&mut world, &library, &mut SampleScratch::new());
+/// assert_eq!(world.get::<&LocalTransform>(node)?.translation, Vec3::new(0.5, 0.0, 0.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct AnimationPlayer {
     pub(crate) states: Vec<ClipState>,
@@ -153,29 +367,126 @@ static NEXT_REVISION: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU6
 
 impl AnimationPlayer {
     /// A player with no states.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{bind_clip, AnimationPlayer, ApplyMode, Binding, BlendMode, Clip, ClipLibrary, Interpolation};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Step, [(0.0, Vec3::X)]).build()?);
+    /// let mut player = AnimationPlayer::new();
+    /// player.blend = BlendMode::Average;
+    /// let player = world.spawn((player,));
+    /// bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// let p = world.get::<&AnimationPlayer>(player)?; // the same player, with one state
+    /// assert_eq!((p.blend, p.states().len()), (BlendMode::Average, 1));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn new() -> Self {
         Self::default()
     }
 
     /// The states, in the order they were bound.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{bind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// let other = library.add(Clip::builder("still", 1.0).build()?);
+    /// bind_clip(&mut world, player, &library, other, &Binding::Entities(vec![]), ApplyMode::Relative)?;
+    /// let p = world.get::<&AnimationPlayer>(player)?;
+    /// let clips: Vec<_> = p.states().iter().map(|s| s.clip()).collect();
+    /// assert_eq!(clips, [clip, other]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn states(&self) -> &[ClipState] {
         &self.states
     }
 
     /// A state by id.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{bind_clip, unbind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// assert_eq!(world.get::<&AnimationPlayer>(player)?.state(state).unwrap().clip(), clip);
+    /// unbind_clip(&mut world, player, state);
+    /// assert!(world.get::<&AnimationPlayer>(player)?.state(state).is_none());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn state(&self, id: StateId) -> Option<&ClipState> {
         self.states.iter().find(|s| s.id == id)
     }
 
     /// A state by id, to edit its playback or mode.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{bind_clip, sample_animations, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, SampleScratch};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// world.get::<&mut AnimationPlayer>(player)?.state_mut(state).unwrap().playback.set_time(0.5);
+    /// sample_animations(&mut world, &library, &mut SampleScratch::new());
+    /// assert_eq!(world.get::<&LocalTransform>(node)?.translation, Vec3::new(0.5, 0.0, 0.0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn state_mut(&mut self, id: StateId) -> Option<&mut ClipState> {
         self.states.iter_mut().find(|s| s.id == id)
     }
 
     /// Every node this player drives.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{bind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let (a, b) = (world.spawn_node(LocalTransform::IDENTITY), world.spawn_node(LocalTransform::IDENTITY));
+    /// let mut library = ClipLibrary::new();
+    /// let keys = [(0.0, Vec3::ONE)];
+    /// let clip = library.add(Clip::builder("pulse", 1.0).scale("a", Interpolation::Step, keys).scale("b", Interpolation::Step, keys).build()?);
+    /// let player = world.spawn(());
+    /// bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![a, b]), ApplyMode::Relative)?;
+    /// assert_eq!(world.get::<&AnimationPlayer>(player)?.targets(), [a, b]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn targets(&self) -> &[Entity] {
         &self.targets
@@ -183,6 +494,26 @@ impl AnimationPlayer {
 
     /// Enables or disables a state; enabling puts it last in the order in
     /// which relative deltas are applied. Returns `false` for an unknown id.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{advance_players, bind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// assert!(world.get::<&mut AnimationPlayer>(player)?.set_enabled(state, false));
+    /// advance_players(&mut world, &library, 0.5, &mut Vec::new());
+    /// // A disabled state keeps its time.
+    /// assert_eq!(world.get::<&AnimationPlayer>(player)?.state(state).unwrap().playback.time(), 0.0);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_enabled(&mut self, id: StateId, enabled: bool) -> bool {
         let stamp = self.next_stamp;
         let Some(s) = self.states.iter_mut().find(|s| s.id == id) else {
@@ -208,6 +539,27 @@ impl AnimationPlayer {
     /// weight (the source's own, if the target went away).
     /// A zero (or negative) duration switches at once. Returns `false` if
     /// either id is unknown or they are the same.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{advance_players, bind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// let run = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// assert!(world.get::<&mut AnimationPlayer>(player)?.cross_fade(state, run, 1.0));
+    /// advance_players(&mut world, &library, 0.25, &mut Vec::new());
+    /// let p = world.get::<&AnimationPlayer>(player)?;
+    /// assert_eq!([state, run].map(|s| p.state(s).unwrap().playback.weight), [0.75, 0.25]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn cross_fade(&mut self, from: StateId, to: StateId, duration: f32) -> bool {
         if from == to || self.state(from).is_none() || self.state(to).is_none() {
             return false;
@@ -245,6 +597,27 @@ impl AnimationPlayer {
     }
 
     /// Whether a cross-fade involving `id` is running.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{advance_players, bind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// let run = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// world.get::<&mut AnimationPlayer>(player)?.cross_fade(state, run, 0.5);
+    /// assert!(world.get::<&AnimationPlayer>(player)?.is_fading(run));
+    /// advance_players(&mut world, &library, 0.5, &mut Vec::new());
+    /// assert!(!world.get::<&AnimationPlayer>(player)?.is_fading(run));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn is_fading(&self, id: StateId) -> bool {
         self.fades.iter().any(|f| f.from == id || f.to == id)
@@ -332,6 +705,25 @@ impl AnimationPlayer {
 }
 
 /// How [`bind_clip`] finds the node of each track.
+///
+/// # Examples
+///
+/// ```
+/// use std::collections::HashMap;
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, AnimatedBy, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let hand = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let wave = library.add(Clip::builder("wave", 1.0).translation("hand", Interpolation::Step, [(0.0, Vec3::Y)]).build()?);
+/// let player = world.spawn(());
+/// let binding = Binding::Map(HashMap::from([("hand".to_string(), hand)]));
+/// bind_clip(&mut world, player, &library, wave, &binding, ApplyMode::Relative)?;
+/// assert_eq!(world.get::<&AnimatedBy>(hand)?.get(), player);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug)]
 pub enum Binding {
     /// By [`Name`], among `root` and its descendants.
@@ -346,6 +738,25 @@ pub enum Binding {
 }
 
 /// Why [`bind_clip`] refused; nothing was claimed or changed.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, AnimationPlayer, ApplyMode, BindError, Binding, Clip, ClipLibrary, Interpolation};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let root = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let wave = library.add(Clip::builder("wave", 1.0).translation("hand", Interpolation::Step, [(0.0, Vec3::Y)]).build()?);
+/// let player = world.spawn(());
+/// let err = bind_clip(&mut world, player, &library, wave, &Binding::Names { root }, ApplyMode::Relative).unwrap_err();
+/// assert_eq!(err, BindError::MissingTarget { clip: "wave".into(), track: 0, target: "hand".into() });
+/// assert_eq!(err.to_string(), "clip `wave`, track 0: no node named `hand` to bind");
+/// assert!(world.get::<&AnimationPlayer>(player).is_err()); // nothing changed
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum BindError {
@@ -492,6 +903,27 @@ fn names_under(world: &World, root: Entity) -> HashMap<String, Vec<Entity>> {
 /// [`BindError::NotANode`], [`BindError::SharedTarget`],
 /// [`BindError::TrackCount`] when the targets cannot be resolved;
 /// [`BindError::NoSuchPlayer`], [`BindError::UnknownClip`].
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+/// use hecs_scene_graph::{LocalTransform, Name, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let root = world.spawn_node(LocalTransform::IDENTITY);
+/// let hand = world.spawn_child(root, LocalTransform::IDENTITY)?;
+/// world.insert_one(hand, Name::from("hand"))?;
+/// let mut library = ClipLibrary::new();
+/// let wave = library.add(Clip::builder("wave", 1.0).translation("hand", Interpolation::Step, [(0.0, Vec3::Y)]).build()?);
+/// let player = world.spawn(());
+/// let state = bind_clip(&mut world, player, &library, wave, &Binding::Names { root }, ApplyMode::Relative)?;
+/// let p = world.get::<&AnimationPlayer>(player)?; // inserted by the binding
+/// assert_eq!(p.state(state).unwrap().targets(), [Some(hand)]);
+/// assert!(p.state(state).unwrap().is_enabled());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn bind_clip(
     world: &mut World,
     player: Entity,
@@ -621,6 +1053,26 @@ pub(crate) fn release_claim(world: &mut World, player: Entity, node: Entity) {
 /// Removes state `state` from the player on `player` and releases the nodes
 /// no other state of that player drives. Returns the removed state, or
 /// `None` if there is no such player or state (nothing changes then).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, unbind_clip, AnimatedBy, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+/// let player = world.spawn(());
+/// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// let removed = unbind_clip(&mut world, player, state).unwrap();
+/// assert_eq!(removed.id(), state);
+/// assert!(world.get::<&AnimatedBy>(node).is_err()); // the claim is released
+/// assert!(unbind_clip(&mut world, player, state).is_none());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn unbind_clip(world: &mut World, player: Entity, state: StateId) -> Option<ClipState> {
     let (removed, before) = {
         let mut p = world.get::<&mut AnimationPlayer>(player).ok()?;
@@ -637,6 +1089,26 @@ pub fn unbind_clip(world: &mut World, player: Entity, state: StateId) -> Option<
 
 /// Removes the [`AnimationPlayer`] from `player` and releases all its
 /// claims. Returns the player, or `None` if the entity had none.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, remove_player, AnimatedBy, AnimationPlayer, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+/// let player = world.spawn(());
+/// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// let removed = remove_player(&mut world, player).unwrap();
+/// assert_eq!(removed.states()[0].id(), state);
+/// assert!(world.get::<&AnimationPlayer>(player).is_err());
+/// assert!(world.get::<&AnimatedBy>(node).is_err());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn remove_player(world: &mut World, player: Entity) -> Option<AnimationPlayer> {
     let removed = world.remove_one::<AnimationPlayer>(player).ok()?;
     release_unused(world, player, &removed.targets);
@@ -669,6 +1141,16 @@ pub struct StaleClaimWatch {
 
 impl StaleClaimWatch {
     /// A watch that has seen no player yet.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::StaleClaimWatch;
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut watch = StaleClaimWatch::new();
+    /// assert!(watch.changed(&mut world)); // it has seen nothing yet
+    /// ```
     #[must_use]
     pub fn new() -> Self {
         Self::default()
@@ -678,6 +1160,26 @@ impl StaleClaimWatch {
     /// since the last call, or any player of the process was bound or
     /// rebound (the one way a player born and despawned between two calls
     /// shows). O(players); allocates only when the players grow in number.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{bind_clip, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, StaleClaimWatch};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut watch = StaleClaimWatch::new();
+    /// watch.changed(&mut world);
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Step, [(0.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// assert!(watch.changed(&mut world)); // a player was bound
+    /// assert!(!watch.changed(&mut world));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn changed(&mut self, world: &mut World) -> bool {
         let issued = NEXT_REVISION.load(std::sync::atomic::Ordering::Relaxed);
         let mut changed = std::mem::replace(&mut self.issued, issued) != issued;
@@ -717,6 +1219,26 @@ impl StaleClaimWatch {
 /// # Reads and writes
 ///
 /// Reads `AnimatedBy`, `AnimationPlayer`; removes `AnimatedBy`.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, release_stale_claims, AnimatedBy, ApplyMode, Binding, Clip, ClipLibrary, Interpolation};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+/// let player = world.spawn(());
+/// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// world.despawn(player)?; // plain hecs: the claim stays behind
+/// assert!(world.get::<&AnimatedBy>(node).is_ok());
+/// assert_eq!(release_stale_claims(&mut world), 1);
+/// assert!(world.get::<&AnimatedBy>(node).is_err());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn release_stale_claims(world: &mut World) -> usize {
     let mut driven: HashMap<Entity, HashSet<Entity>> = HashMap::new();
     let stale: Vec<Entity> = world

@@ -6,6 +6,21 @@ use glam::{Quat, Vec3, Vec4};
 /// [`AfterLastKey`] rule, which say what a channel reads after its last key
 /// (docs/SEMANTICS.md §5). Made by [`Clip::end`](crate::Clip::end) for the
 /// mode a clip is played in.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{AfterLastKey, ApplyMode, Clip, Interpolation};
+///
+/// let clip = Clip::builder("reach", 2.0)
+///     .translation("hand", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)])
+///     .build()?;
+/// let end = clip.end(ApplyMode::Relative);
+/// assert_eq!((end.length(), end.rule()), (2.0, AfterLastKey::Wrap));
+/// assert_eq!(clip.end(ApplyMode::Absolute).rule(), AfterLastKey::Hold);
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClipEnd {
     length: f32,
@@ -15,24 +30,79 @@ pub struct ClipEnd {
 impl ClipEnd {
     /// Every channel holds its last key (what a track sampled without its
     /// clip reads: glTF's and three.js's rule).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{sample_vec3, AfterLastKey, Clip, ClipEnd, Interpolation};
+    ///
+    /// let clip = Clip::builder("reach", 2.0)
+    ///     .translation("hand", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)])
+    ///     .build()?;
+    /// let channel = clip.tracks()[0].translation().unwrap();
+    /// assert_eq!(sample_vec3(channel, 1.5, ClipEnd::HOLD, &mut 0), Vec3::X);
+    /// assert_eq!(ClipEnd::HOLD.rule(), AfterLastKey::Hold);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     pub const HOLD: Self = Self {
         length: 0.0,
         rule: AfterLastKey::Hold,
     };
 
-    /// The end of a clip of `length` seconds under `rule`.
+    /// The end of a clip of `length` seconds under `rule`. An end before
+    /// a channel's last key (a `length` shorter than its keys span, or
+    /// NaN) holds that key: there is no segment back to the first one.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{sample_vec3, AfterLastKey, Clip, ClipEnd, Interpolation};
+    ///
+    /// let clip = Clip::builder("reach", 2.0)
+    ///     .translation("hand", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)])
+    ///     .build()?;
+    /// let end = ClipEnd::new(2.0, AfterLastKey::Wrap);
+    /// let at = sample_vec3(clip.tracks()[0].translation().unwrap(), 1.5, end, &mut 0);
+    /// assert_eq!(at, Vec3::new(0.5, 0.0, 0.0)); // half way back to the first key
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn new(length: f32, rule: AfterLastKey) -> Self {
         Self { length, rule }
     }
 
     /// The clip's length.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::{AfterLastKey, ApplyMode, Clip, ClipEnd};
+    ///
+    /// assert_eq!(ClipEnd::new(2.0, AfterLastKey::Hold).length(), 2.0);
+    /// let clip = Clip::builder("walk", 1.5).build()?;
+    /// assert_eq!(clip.end(ApplyMode::Relative).length(), 1.5);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn length(&self) -> f32 {
         self.length
     }
 
     /// The after-last-key rule.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::{AfterLastKey, ApplyMode, Clip, ClipEnd};
+    ///
+    /// assert_eq!(ClipEnd::new(2.0, AfterLastKey::Wrap).rule(), AfterLastKey::Wrap);
+    /// // A clip's own rule wins over the mode's default.
+    /// let clip = Clip::builder("walk", 1.5).after_last_key(AfterLastKey::Hold).build()?;
+    /// assert_eq!(clip.end(ApplyMode::Relative).rule(), AfterLastKey::Hold);
+    /// # Ok::<(), hecs_scene_animation::ClipError>(())
+    /// ```
     #[must_use]
     pub fn rule(&self) -> AfterLastKey {
         self.rule
@@ -53,6 +123,23 @@ impl ClipEnd {
 /// playback finds the next segment in a step or two (amortised O(1)); a jump
 /// or a wrap falls back to a binary search. Any cursor value gives the same
 /// answer as a fresh search; only the speed differs.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_animation::{locate, AfterLastKey, ClipEnd};
+///
+/// let times = [0.0, 1.0, 3.0];
+/// let mut cursor = 0;
+/// assert_eq!(locate(&times, 2.0, ClipEnd::HOLD, &mut cursor), (1, 0.5));
+/// assert_eq!(cursor, 1);
+/// assert_eq!(locate(&times, -1.0, ClipEnd::HOLD, &mut cursor), (0, 0.0)); // before the first key
+/// assert_eq!(locate(&times, 3.5, ClipEnd::HOLD, &mut cursor), (2, 0.0)); // held
+/// // Wrap: towards the first key, as if it came again at 4 + 0.
+/// assert_eq!(locate(&times, 3.5, ClipEnd::new(4.0, AfterLastKey::Wrap), &mut cursor), (2, 0.5));
+/// // Any cursor gives the same answer.
+/// assert_eq!(locate(&times, 2.0, ClipEnd::HOLD, &mut 7), (1, 0.5));
+/// ```
 #[must_use]
 #[inline(always)]
 pub fn locate(times: &[f32], t: f32, end: ClipEnd, cursor: &mut u32) -> (usize, f32) {
@@ -136,7 +223,10 @@ fn past_last(t: f32, first: f32, last: f32, end: ClipEnd) -> f32 {
         return 0.0;
     }
     // Positive over a non-negative span: +inf (then 1) when the span is 0.
-    ((t - last) / (end.length + first - last)).min(1.0)
+    // A hand-made end before the last key (a negative span) or a NaN
+    // length holds the last key (0).
+    let u = (t - last) / (end.length + first - last);
+    if u > 0.0 { u.min(1.0) } else { 0.0 }
 }
 
 /// The Hermite basis `(h00, h10, h01, h11)` at `u`.
@@ -153,6 +243,23 @@ fn hermite(u: f32) -> (f32, f32, f32, f32) {
 }
 
 /// Samples a translation or scale channel at clip time `t`.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{sample_vec3, ApplyMode, Clip, Interpolation};
+///
+/// let keys = [(0.0, Vec3::ZERO), (1.0, Vec3::X), (2.0, Vec3::ZERO)];
+/// let clip = Clip::builder("slide", 2.0).translation("box", Interpolation::Linear, keys).build()?;
+/// let channel = clip.tracks()[0].translation().unwrap();
+/// let end = clip.end(ApplyMode::Absolute);
+/// let mut cursor = 0;
+/// assert_eq!(sample_vec3(channel, 0.5, end, &mut cursor), Vec3::new(0.5, 0.0, 0.0));
+/// assert_eq!(sample_vec3(channel, 1.5, end, &mut cursor), Vec3::new(0.5, 0.0, 0.0));
+/// assert_eq!(cursor, 1); // the key the last lookup found
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[must_use]
 #[inline(always)]
 pub fn sample_vec3(channel: &Channel<Vec3>, t: f32, end: ClipEnd, cursor: &mut u32) -> Vec3 {
@@ -190,6 +297,21 @@ pub(crate) fn sample_vec3_at(channel: &Channel<Vec3>, s: Segment) -> Vec3 {
 
 /// Samples a rotation channel at clip time `t`; the result is a unit
 /// quaternion.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Quat;
+/// use hecs_scene_animation::{sample_quat, ApplyMode, Clip, Interpolation, RotationMode};
+///
+/// let keys = [(0.0, Quat::IDENTITY), (1.0, Quat::from_rotation_y(1.0))];
+/// let clip = Clip::builder("turn", 1.0).rotation("head", Interpolation::Linear, RotationMode::Slerp, keys).build()?;
+/// let track = &clip.tracks()[0];
+/// let q = sample_quat(track.rotation().unwrap(), track.rotation_mode(), 0.5, clip.end(ApplyMode::Absolute), &mut 0);
+/// assert!(q.is_normalized());
+/// assert!(q.abs_diff_eq(Quat::from_rotation_y(0.5), 1e-5));
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[must_use]
 #[inline(always)]
 pub fn sample_quat(
@@ -246,6 +368,19 @@ fn linear_quat(mode: RotationMode, u: f32, a: Quat, b: Quat) -> Quat {
 }
 
 /// A track sampled at one time: the channels the track has.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{sample_track, Clip, ClipEnd, Interpolation, TrackSample};
+///
+/// let clip = Clip::builder("lift", 1.0).translation("box", Interpolation::Step, [(0.0, Vec3::Y)]).build()?;
+/// let sample = sample_track(&clip.tracks()[0], 0.5, ClipEnd::HOLD, &mut [0; 3]);
+/// // Only the channels the track has.
+/// assert_eq!(sample, TrackSample { translation: Some(Vec3::Y), rotation: None, scale: None });
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TrackSample {
     /// Sampled translation, if the track has the channel.
@@ -259,6 +394,24 @@ pub struct TrackSample {
 /// Samples every channel of `track` at clip time `t`, with one cursor per
 /// channel (translation, rotation, scale); `end` is the end of the track's
 /// clip ([`Clip::end`](crate::Clip::end)).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{sample_track, ApplyMode, Clip, Interpolation};
+///
+/// let clip = Clip::builder("grow", 1.0)
+///     .translation("box", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::Y)])
+///     .scale("box", Interpolation::Step, [(0.0, Vec3::ONE), (0.5, Vec3::splat(2.0))])
+///     .build()?;
+/// let mut cursors = [0; 3];
+/// let sample = sample_track(&clip.tracks()[0], 0.75, clip.end(ApplyMode::Absolute), &mut cursors);
+/// assert_eq!(sample.translation, Some(Vec3::new(0.0, 0.75, 0.0)));
+/// assert_eq!(sample.scale, Some(Vec3::splat(2.0)));
+/// assert_eq!(sample.rotation, None);
+/// # Ok::<(), hecs_scene_animation::ClipError>(())
+/// ```
 #[must_use]
 #[inline(always)]
 pub fn sample_track(track: &Track, t: f32, end: ClipEnd, cursors: &mut [u32; 3]) -> TrackSample {

@@ -9,6 +9,26 @@ use hecs::{Entity, World};
 use hecs_scene_graph::{DEFAULT_MIN_PARALLEL_NODES, InitialTransform, LocalTransform};
 
 /// Something playback met in [`advance_players`].
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{advance_players, bind_clip, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, AnimationEvent};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let clip = library.add(Clip::builder("walk", 2.0).translation("n", Interpolation::Step, [(0.0, Vec3::ZERO)]).marker("step", 1.0).build()?);
+/// let player = world.spawn(());
+/// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// let mut events = Vec::new();
+/// advance_players(&mut world, &library, 1.5, &mut events);
+/// let [AnimationEvent::Marker { player: p, state: s, hit }] = &events[..] else { panic!("{events:?}") };
+/// assert_eq!((*p, *s, hit.name.as_str()), (player, state, "step"));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum AnimationEvent {
@@ -54,6 +74,27 @@ pub enum AnimationEvent {
 ///
 /// First of the animation systems each frame, before
 /// [`sample_animations`].
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{advance_players, bind_clip, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, AnimationEvent, AnimationPlayer, LoopMode};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+/// let player = world.spawn(());
+/// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// world.get::<&mut AnimationPlayer>(player)?.state_mut(state).unwrap().playback.loop_mode = LoopMode::Once;
+/// let mut events = Vec::new();
+/// advance_players(&mut world, &library, 2.0, &mut events);
+/// assert_eq!(events, [AnimationEvent::Ended { player, state }]);
+/// assert_eq!(world.get::<&AnimationPlayer>(player)?.state(state).unwrap().playback.time(), 1.0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn advance_players(
     world: &mut World,
     library: &ClipLibrary,
@@ -86,6 +127,26 @@ pub fn advance_players(
 }
 
 /// What [`sample_animations`] skipped, and why.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{sample_animations, bind_clip, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, AnimatedBy, SampleEvent, SampleScratch};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let mut library = ClipLibrary::new();
+/// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+/// let player = world.spawn(());
+/// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// library.remove(clip);
+/// let report = sample_animations(&mut world, &library, &mut SampleScratch::new());
+/// assert_eq!(report.events, [SampleEvent::ClipRemoved { player, state, clip }]);
+/// assert!(world.get::<&AnimatedBy>(node).is_err()); // its claim is released
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum SampleEvent {
@@ -111,6 +172,27 @@ pub enum SampleEvent {
 }
 
 /// What one [`sample_animations`] pass did.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, sample_animations, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, SampleEvent, SampleScratch};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let (a, b) = (world.spawn_node(LocalTransform::IDENTITY), world.spawn_node(LocalTransform::IDENTITY));
+/// let mut library = ClipLibrary::new();
+/// let keys = [(0.0, Vec3::Y)];
+/// let clip = library.add(Clip::builder("up", 1.0).translation("a", Interpolation::Step, keys).translation("b", Interpolation::Step, keys).build()?);
+/// let player = world.spawn(());
+/// bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![a, b]), ApplyMode::Relative)?;
+/// world.despawn(b)?;
+/// let report = sample_animations(&mut world, &library, &mut SampleScratch::new());
+/// assert_eq!((report.tracks_sampled, report.nodes_written), (2, 1));
+/// assert_eq!(report.events, [SampleEvent::TargetMissing { player, node: b }]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct SampleReport {
     /// Tracks sampled.
@@ -267,6 +349,27 @@ impl Acc {
 /// Buffers [`sample_animations`] reuses across frames, and the plan of
 /// its parallel path (no allocation per frame once warm on one thread; see
 /// [`set_min_parallel_nodes`](Self::set_min_parallel_nodes) for threads).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{advance_players, sample_animations, bind_clip, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, SampleScratch};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let (mut world, mut library) = (hecs::World::new(), ClipLibrary::new());
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+/// let player = world.spawn(());
+/// bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+/// let mut scratch = SampleScratch::new(); // kept from frame to frame
+/// for _ in 0..3 {
+///     advance_players(&mut world, &library, 0.25, &mut Vec::new());
+///     sample_animations(&mut world, &library, &mut scratch);
+/// }
+/// assert_eq!(world.get::<&LocalTransform>(node)?.translation, Vec3::new(0.75, 0.0, 0.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug)]
 pub struct SampleScratch {
     pub(crate) buffers: Buffers,
@@ -296,6 +399,16 @@ impl Default for SampleScratch {
 
 impl SampleScratch {
     /// Empty buffers.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::{SampleScratch, DEFAULT_MIN_PARALLEL_NODES};
+    ///
+    /// let scratch = SampleScratch::new();
+    /// assert_eq!(scratch.min_parallel_nodes(), DEFAULT_MIN_PARALLEL_NODES);
+    /// assert_eq!(scratch.last_pass_tasks(), 0);
+    /// ```
     #[must_use]
     pub fn new() -> Self {
         Self::default()
@@ -307,12 +420,43 @@ impl SampleScratch {
     /// pool has more than one thread). Has no effect without the
     /// `parallel` feature. The results are the same either way, to the
     /// bit.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{sample_animations, bind_clip, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, AnimationPlayer, SampleScratch};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// let state = bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// world.get::<&mut AnimationPlayer>(player)?.state_mut(state).unwrap().playback.set_time(0.5);
+    /// let mut scratch = SampleScratch::new();
+    /// scratch.set_min_parallel_nodes(0); // split whenever there are threads
+    /// sample_animations(&mut world, &library, &mut scratch);
+    /// assert_eq!(world.get::<&LocalTransform>(node)?.translation, Vec3::new(0.5, 0.0, 0.0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_min_parallel_nodes(&mut self, nodes: usize) {
         self.min_parallel_nodes = nodes;
     }
 
     /// The value [`set_min_parallel_nodes`](Self::set_min_parallel_nodes)
     /// set.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_animation::SampleScratch;
+    ///
+    /// let mut scratch = SampleScratch::new();
+    /// scratch.set_min_parallel_nodes(100);
+    /// assert_eq!(scratch.min_parallel_nodes(), 100);
+    /// ```
     #[must_use]
     pub fn min_parallel_nodes(&self) -> usize {
         self.min_parallel_nodes
@@ -321,6 +465,26 @@ impl SampleScratch {
     /// How many parallel tasks the last pass was split into: 1 when it ran
     /// on the calling thread alone (0 before the first pass). For
     /// diagnostics and tests.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_animation::{sample_animations, bind_clip, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, SampleScratch};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut library = ClipLibrary::new();
+    /// let clip = library.add(Clip::builder("sway", 1.0).translation("n", Interpolation::Linear, [(0.0, Vec3::ZERO), (1.0, Vec3::X)]).build()?);
+    /// let player = world.spawn(());
+    /// bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?;
+    /// let mut scratch = SampleScratch::new();
+    /// assert_eq!(scratch.last_pass_tasks(), 0);
+    /// sample_animations(&mut world, &library, &mut scratch);
+    /// assert_eq!(scratch.last_pass_tasks(), 1); // one node: the calling thread alone
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn last_pass_tasks(&self) -> usize {
         self.tasks
@@ -439,6 +603,26 @@ fn align(q: Vec4, reference: Vec4) -> Vec4 {
 ///
 /// After [`advance_players`], before
 /// [`propagate_transforms`](hecs_scene_graph::propagate_transforms).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_animation::{bind_clip, sample_animations, ApplyMode, Binding, Clip, ClipLibrary, Interpolation, SampleScratch};
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let (mut world, mut library) = (hecs::World::new(), ClipLibrary::new());
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let by = |v: Vec3| Clip::builder("by", 1.0).translation("n", Interpolation::Step, [(0.0, v)]).build();
+/// let (a, b) = (library.add(by(Vec3::X)?), library.add(by(Vec3::Y)?));
+/// let player = world.spawn(());
+/// for clip in [a, b] { bind_clip(&mut world, player, &library, clip, &Binding::Entities(vec![node]), ApplyMode::Relative)?; }
+/// // Relative deltas add up: neither state's effect is lost.
+/// let report = sample_animations(&mut world, &library, &mut SampleScratch::new());
+/// assert_eq!(world.get::<&LocalTransform>(node)?.translation, Vec3::new(1.0, 1.0, 0.0));
+/// assert_eq!((report.tracks_sampled, report.nodes_written), (2, 1));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn sample_animations(
     world: &mut World,
     library: &ClipLibrary,
