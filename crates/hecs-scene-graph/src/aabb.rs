@@ -7,6 +7,19 @@ use std::fmt;
 
 /// An axis-aligned box `{min, max}` with `min ≤ max` on every axis (a point
 /// is a box). Made by [`Aabb::new`], which checks that.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::Aabb;
+///
+/// let b = Aabb::new(Vec3::ZERO, Vec3::new(2.0, 4.0, 6.0))?;
+/// assert_eq!(b.center(), Vec3::new(1.0, 2.0, 3.0));
+/// assert!(b.contains_point(Vec3::new(2.0, 0.0, 6.0))); // the surface counts
+/// assert!(Aabb::new(Vec3::ONE, Vec3::ZERO).is_err()); // min above max
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -22,6 +35,18 @@ pub struct Aabb {
 }
 
 /// Why a box was refused.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{Aabb, AabbError};
+///
+/// let (min, max) = (Vec3::new(0.0, 2.0, 0.0), Vec3::ONE);
+/// assert_eq!(Aabb::new(min, max), Err(AabbError::Inverted { axis: 1, min, max }));
+/// let nan = Vec3::new(f32::NAN, 0.0, 0.0);
+/// assert!(matches!(Aabb::new(nan, max), Err(AabbError::NonFinite { .. })));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum AabbError {
@@ -66,6 +91,20 @@ impl Aabb {
     /// # Errors
     ///
     /// [`AabbError::NonFinite`] or [`AabbError::Inverted`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{Aabb, AabbError};
+    ///
+    /// let b = Aabb::new(Vec3::splat(-1.0), Vec3::ONE)?;
+    /// assert_eq!((b.min(), b.max()), (Vec3::splat(-1.0), Vec3::ONE));
+    /// assert!(Aabb::new(Vec3::ONE, Vec3::ONE).is_ok()); // a point is a box
+    /// let far = Vec3::splat(f32::INFINITY);
+    /// assert!(matches!(Aabb::new(Vec3::ZERO, far), Err(AabbError::NonFinite { .. })));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn new(min: Vec3, max: Vec3) -> Result<Self, AabbError> {
         if !(min.is_finite() && max.is_finite()) {
             return Err(AabbError::NonFinite { min, max });
@@ -81,36 +120,104 @@ impl Aabb {
     /// # Errors
     ///
     /// [`AabbError::NonFinite`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::Aabb;
+    ///
+    /// // Negative half-extents are taken by their absolute value.
+    /// let b = Aabb::from_center(Vec3::new(5.0, 0.0, 0.0), Vec3::new(-1.0, 2.0, 3.0))?;
+    /// assert_eq!(b, Aabb::new(Vec3::new(4.0, -2.0, -3.0), Vec3::new(6.0, 2.0, 3.0))?);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn from_center(center: Vec3, half: Vec3) -> Result<Self, AabbError> {
         let half = half.abs();
         Self::new(center - half, center + half)
     }
 
     /// The minimum corner.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::Aabb;
+    ///
+    /// let b = Aabb::from_center(Vec3::ZERO, Vec3::new(1.0, 2.0, 3.0))?;
+    /// assert_eq!(b.min(), Vec3::new(-1.0, -2.0, -3.0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn min(&self) -> Vec3 {
         self.min
     }
 
     /// The maximum corner.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::Aabb;
+    ///
+    /// let b = Aabb::from_center(Vec3::ZERO, Vec3::new(1.0, 2.0, 3.0))?;
+    /// assert_eq!(b.max(), Vec3::new(1.0, 2.0, 3.0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn max(&self) -> Vec3 {
         self.max
     }
 
     /// The centre.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::Aabb;
+    ///
+    /// let b = Aabb::new(Vec3::new(2.0, 0.0, -4.0), Vec3::new(4.0, 2.0, 0.0))?;
+    /// assert_eq!(b.center(), Vec3::new(3.0, 1.0, -2.0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn center(&self) -> Vec3 {
         (self.min + self.max) * 0.5
     }
 
     /// Half the size on each axis.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::Aabb;
+    ///
+    /// let b = Aabb::new(Vec3::new(2.0, 0.0, -4.0), Vec3::new(4.0, 2.0, 0.0))?;
+    /// assert_eq!(b.half_extents(), Vec3::new(1.0, 1.0, 2.0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn half_extents(&self) -> Vec3 {
         (self.max - self.min) * 0.5
     }
 
     /// The smallest box holding both.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::Aabb;
+    ///
+    /// let a = Aabb::new(Vec3::ZERO, Vec3::ONE)?;
+    /// let b = Aabb::new(Vec3::new(3.0, -1.0, 0.5), Vec3::new(4.0, 0.5, 0.5))?;
+    /// assert_eq!(a.union(&b), Aabb::new(Vec3::new(0.0, -1.0, 0.0), Vec3::new(4.0, 1.0, 1.0))?);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn union(&self, other: &Self) -> Self {
         Self {
@@ -120,12 +227,39 @@ impl Aabb {
     }
 
     /// Whether the boxes overlap; touching counts.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::Aabb;
+    ///
+    /// let a = Aabb::new(Vec3::ZERO, Vec3::ONE)?;
+    /// let touching = Aabb::new(Vec3::new(1.0, 0.0, 0.0), Vec3::new(2.0, 1.0, 1.0))?;
+    /// let apart = Aabb::new(Vec3::new(1.5, 0.0, 0.0), Vec3::new(2.0, 1.0, 1.0))?;
+    /// assert!(a.intersects(&touching));
+    /// assert!(!a.intersects(&apart));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn intersects(&self, other: &Self) -> bool {
         self.min.cmple(other.max).all() && other.min.cmple(self.max).all()
     }
 
     /// Whether `p` is inside or on the box.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::Aabb;
+    ///
+    /// let b = Aabb::new(Vec3::ZERO, Vec3::ONE)?;
+    /// assert!(b.contains_point(Vec3::splat(0.5)));
+    /// assert!(b.contains_point(Vec3::ONE)); // a corner is on the box
+    /// assert!(!b.contains_point(Vec3::new(0.5, 1.5, 0.5)));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn contains_point(&self, p: Vec3) -> bool {
         self.min.cmple(p).all() && p.cmple(self.max).all()
@@ -133,6 +267,19 @@ impl Aabb {
 
     /// The squared distance from `p` to the closest point of the box (0
     /// inside).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::Aabb;
+    ///
+    /// let b = Aabb::new(Vec3::ZERO, Vec3::ONE)?;
+    /// assert_eq!(b.distance_squared_to(Vec3::new(3.0, 0.5, 0.5)), 4.0);
+    /// assert_eq!(b.distance_squared_to(Vec3::new(2.0, 2.0, 0.0)), 2.0); // to the edge
+    /// assert_eq!(b.distance_squared_to(Vec3::splat(0.5)), 0.0);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn distance_squared_to(&self, p: Vec3) -> f32 {
         (p.clamp(self.min, self.max) - p).length_squared()
@@ -141,6 +288,20 @@ impl Aabb {
     /// Where the ray `origin + d · direction` (`direction` unit length)
     /// enters the box: the smallest `d ≥ 0` on it (0 when `origin` is
     /// inside), or `None` when the ray misses it (slab test).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::Aabb;
+    ///
+    /// let b = Aabb::new(Vec3::splat(-1.0), Vec3::ONE)?;
+    /// assert_eq!(b.ray_entry(Vec3::new(-5.0, 0.0, 0.0), Vec3::X), Some(4.0));
+    /// assert_eq!(b.ray_entry(Vec3::ZERO, Vec3::X), Some(0.0)); // from inside
+    /// assert_eq!(b.ray_entry(Vec3::new(-5.0, 3.0, 0.0), Vec3::X), None); // passes above
+    /// assert_eq!(b.ray_entry(Vec3::new(-5.0, 0.0, 0.0), Vec3::NEG_X), None); // points away
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn ray_entry(&self, origin: Vec3, direction: Vec3) -> Option<f32> {
         let mut near = 0.0f32;
@@ -168,6 +329,25 @@ impl Aabb {
     /// `AxisAlignedBox::transform`: centre transformed, half-extents by
     /// the absolute values of the matrix). The same arithmetic as the
     /// bounds pass, so the same bits.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::{Aabb, WorldTransform};
+    ///
+    /// let b = Aabb::new(Vec3::splat(-1.0), Vec3::ONE)?;
+    /// let world = WorldTransform {
+    ///     translation: Vec3::new(0.0, 0.0, 5.0),
+    ///     rotation: Quat::from_rotation_z(std::f32::consts::FRAC_PI_2),
+    ///     scale: Vec3::new(2.0, 1.0, 1.0),
+    /// };
+    /// // The long x side is turned onto y.
+    /// let t = b.transformed(&world);
+    /// assert!(t.min().abs_diff_eq(Vec3::new(-1.0, -2.0, 4.0), 1e-5));
+    /// assert!(t.max().abs_diff_eq(Vec3::new(1.0, 2.0, 6.0), 1e-5));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn transformed(&self, world: &WorldTransform) -> Self {
         match Bounds::of(Some(self))
@@ -190,6 +370,24 @@ impl fmt::Display for Aabb {
 /// An object's axis-aligned box in its node's space (OGRE's
 /// `MovableObject::getBoundingBox`). An object without one has no world
 /// box and is never a query hit (docs/SEMANTICS.md §7).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+/// let node = world.spawn_node(LocalTransform::from_translation(Vec3::new(10.0, 0.0, 0.0)));
+/// let mesh = world.spawn((LocalBounds(Aabb::new(Vec3::splat(-1.0), Vec3::ONE)?),));
+/// world.attach_object(node, mesh)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// update_bounds(&world, &cache, &mut bounds);
+/// let expected = Aabb::new(Vec3::new(9.0, -1.0, -1.0), Vec3::new(11.0, 1.0, 1.0))?;
+/// assert_eq!(bounds.object_bounds(mesh), Some(expected));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Clone, Copy, Debug, PartialEq)]

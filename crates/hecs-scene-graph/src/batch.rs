@@ -14,6 +14,23 @@ use hecs::{Entity, EntityBuilder, World};
 
 /// One node of a [`NodeBatch`]: its parent in the batch, the components it
 /// is spawned with and the objects attached to it.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{LocalTransform, Name, NewNode, NodeBatch, SceneGraphExt};
+///
+/// let mut root = NewNode::new(LocalTransform::from_translation(Vec3::X));
+/// root.name = Some("root".to_owned());
+/// let mut leaf = NewNode::new(LocalTransform::from_translation(Vec3::Y));
+/// leaf.parent = Some(0);
+/// let mut world = hecs::World::new();
+/// let nodes = NodeBatch::new(vec![root, leaf])?.spawn(&mut world);
+/// assert_eq!(world.get::<&Name>(nodes[0])?.as_str(), "root");
+/// assert!(world.node(nodes[1])?.world_position().abs_diff_eq(Vec3::new(1.0, 1.0, 0.0), 1e-6));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct NewNode {
     /// The parent, as an index into the batch; `None` for a root.
@@ -38,6 +55,19 @@ pub struct NewNode {
 impl NewNode {
     /// A root with local transform `local`, that as its initial state too,
     /// both inherit flags, no fixed yaw axis, no name and no objects.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{Inherit, LocalTransform, NewNode};
+    ///
+    /// let node = NewNode::new(LocalTransform::from_translation(Vec3::X));
+    /// assert_eq!(node.parent, None);
+    /// assert_eq!(node.initial, node.local); // the initial state is the local transform
+    /// assert_eq!(node.inherit, Inherit::ALL);
+    /// assert!(node.name.is_none() && node.objects.is_empty() && node.auto_track.is_none());
+    /// ```
     #[must_use]
     pub fn new(local: LocalTransform) -> Self {
         Self {
@@ -55,6 +85,18 @@ impl NewNode {
     /// Appends an object named `name` (`None`: no [`Name`]) to the node's
     /// objects, visible, with every query bit and no box, and returns it so
     /// that the other fields can be set.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{LocalTransform, NewNode};
+    ///
+    /// let mut node = NewNode::new(LocalTransform::IDENTITY);
+    /// node.push_object(Some("lamp".to_owned())).query_mask = 0b10;
+    /// assert_eq!(node.objects.len(), 1);
+    /// assert_eq!(node.objects[0].name.as_deref(), Some("lamp"));
+    /// assert_eq!((node.objects[0].query_mask, node.objects[0].visible), (0b10, true));
+    /// ```
     pub fn push_object(&mut self, name: Option<String>) -> &mut NewObject {
         self.objects.push(NewObject::new(name));
         let last = self.objects.len() - 1;
@@ -67,6 +109,23 @@ impl NewNode {
 /// [`SceneGraphExt::attach_object`](crate::SceneGraphExt::attach_object)
 /// does, without any way to fail). Objects are not nodes: they have no
 /// transform of their own (docs/SEMANTICS.md §7).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{Aabb, LocalBounds, LocalTransform, NewNode, NewObject, NodeBatch, Visible};
+///
+/// let mut node = NewNode::new(LocalTransform::IDENTITY);
+/// let bounds = Some(Aabb::new(Vec3::ZERO, Vec3::ONE)?);
+/// node.objects.push(NewObject { bounds, visible: false, ..NewObject::default() });
+/// let mut world = hecs::World::new();
+/// let spawned = NodeBatch::new(vec![node])?.spawn_all(&mut world);
+/// let lamp = spawned.objects[0];
+/// assert_eq!(*world.get::<&Visible>(lamp)?, Visible(false));
+/// assert_eq!(world.get::<&LocalBounds>(lamp)?.0, Aabb::new(Vec3::ZERO, Vec3::ONE)?);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct NewObject {
     /// Its [`Name`], if any.
@@ -84,6 +143,17 @@ impl NewObject {
     /// An object named `name` (`None`: no [`Name`]), visible, with every
     /// query bit set and no box: the defaults of [`Visible`] and
     /// [`QueryMask`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{NewObject, QueryMask, Visible};
+    ///
+    /// let object = NewObject::new(Some("lamp".to_owned()));
+    /// assert_eq!(object.name.as_deref(), Some("lamp"));
+    /// assert_eq!(object.bounds, None);
+    /// assert_eq!((object.visible, object.query_mask), (Visible::default().0, QueryMask::default().0));
+    /// ```
     #[must_use]
     pub fn new(name: Option<String>) -> Self {
         Self {
@@ -106,6 +176,22 @@ impl Default for NewObject {
 /// [`AutoTrack`], as
 /// [`NodeMut::set_auto_tracking`](crate::NodeMut::set_auto_tracking) sets
 /// it).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{AutoTrack, LocalTransform, NewNode, NewTrack, NodeBatch};
+///
+/// let mut camera = NewNode::new(LocalTransform::IDENTITY);
+/// camera.auto_track = Some(NewTrack { target: 1, local_direction: Vec3::NEG_Z, offset: Vec3::Y });
+/// let target = NewNode::new(LocalTransform::from_translation(Vec3::X));
+/// let mut world = hecs::World::new();
+/// let nodes = NodeBatch::new(vec![camera, target])?.spawn(&mut world);
+/// let track = *world.get::<&AutoTrack>(nodes[0])?;
+/// assert_eq!((track.target(), track.offset()), (nodes[1], Vec3::Y));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NewTrack {
     /// The tracked node, as an index into the batch.
@@ -118,6 +204,24 @@ pub struct NewTrack {
 }
 
 /// What [`NodeBatch::spawn_all`] spawned, in batch order.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{attached_node, LocalTransform, NewNode, NodeBatch};
+///
+/// let mut a = NewNode::new(LocalTransform::IDENTITY);
+/// a.push_object(None);
+/// let mut b = NewNode::new(LocalTransform::IDENTITY);
+/// b.push_object(None);
+/// b.push_object(None);
+/// let mut world = hecs::World::new();
+/// let spawned = NodeBatch::new(vec![a, b])?.spawn_all(&mut world);
+/// assert_eq!((spawned.nodes.len(), spawned.objects.len()), (2, 3));
+/// assert_eq!(attached_node(&world, spawned.objects[0]), Some(spawned.nodes[0]));
+/// assert_eq!(attached_node(&world, spawned.objects[2]), Some(spawned.nodes[1]));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SpawnedBatch {
     /// The node entities, in batch order.
@@ -185,6 +289,20 @@ impl NodeBatch {
     /// [`BatchError::BadTracking`] for a tracking target past the batch or
     /// the node itself, or a direction or offset that is not finite or a
     /// zero direction.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{BatchError, LocalTransform, NewNode, NodeBatch};
+    ///
+    /// let mut orphan = NewNode::new(LocalTransform::IDENTITY);
+    /// orphan.parent = Some(5);
+    /// let err = NodeBatch::new(vec![NewNode::new(LocalTransform::IDENTITY), orphan]);
+    /// assert_eq!(err, Err(BatchError::ParentOutOfRange { node: 1, parent: 5 }));
+    /// let mut own = NewNode::new(LocalTransform::IDENTITY);
+    /// own.parent = Some(0); // its own parent: a loop
+    /// assert_eq!(NodeBatch::new(vec![own]), Err(BatchError::Cycle { nodes: vec![0] }));
+    /// ```
     pub fn new(nodes: Vec<NewNode>) -> Result<Self, BatchError> {
         let n = nodes.len();
         if n >= NO_PARENT as usize {
@@ -222,12 +340,40 @@ impl NodeBatch {
     }
 
     /// The nodes, in batch order.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{LocalTransform, NewNode, NodeBatch};
+    ///
+    /// let mut child = NewNode::new(LocalTransform::IDENTITY);
+    /// child.parent = Some(1);
+    /// let batch = NodeBatch::new(vec![child, NewNode::new(LocalTransform::IDENTITY)])?;
+    /// // Batch order, not the parents-first spawn order.
+    /// assert_eq!(batch.nodes()[0].parent, Some(1));
+    /// assert_eq!(batch.nodes().len(), 2);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn nodes(&self) -> &[NewNode] {
         &self.nodes
     }
 
     /// The number of objects of all the nodes.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{LocalTransform, NewNode, NodeBatch};
+    ///
+    /// let mut a = NewNode::new(LocalTransform::IDENTITY);
+    /// a.push_object(None);
+    /// a.push_object(None);
+    /// let mut b = NewNode::new(LocalTransform::IDENTITY);
+    /// b.push_object(None);
+    /// assert_eq!(NodeBatch::new(vec![a, b])?.object_count(), 3);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn object_count(&self) -> usize {
         self.nodes.iter().map(|n| n.objects.len()).sum()
@@ -236,6 +382,21 @@ impl NodeBatch {
     /// Spawns every node and object and returns the node entities in batch
     /// order; see [`spawn_all`](Self::spawn_all), which also returns the
     /// objects.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{LocalTransform, NewNode, NodeBatch, SceneGraphExt};
+    ///
+    /// let mut child = NewNode::new(LocalTransform::IDENTITY);
+    /// child.parent = Some(1);
+    /// let batch = NodeBatch::new(vec![child, NewNode::new(LocalTransform::IDENTITY)])?;
+    /// let mut world = hecs::World::new();
+    /// let nodes = batch.spawn(&mut world);
+    /// assert_eq!(world.node(nodes[0])?.parent(), Some(nodes[1]));
+    /// assert_eq!(world.node(nodes[1])?.children(), vec![nodes[0]]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn spawn(&self, world: &mut World) -> Vec<Entity> {
         self.spawn_all(world).nodes
     }
@@ -249,6 +410,21 @@ impl NodeBatch {
     /// [`LocalBounds`], and attached to the node in list order (its
     /// [`Objects`]). Last, each tracking node gets its [`AutoTrack`].
     /// Returns the entities in batch order.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{LocalTransform, Name, NewNode, NodeBatch, SceneGraphExt};
+    ///
+    /// let mut node = NewNode::new(LocalTransform::IDENTITY);
+    /// node.push_object(Some("mesh".to_owned()));
+    /// node.push_object(Some("light".to_owned()));
+    /// let mut world = hecs::World::new();
+    /// let spawned = NodeBatch::new(vec![node])?.spawn_all(&mut world);
+    /// assert_eq!(world.node(spawned.nodes[0])?.objects(), spawned.objects);
+    /// assert_eq!(world.get::<&Name>(spawned.objects[1])?.as_str(), "light");
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn spawn_all(&self, world: &mut World) -> SpawnedBatch {
         let mut nodes = vec![Entity::DANGLING; self.nodes.len()];
         // Where each node's objects start in the returned list.

@@ -21,6 +21,28 @@ enum Moved {
 }
 
 /// What one [`update_bounds`] pass did.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+/// let root = world.spawn_node(LocalTransform::IDENTITY);
+/// let arm = world.spawn_child(root, LocalTransform::IDENTITY)?;
+/// let mesh = world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE)?),));
+/// world.attach_object(arm, mesh)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// let first = update_bounds(&world, &cache, &mut bounds);
+/// assert_eq!((first.nodes, first.objects, first.rebuilt), (2, 1, true));
+/// world.node_mut(arm)?.translate(Vec3::X, TransformSpace::Parent)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// let moved = update_bounds(&world, &cache, &mut bounds);
+/// assert_eq!((moved.objects_updated, moved.nodes_updated, moved.rebuilt), (1, 2, false));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
 pub struct BoundsStats {
@@ -48,6 +70,26 @@ pub struct BoundsStats {
 /// [`Objects`] order. `skip[i]` is the position after node `i`'s subtree,
 /// so a query that finds a node's box out of reach jumps over its whole
 /// subtree.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+/// let root = world.spawn_node(LocalTransform::IDENTITY);
+/// let arm = world.spawn_child(root, LocalTransform::from_translation(Vec3::new(5.0, 0.0, 0.0)))?;
+/// let hand = world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE)?),));
+/// world.attach_object(arm, hand)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// update_bounds(&world, &cache, &mut bounds);
+/// // A node's box holds its children's.
+/// let expected = Aabb::new(Vec3::new(5.0, 0.0, 0.0), Vec3::new(6.0, 1.0, 1.0))?;
+/// assert_eq!(bounds.node_bounds(root), Some(expected));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Default)]
 pub struct BoundsCache {
     /// Per node, in pre-order, then one end record whose `first_object`
@@ -159,6 +201,27 @@ const QUEUED_OBJECTS: u8 = 2;
 /// [`track_targets`](crate::track_targets) with the same `transforms`, once
 /// per pass: it reads which nodes that pass recomputed (if a pass was
 /// missed, every node is checked instead).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+/// let node = world.spawn_node(LocalTransform::from_scale(Vec3::splat(2.0)));
+/// let mesh = world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE)?),));
+/// world.attach_object(node, mesh)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// let stats = update_bounds(&world, &cache, &mut bounds);
+/// assert_eq!(stats.objects_updated, 1);
+/// assert_eq!(bounds.node_bounds(node), Some(Aabb::new(Vec3::ZERO, Vec3::splat(2.0))?));
+/// // Nothing moved since: nothing is recomputed.
+/// propagate_transforms(&mut world, &mut cache);
+/// assert_eq!(update_bounds(&world, &cache, &mut bounds).objects_updated, 0);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn update_bounds(
     world: &World,
     transforms: &TransformCache,
@@ -195,6 +258,16 @@ pub fn update_bounds(
 
 impl BoundsCache {
     /// An empty cache: the first [`update_bounds`] builds everything.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::BoundsCache;
+    ///
+    /// let bounds = BoundsCache::new();
+    /// assert!(bounds.nodes().is_empty());
+    /// assert_eq!(bounds.heap_bytes(), 0);
+    /// ```
     #[must_use]
     pub fn new() -> Self {
         Self::default()
@@ -202,6 +275,25 @@ impl BoundsCache {
 
     /// The world box of `node` after the last [`update_bounds`] (`None`:
     /// no box, or not a node the pass saw).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::*;
+    ///
+    /// let mut world = hecs::World::new();
+    /// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+    /// let node = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    /// let empty = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mesh = world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE)?),));
+    /// world.attach_object(node, mesh)?;
+    /// propagate_transforms(&mut world, &mut cache);
+    /// update_bounds(&world, &cache, &mut bounds);
+    /// assert_eq!(bounds.node_bounds(node), Some(Aabb::new(Vec3::X, Vec3::new(2.0, 1.0, 1.0))?));
+    /// assert_eq!(bounds.node_bounds(empty), None); // no objects, no children
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn node_bounds(&self, node: Entity) -> Option<Aabb> {
         let i = self.position(node)? as usize;
@@ -211,6 +303,26 @@ impl BoundsCache {
     /// The world box of the attached `object` after the last
     /// [`update_bounds`] (`None`: no [`LocalBounds`], or not attached to a
     /// node the pass saw).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::*;
+    ///
+    /// let mut world = hecs::World::new();
+    /// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+    /// let node = world.spawn_node(LocalTransform::from_translation(Vec3::Y));
+    /// let mesh = world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE)?),));
+    /// let marker = world.spawn(()); // no LocalBounds
+    /// world.attach_object(node, mesh)?;
+    /// world.attach_object(node, marker)?;
+    /// propagate_transforms(&mut world, &mut cache);
+    /// update_bounds(&world, &cache, &mut bounds);
+    /// assert_eq!(bounds.object_bounds(mesh), Some(Aabb::new(Vec3::Y, Vec3::new(1.0, 2.0, 1.0))?));
+    /// assert_eq!(bounds.object_bounds(marker), None);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn object_bounds(&self, object: Entity) -> Option<Aabb> {
         let j = *self.object_of_id.get(object.id() as usize)? as usize;
@@ -221,6 +333,24 @@ impl BoundsCache {
 
     /// The heap memory the cache holds (the capacities of its buffers), in
     /// bytes.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::*;
+    ///
+    /// let mut world = hecs::World::new();
+    /// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+    /// assert_eq!(bounds.heap_bytes(), 0);
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mesh = world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE)?),));
+    /// world.attach_object(node, mesh)?;
+    /// propagate_transforms(&mut world, &mut cache);
+    /// update_bounds(&world, &cache, &mut bounds);
+    /// assert!(bounds.heap_bytes() > 0);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn heap_bytes(&self) -> usize {
         let o = &self.scratch;
@@ -256,6 +386,23 @@ impl BoundsCache {
 
     /// The nodes in the order queries report them: depth-first, roots by
     /// entity id, children in [`Children`] order.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::*;
+    ///
+    /// let mut world = hecs::World::new();
+    /// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+    /// let root = world.spawn_node(LocalTransform::IDENTITY);
+    /// let a = world.spawn_child(root, LocalTransform::IDENTITY)?;
+    /// let b = world.spawn_child(root, LocalTransform::IDENTITY)?;
+    /// let a1 = world.spawn_child(a, LocalTransform::IDENTITY)?;
+    /// propagate_transforms(&mut world, &mut cache);
+    /// update_bounds(&world, &cache, &mut bounds);
+    /// assert_eq!(bounds.nodes(), &[root, a, a1, b]); // depth first
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn nodes(&self) -> &[Entity] {
         &self.entity

@@ -68,6 +68,20 @@ pub(crate) const MIN_LIMIT: usize = 1024;
 /// is in tracked mode, so that writes need marking. Code that gathers the
 /// entities it wrote only to mark them can skip that work when this is
 /// `false`.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{change_marks_wanted, propagate_transforms, LocalTransform, SceneGraphExt, TransformCache};
+///
+/// let mut world = hecs::World::new();
+/// world.spawn_node(LocalTransform::IDENTITY);
+/// let mut cache = TransformCache::new();
+/// cache.track_changes(true);
+/// propagate_transforms(&mut world, &mut cache);
+/// // While this tracked cache lives, writes must be marked.
+/// assert!(change_marks_wanted());
+/// ```
 #[must_use]
 pub fn change_marks_wanted() -> bool {
     LOGS.load(Ordering::Relaxed) != 0
@@ -106,6 +120,24 @@ pub fn mark_changed(world: &mut World, entity: Entity) {
 }
 
 /// [`mark_changed`] for each of `entities`.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{mark_changed_all, propagate_transforms, LocalTransform, SceneGraphExt, TransformCache};
+///
+/// let mut world = hecs::World::new();
+/// let nodes = [world.spawn_node(LocalTransform::IDENTITY), world.spawn_node(LocalTransform::IDENTITY)];
+/// let mut cache = TransformCache::new();
+/// cache.track_changes(true);
+/// propagate_transforms(&mut world, &mut cache);
+/// for local in world.query_mut::<&mut LocalTransform>() {
+///     local.translation = Vec3::X;
+/// }
+/// mark_changed_all(&mut world, &nodes);
+/// assert_eq!(propagate_transforms(&mut world, &mut cache).updated, 2);
+/// ```
 pub fn mark_changed_all(world: &mut World, entities: &[Entity]) {
     if change_marks_wanted() {
         for log in world.query_mut::<&mut ChangeLog>() {

@@ -8,6 +8,24 @@ use smallvec::SmallVec;
 /// path — a [`NodeMut`](crate::NodeMut) operation, a plain `hecs` query, a
 /// component replacement — is picked up by the next
 /// [`propagate_transforms`](crate::propagate_transforms).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache, WorldTransform};
+///
+/// let mut world = hecs::World::new();
+/// let mut cache = TransformCache::new();
+/// let e = world.spawn_node(LocalTransform::IDENTITY);
+/// // A plain query write is seen by the next pass.
+/// for local in world.query_mut::<&mut LocalTransform>() {
+///     local.translation.y += 2.0;
+/// }
+/// propagate_transforms(&mut world, &mut cache);
+/// assert_eq!(world.get::<&WorldTransform>(e)?.translation, Vec3::new(0.0, 2.0, 0.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LocalTransform {
@@ -22,6 +40,18 @@ pub struct LocalTransform {
 
 impl LocalTransform {
     /// Translation 0, rotation identity, scale 1.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::LocalTransform;
+    ///
+    /// assert_eq!(LocalTransform::IDENTITY, LocalTransform::default());
+    /// assert_eq!(LocalTransform::IDENTITY.translation, Vec3::ZERO);
+    /// assert_eq!(LocalTransform::IDENTITY.rotation, Quat::IDENTITY);
+    /// assert_eq!(LocalTransform::IDENTITY.scale, Vec3::ONE);
+    /// ```
     pub const IDENTITY: Self = Self {
         translation: Vec3::ZERO,
         rotation: Quat::IDENTITY,
@@ -29,6 +59,18 @@ impl LocalTransform {
     };
 
     /// A transform from its three parts.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::LocalTransform;
+    ///
+    /// let t = LocalTransform::new(Vec3::X, Quat::from_rotation_y(0.5), Vec3::splat(2.0));
+    /// assert_eq!(t.translation, Vec3::X);
+    /// assert_eq!(t.rotation, Quat::from_rotation_y(0.5));
+    /// assert_eq!(t.scale, Vec3::splat(2.0));
+    /// ```
     #[must_use]
     pub const fn new(translation: Vec3, rotation: Quat, scale: Vec3) -> Self {
         Self {
@@ -39,6 +81,16 @@ impl LocalTransform {
     }
 
     /// A pure translation.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::LocalTransform;
+    ///
+    /// let t = LocalTransform::from_translation(Vec3::new(1.0, 2.0, 3.0));
+    /// assert_eq!(t, LocalTransform::new(Vec3::new(1.0, 2.0, 3.0), Quat::IDENTITY, Vec3::ONE));
+    /// ```
     #[must_use]
     pub const fn from_translation(translation: Vec3) -> Self {
         Self {
@@ -48,6 +100,16 @@ impl LocalTransform {
     }
 
     /// A pure rotation.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::LocalTransform;
+    ///
+    /// let t = LocalTransform::from_rotation(Quat::from_rotation_z(0.5));
+    /// assert_eq!(t, LocalTransform::new(Vec3::ZERO, Quat::from_rotation_z(0.5), Vec3::ONE));
+    /// ```
     #[must_use]
     pub const fn from_rotation(rotation: Quat) -> Self {
         Self {
@@ -57,6 +119,16 @@ impl LocalTransform {
     }
 
     /// A pure scale.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::LocalTransform;
+    ///
+    /// let t = LocalTransform::from_scale(Vec3::splat(3.0));
+    /// assert_eq!(t, LocalTransform::new(Vec3::ZERO, Quat::IDENTITY, Vec3::splat(3.0)));
+    /// ```
     #[must_use]
     pub const fn from_scale(scale: Vec3) -> Self {
         Self {
@@ -66,6 +138,17 @@ impl LocalTransform {
     }
 
     /// This transform with another translation.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::LocalTransform;
+    ///
+    /// let t = LocalTransform::from_scale(Vec3::splat(2.0)).with_translation(Vec3::X);
+    /// assert_eq!(t.translation, Vec3::X);
+    /// assert_eq!(t.scale, Vec3::splat(2.0)); // the rest is kept
+    /// ```
     #[must_use]
     pub const fn with_translation(mut self, translation: Vec3) -> Self {
         self.translation = translation;
@@ -73,6 +156,17 @@ impl LocalTransform {
     }
 
     /// This transform with another rotation.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::LocalTransform;
+    ///
+    /// let t = LocalTransform::from_translation(Vec3::X).with_rotation(Quat::from_rotation_y(1.0));
+    /// assert_eq!(t.rotation, Quat::from_rotation_y(1.0));
+    /// assert_eq!(t.translation, Vec3::X);
+    /// ```
     #[must_use]
     pub const fn with_rotation(mut self, rotation: Quat) -> Self {
         self.rotation = rotation;
@@ -80,6 +174,17 @@ impl LocalTransform {
     }
 
     /// This transform with another scale.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::LocalTransform;
+    ///
+    /// let t = LocalTransform::from_translation(Vec3::X).with_scale(Vec3::new(1.0, 2.0, 3.0));
+    /// assert_eq!(t.scale, Vec3::new(1.0, 2.0, 3.0));
+    /// assert_eq!(t.translation, Vec3::X);
+    /// ```
     #[must_use]
     pub const fn with_scale(mut self, scale: Vec3) -> Self {
         self.scale = scale;
@@ -87,6 +192,17 @@ impl LocalTransform {
     }
 
     /// Whether every component is finite.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::LocalTransform;
+    ///
+    /// assert!(LocalTransform::IDENTITY.is_finite());
+    /// assert!(!LocalTransform::from_scale(Vec3::new(1.0, f32::NAN, 1.0)).is_finite());
+    /// assert!(!LocalTransform::from_translation(Vec3::splat(f32::INFINITY)).is_finite());
+    /// ```
     #[must_use]
     pub fn is_finite(&self) -> bool {
         self.translation.is_finite() && self.rotation.is_finite() && self.scale.is_finite()
@@ -108,6 +224,22 @@ impl Default for LocalTransform {
 ///
 /// Translation, rotation and scale are stored; the matrix is built on demand
 /// by [`matrix`](Self::matrix) (see `docs/PERFORMANCE.md` for why).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache, WorldTransform};
+///
+/// let mut world = hecs::World::new();
+/// let mut cache = TransformCache::new();
+/// let root = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+/// let child = world.spawn_child(root, LocalTransform::from_translation(Vec3::Y))?;
+/// propagate_transforms(&mut world, &mut cache);
+/// let w = *world.get::<&WorldTransform>(child)?;
+/// assert_eq!(w.translation, Vec3::new(1.0, 1.0, 0.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WorldTransform {
@@ -121,6 +253,16 @@ pub struct WorldTransform {
 
 impl WorldTransform {
     /// The transform of the world origin.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::WorldTransform;
+    ///
+    /// assert_eq!(WorldTransform::IDENTITY, WorldTransform::default());
+    /// assert_eq!(WorldTransform::IDENTITY.transform_point(Vec3::new(1.0, 2.0, 3.0)), Vec3::new(1.0, 2.0, 3.0));
+    /// ```
     pub const IDENTITY: Self = Self {
         translation: Vec3::ZERO,
         rotation: Quat::IDENTITY,
@@ -133,6 +275,22 @@ impl WorldTransform {
     /// - rotation `Pq * q` when orientation is inherited, else `q`;
     /// - scale `Ps ∘ s` when scale is inherited, else `s`;
     /// - translation `Pq * (Ps ∘ p) + Pp`, whatever the flags.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::{Inherit, LocalTransform, WorldTransform};
+    ///
+    /// let parent = WorldTransform { translation: Vec3::new(10.0, 0.0, 0.0), rotation: Quat::IDENTITY, scale: Vec3::splat(2.0) };
+    /// let local = LocalTransform::from_translation(Vec3::X);
+    /// let child = parent.compose(&local, Inherit::ALL);
+    /// assert_eq!(child.translation, Vec3::new(12.0, 0.0, 0.0));
+    /// assert_eq!(child.scale, Vec3::splat(2.0));
+    /// // Without inheriting scale the position is still scaled by the parent.
+    /// let free = parent.compose(&local, Inherit { orientation: true, scale: false });
+    /// assert_eq!((free.translation, free.scale), (Vec3::new(12.0, 0.0, 0.0), Vec3::ONE));
+    /// ```
     #[must_use]
     #[inline]
     pub fn compose(&self, local: &LocalTransform, inherit: Inherit) -> Self {
@@ -140,6 +298,17 @@ impl WorldTransform {
     }
 
     /// The world matrix `T(Dp) · R(Dq) · S(Ds)`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::WorldTransform;
+    ///
+    /// let w = WorldTransform { translation: Vec3::X, rotation: Quat::from_rotation_z(0.7), scale: Vec3::new(2.0, 1.0, 3.0) };
+    /// let p = Vec3::new(0.5, -1.0, 2.0);
+    /// assert!(w.matrix().transform_point3(p).abs_diff_eq(w.transform_point(p), 1e-5));
+    /// ```
     #[must_use]
     #[inline]
     pub fn matrix(&self) -> Affine3A {
@@ -147,6 +316,17 @@ impl WorldTransform {
     }
 
     /// The world matrix as a `Mat4`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::WorldTransform;
+    ///
+    /// let w = WorldTransform { translation: Vec3::new(1.0, 2.0, 3.0), rotation: Quat::IDENTITY, scale: Vec3::splat(2.0) };
+    /// let m = w.to_mat4();
+    /// assert!(m.transform_point3(Vec3::X).abs_diff_eq(Vec3::new(3.0, 2.0, 3.0), 1e-6));
+    /// ```
     #[must_use]
     pub fn to_mat4(&self) -> Mat4 {
         Mat4::from_scale_rotation_translation(self.scale, self.rotation, self.translation)
@@ -154,6 +334,21 @@ impl WorldTransform {
 
     /// Maps a point of the node's local space to world space:
     /// `Dp + Dq * (Ds ∘ l)`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::WorldTransform;
+    ///
+    /// let w = WorldTransform {
+    ///     translation: Vec3::new(10.0, 0.0, 0.0),
+    ///     rotation: Quat::from_rotation_y(std::f32::consts::FRAC_PI_2),
+    ///     scale: Vec3::splat(2.0),
+    /// };
+    /// // Scaled to (0, 0, 2), turned to (2, 0, 0), moved to (12, 0, 0).
+    /// assert!(w.transform_point(Vec3::Z).abs_diff_eq(Vec3::new(12.0, 0.0, 0.0), 1e-5));
+    /// ```
     #[must_use]
     pub fn transform_point(&self, local: Vec3) -> Vec3 {
         self.translation + self.rotation * (self.scale * local)
@@ -161,6 +356,20 @@ impl WorldTransform {
 
     /// Maps a world-space point into the node's local space:
     /// `Dq⁻¹ * (w − Dp) ⊘ Ds`. Axes of zero scale give non-finite components.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::WorldTransform;
+    ///
+    /// let w = WorldTransform { translation: Vec3::X, rotation: Quat::from_rotation_x(0.4), scale: Vec3::new(2.0, 4.0, 0.5) };
+    /// let p = Vec3::new(0.3, -2.0, 1.5);
+    /// assert!(w.inverse_transform_point(w.transform_point(p)).abs_diff_eq(p, 1e-5));
+    /// // A zero scale axis cannot be inverted.
+    /// let flat = WorldTransform { scale: Vec3::new(1.0, 0.0, 1.0), ..WorldTransform::IDENTITY };
+    /// assert!(!flat.inverse_transform_point(Vec3::Y).is_finite());
+    /// ```
     #[must_use]
     pub fn inverse_transform_point(&self, world: Vec3) -> Vec3 {
         (self.rotation.inverse() * (world - self.translation)) / self.scale
@@ -199,6 +408,23 @@ impl From<WorldTransform> for LocalTransform {
 /// `true`; an entity without this component inherits both.
 ///
 /// The position is always transformed by the parent's full transform.
+///
+/// # Examples
+///
+/// ```
+/// use glam::{Quat, Vec3};
+/// use hecs_scene_graph::{propagate_transforms, Inherit, LocalTransform, SceneGraphExt, TransformCache, WorldTransform};
+///
+/// let mut world = hecs::World::new();
+/// let mut cache = TransformCache::new();
+/// let parent = world.spawn_node(LocalTransform::new(Vec3::ZERO, Quat::from_rotation_y(0.5), Vec3::splat(2.0)));
+/// let child = world.spawn_child(parent, LocalTransform::IDENTITY)?;
+/// world.insert_one(child, Inherit { orientation: false, scale: true })?;
+/// propagate_transforms(&mut world, &mut cache);
+/// let w = *world.get::<&WorldTransform>(child)?;
+/// assert_eq!((w.rotation, w.scale), (Quat::IDENTITY, Vec3::splat(2.0)));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Inherit {
@@ -210,11 +436,34 @@ pub struct Inherit {
 
 impl Inherit {
     /// Inherit orientation and scale (the default).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::Inherit;
+    ///
+    /// assert_eq!(Inherit::ALL, Inherit::default());
+    /// assert!(Inherit::ALL.orientation && Inherit::ALL.scale);
+    /// ```
     pub const ALL: Self = Self {
         orientation: true,
         scale: true,
     };
     /// Inherit neither orientation nor scale.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{Inherit, LocalTransform, SceneGraphExt};
+    /// use glam::Vec3;
+    ///
+    /// let mut world = hecs::World::new();
+    /// let parent = world.spawn_node(LocalTransform::from_scale(Vec3::splat(3.0)));
+    /// let child = world.spawn_child(parent, LocalTransform::IDENTITY)?;
+    /// world.node_mut(child)?.set_inherit(Inherit::NONE);
+    /// assert_eq!(world.node(child)?.world_scale(), Vec3::ONE);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub const NONE: Self = Self {
         orientation: false,
         scale: false,
@@ -233,6 +482,21 @@ impl Default for Inherit {
 ///
 /// Defaults to the identity (translation 0, rotation identity, scale 1), as
 /// in OGRE, not to the node's transform at spawn time.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{InitialTransform, LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let e = world.spawn_node(LocalTransform::IDENTITY);
+/// assert_eq!(*world.get::<&InitialTransform>(e)?, InitialTransform::default());
+/// world.insert_one(e, InitialTransform(LocalTransform::from_translation(Vec3::X)))?;
+/// world.node_mut(e)?.reset_to_initial_state();
+/// assert_eq!(world.node(e)?.local().translation, Vec3::X);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct InitialTransform(pub LocalTransform);
@@ -241,6 +505,20 @@ pub struct InitialTransform(pub LocalTransform);
 /// [`NodeMut::look_at`](crate::NodeMut::look_at) and
 /// [`NodeMut::yaw`](crate::NodeMut::yaw), in parent space (OGRE's
 /// `SceneNode::setFixedYawAxis`). Nodes without it have none.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{FixedYawAxis, LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let camera = world.spawn_node(LocalTransform::IDENTITY);
+/// assert!(world.get::<&FixedYawAxis>(camera).is_err()); // none by default
+/// world.node_mut(camera)?.set_fixed_yaw_axis(Some(Vec3::new(0.0, 2.0, 0.0)))?;
+/// assert_eq!(*world.get::<&FixedYawAxis>(camera)?, FixedYawAxis(Vec3::Y));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FixedYawAxis(pub Vec3);
@@ -250,11 +528,38 @@ pub struct FixedYawAxis(pub Vec3);
 /// Only the hierarchy API ([`SceneGraphExt`](crate::SceneGraphExt)) creates
 /// or changes it, which keeps [`Children`] in step; the type has no public
 /// constructor and is not `Clone`.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{LocalTransform, Parent, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let root = world.spawn_node(LocalTransform::IDENTITY);
+/// let child = world.spawn_child(root, LocalTransform::IDENTITY)?;
+/// assert_eq!(world.get::<&Parent>(child)?.get(), root);
+/// assert!(world.get::<&Parent>(root).is_err()); // a root has none
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, PartialEq, Eq, Hash)]
 pub struct Parent(pub(crate) Entity, pub(crate) Link);
 
 impl Parent {
     /// The parent entity.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{LocalTransform, Parent, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let a = world.spawn_node(LocalTransform::IDENTITY);
+    /// let b = world.spawn_node(LocalTransform::IDENTITY);
+    /// let child = world.spawn_child(a, LocalTransform::IDENTITY)?;
+    /// world.set_parent(child, b)?;
+    /// assert_eq!(world.get::<&Parent>(child)?.get(), b);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn get(&self) -> Entity {
         self.0
@@ -305,6 +610,21 @@ impl Link {
 /// Read-only: only the hierarchy API ([`SceneGraphExt`](crate::SceneGraphExt))
 /// changes it. Nodes made by the API always carry one, empty when they
 /// have no children.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{Children, LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let root = world.spawn_node(LocalTransform::IDENTITY);
+/// let a = world.spawn_child(root, LocalTransform::IDENTITY)?;
+/// let b = world.spawn_child(root, LocalTransform::IDENTITY)?;
+/// let children = world.get::<&Children>(root)?;
+/// assert_eq!(children.len(), 2);
+/// assert_eq!(children.iter().copied().collect::<Vec<_>>(), vec![a, b]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Debug, PartialEq, Eq, Default)]
@@ -312,6 +632,20 @@ pub struct Children(pub(crate) SmallVec<[Entity; 4]>);
 
 impl Children {
     /// The children as a slice, in insertion order.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{Children, LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let root = world.spawn_node(LocalTransform::IDENTITY);
+    /// let a = world.spawn_child(root, LocalTransform::IDENTITY)?;
+    /// let b = world.spawn_child(root, LocalTransform::IDENTITY)?;
+    /// world.detach(a)?;
+    /// assert_eq!(world.get::<&Children>(root)?.as_slice(), &[b]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn as_slice(&self) -> &[Entity] {
         &self.0
@@ -335,6 +669,23 @@ impl<'a> IntoIterator for &'a Children {
 
 /// The space a node operation's argument is given in (OGRE's
 /// `Node::TransformSpace`).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+///
+/// let mut world = hecs::World::new();
+/// let parent = world.spawn_node(LocalTransform::from_scale(Vec3::splat(2.0)));
+/// let child = world.spawn_child(parent, LocalTransform::IDENTITY)?;
+/// let mut node = world.node_mut(child)?;
+/// node.translate(Vec3::X, TransformSpace::Parent)?; // one parent unit: two world units
+/// assert!(node.world_position().abs_diff_eq(Vec3::new(2.0, 0.0, 0.0), 1e-6));
+/// node.translate(Vec3::X, TransformSpace::World)?; // exactly one world unit
+/// assert!(node.world_position().abs_diff_eq(Vec3::new(3.0, 0.0, 0.0), 1e-6));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum TransformSpace {
@@ -349,6 +700,20 @@ pub enum TransformSpace {
 /// A node's name: what animation tracks and scene files refer to it by.
 /// Names are not required to be unique in a `World`; binding by name looks
 /// only under one root and refuses ambiguous names.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{LocalTransform, Name, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let hips = world.spawn_node(LocalTransform::IDENTITY);
+/// world.insert_one(hips, Name::from("hips"))?;
+/// let name = world.get::<&Name>(hips)?;
+/// assert_eq!(*name, Name("hips".to_owned()));
+/// assert_eq!(name.to_string(), "hips");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Clone, Debug, PartialEq, Eq, Hash, Default)]
@@ -356,6 +721,15 @@ pub struct Name(pub String);
 
 impl Name {
     /// The name as a string slice.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::Name;
+    ///
+    /// let name = Name::from("left_hand");
+    /// assert_eq!(name.as_str(), "left_hand");
+    /// ```
     #[must_use]
     pub fn as_str(&self) -> &str {
         &self.0
@@ -384,6 +758,18 @@ impl std::fmt::Display for Name {
 /// read right after it is written in a parents-first pass, so the kernel
 /// keeps its parents in this layout (measured: 1.7× faster on `humanoids`).
 /// The results are bit-identical to [`WorldTransform::compose`].
+///
+/// # Examples
+///
+/// ```
+/// use glam::{Quat, Vec3, Vec3A};
+/// use hecs_scene_graph::{WorldTransform, WorldTransformA};
+///
+/// let w = WorldTransform { translation: Vec3::X, rotation: Quat::from_rotation_y(0.5), scale: Vec3::splat(2.0) };
+/// let a = WorldTransformA::from(w);
+/// assert_eq!(a.translation, Vec3A::X);
+/// assert_eq!(WorldTransform::from(a), w); // converts back bit for bit
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WorldTransformA {
     /// Derived position.
@@ -397,10 +783,34 @@ pub struct WorldTransformA {
 /// How far `|q|²` of a world rotation may be from 1 before the pass
 /// reports it ([`PropagationStats::non_unit`](crate::PropagationStats::non_unit)):
 /// rounding over a deep hierarchy stays far below it.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Quat;
+/// use hecs_scene_graph::{WorldTransformA, UNIT_TOLERANCE};
+///
+/// let near = WorldTransformA { rotation: Quat::from_xyzw(0.0, 0.0, 0.0, 1.0 + UNIT_TOLERANCE / 4.0), ..WorldTransformA::IDENTITY };
+/// assert!(near.has_unit_rotation());
+/// let off = WorldTransformA { rotation: Quat::from_xyzw(0.0, 0.0, 0.0, 1.0 + UNIT_TOLERANCE), ..WorldTransformA::IDENTITY };
+/// assert!(!off.has_unit_rotation());
+/// ```
 pub const UNIT_TOLERANCE: f32 = 1e-3;
 
 impl WorldTransformA {
     /// The transform of the world origin.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3A};
+    /// use hecs_scene_graph::{WorldTransform, WorldTransformA};
+    ///
+    /// assert_eq!(WorldTransformA::IDENTITY, WorldTransformA::default());
+    /// assert_eq!(WorldTransformA::IDENTITY.scale, Vec3A::ONE);
+    /// assert_eq!(WorldTransformA::IDENTITY.rotation, Quat::IDENTITY);
+    /// assert_eq!(WorldTransform::from(WorldTransformA::IDENTITY), WorldTransform::IDENTITY);
+    /// ```
     pub const IDENTITY: Self = Self {
         translation: Vec3A::ZERO,
         rotation: Quat::IDENTITY,
@@ -408,6 +818,17 @@ impl WorldTransformA {
     };
 
     /// Whether every component is finite.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3A;
+    /// use hecs_scene_graph::WorldTransformA;
+    ///
+    /// assert!(WorldTransformA::IDENTITY.is_finite());
+    /// let bad = WorldTransformA { translation: Vec3A::new(0.0, f32::NAN, 0.0), ..WorldTransformA::IDENTITY };
+    /// assert!(!bad.is_finite());
+    /// ```
     #[must_use]
     #[inline(always)]
     pub fn is_finite(&self) -> bool {
@@ -434,6 +855,19 @@ impl WorldTransformA {
 
     /// Whether the rotation is a unit quaternion, within rounding:
     /// `|q|²` within [`UNIT_TOLERANCE`] of 1 (a NaN rotation is not).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Quat;
+    /// use hecs_scene_graph::WorldTransformA;
+    ///
+    /// assert!(WorldTransformA::IDENTITY.has_unit_rotation());
+    /// let doubled = WorldTransformA { rotation: Quat::from_xyzw(0.0, 0.0, 0.0, 2.0), ..WorldTransformA::IDENTITY };
+    /// assert!(!doubled.has_unit_rotation());
+    /// let nan = WorldTransformA { rotation: Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0), ..WorldTransformA::IDENTITY };
+    /// assert!(!nan.has_unit_rotation());
+    /// ```
     #[must_use]
     #[inline(always)]
     pub fn has_unit_rotation(&self) -> bool {
@@ -443,6 +877,19 @@ impl WorldTransformA {
     /// The derived transform of a child (docs/SEMANTICS.md §2); see
     /// [`WorldTransform::compose`]. This is the one implementation of the
     /// rule.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::{Inherit, LocalTransform, WorldTransform, WorldTransformA};
+    ///
+    /// let parent = WorldTransform { translation: Vec3::X, rotation: Quat::from_rotation_z(0.3), scale: Vec3::new(2.0, 1.0, 1.0) };
+    /// let local = LocalTransform::new(Vec3::Y, Quat::from_rotation_x(0.2), Vec3::splat(0.5));
+    /// let a = WorldTransformA::from(parent).compose(&local, Inherit::ALL);
+    /// // Bit-identical to the `WorldTransform` rule.
+    /// assert_eq!(WorldTransform::from(a), parent.compose(&local, Inherit::ALL));
+    /// ```
     #[must_use]
     #[inline(always)]
     pub fn compose(&self, local: &LocalTransform, inherit: Inherit) -> Self {

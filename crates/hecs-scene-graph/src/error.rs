@@ -3,6 +3,20 @@ use std::fmt;
 
 /// Why a hierarchy edit ([`SceneGraphExt`](crate::SceneGraphExt)) was
 /// refused. A refused edit changes nothing.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{HierarchyError, LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let a = world.spawn_node(LocalTransform::IDENTITY);
+/// let err = world.set_parent(a, a).unwrap_err();
+/// assert_eq!(err, HierarchyError::Cycle { child: a, parent: a });
+/// assert!(err.to_string().ends_with("cannot be its own parent"));
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// assert_eq!(world.attach_object(a, node), Err(HierarchyError::ObjectIsANode(node)));
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum HierarchyError {
@@ -85,6 +99,21 @@ impl std::error::Error for HierarchyError {}
 
 /// Why a node operation ([`NodeMut`](crate::NodeMut)) or the creation of a
 /// node handle was refused. A refused operation changes nothing.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{LocalTransform, NodeError, SceneGraphExt, TransformSpace};
+///
+/// let mut world = hecs::World::new();
+/// let e = world.spawn_node(LocalTransform::IDENTITY);
+/// let err = world.node_mut(e)?.translate(Vec3::NAN, TransformSpace::Local).unwrap_err();
+/// assert_eq!(err, NodeError::NonFinite { node: e, argument: "d" });
+/// let tracks_itself = world.node_mut(e)?.set_auto_tracking(Some(e), Vec3::NEG_Z, Vec3::ZERO);
+/// assert_eq!(tracks_itself, Err(NodeError::TracksItself(e)));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum NodeError {
@@ -147,6 +176,19 @@ impl std::error::Error for NodeError {}
 
 /// Why a [`NodeBatch`](crate::NodeBatch) was refused. Indices are positions
 /// in the batch.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{BatchError, LocalTransform, NewNode, NewTrack, NodeBatch};
+///
+/// let mut node = NewNode::new(LocalTransform::IDENTITY);
+/// node.auto_track = Some(NewTrack { target: 0, local_direction: Vec3::NEG_Z, offset: Vec3::ZERO });
+/// let err = NodeBatch::new(vec![node]).unwrap_err(); // it tracks itself
+/// assert_eq!(err, BatchError::BadTracking { node: 0 });
+/// assert!(err.to_string().starts_with("node 0: tracking needs another node"));
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum BatchError {

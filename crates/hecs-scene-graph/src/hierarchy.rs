@@ -34,6 +34,20 @@ use std::collections::HashSet;
 /// world.set_parent(lamp, room)?;
 /// # Ok::<(), hecs_scene_graph::HierarchyError>(())
 /// ```
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{node_bundle, Inherit, InitialTransform, LocalTransform, WorldTransform};
+///
+/// let local = LocalTransform::from_translation(Vec3::X);
+/// let (l, w, inherit, initial, children, objects) = node_bundle(local);
+/// assert_eq!((l, w), (local, WorldTransform::from(local)));
+/// assert_eq!(inherit, Inherit::ALL);
+/// assert_eq!(initial, InitialTransform(LocalTransform::IDENTITY)); // not the spawn transform
+/// assert!(children.is_empty() && objects.is_empty());
+/// ```
 #[must_use]
 pub fn node_bundle(
     local: LocalTransform,
@@ -175,6 +189,22 @@ fn local_keeping_world(
 /// ```
 pub trait SceneGraphExt {
     /// Spawns a root node with the components of [`node_bundle`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{Children, LocalTransform, Objects, SceneGraphExt, WorldTransform};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let root = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    /// // The world transform equals the local one until the first propagation.
+    /// assert_eq!(world.get::<&WorldTransform>(root)?.translation, Vec3::X);
+    /// assert!(world.get::<&Children>(root)?.is_empty());
+    /// assert!(world.get::<&Objects>(root)?.is_empty());
+    /// assert_eq!(world.node(root)?.parent(), None);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn spawn_node(&mut self, local: LocalTransform) -> Entity;
 
     /// Spawns a node as the last child of `parent`.
@@ -183,6 +213,22 @@ pub trait SceneGraphExt {
     ///
     /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`] for
     /// `parent`; nothing is spawned then.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{HierarchyError, LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let root = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    /// let child = world.spawn_child(root, LocalTransform::from_translation(Vec3::Y))?;
+    /// assert_eq!(world.node(root)?.children(), vec![child]);
+    /// assert!(world.node(child)?.world_position().abs_diff_eq(Vec3::new(1.0, 1.0, 0.0), 1e-6));
+    /// let plain = world.spawn(());
+    /// assert_eq!(world.spawn_child(plain, LocalTransform::IDENTITY), Err(HierarchyError::NotANode(plain)));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn spawn_child(
         &mut self,
         parent: Entity,
@@ -200,6 +246,23 @@ pub trait SceneGraphExt {
     /// descendants; [`HierarchyError::NoSuchEntity`] /
     /// [`HierarchyError::NotANode`] for either entity;
     /// [`HierarchyError::CorruptHierarchy`] when `parent`'s ancestors loop.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let ship = world.spawn_node(LocalTransform::from_translation(Vec3::new(10.0, 0.0, 0.0)));
+    /// let gun = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    /// world.set_parent(gun, ship)?;
+    /// // The local transform is kept, so the gun moves with the ship.
+    /// assert_eq!(world.node(gun)?.local().translation, Vec3::X);
+    /// assert!(world.node(gun)?.world_position().abs_diff_eq(Vec3::new(11.0, 0.0, 0.0), 1e-6));
+    /// assert!(world.set_parent(ship, gun).is_err()); // never a cycle
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn set_parent(&mut self, child: Entity, parent: Entity) -> Result<(), HierarchyError>;
 
     /// Like [`set_parent`](Self::set_parent), but rewrites the local
@@ -210,6 +273,22 @@ pub trait SceneGraphExt {
     /// As [`set_parent`](Self::set_parent), plus
     /// [`HierarchyError::SingularScale`] when the new parent's derived scale
     /// has a zero component.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let parent = world.spawn_node(LocalTransform::new(Vec3::new(10.0, 0.0, 0.0), Quat::IDENTITY, Vec3::splat(2.0)));
+    /// let node = world.spawn_node(LocalTransform::from_translation(Vec3::new(12.0, 0.0, 0.0)));
+    /// world.set_parent_keep_world(node, parent)?;
+    /// assert!(world.node(node)?.local().translation.abs_diff_eq(Vec3::X, 1e-6));
+    /// assert!(world.node(node)?.local().scale.abs_diff_eq(Vec3::splat(0.5), 1e-6));
+    /// assert!(world.node(node)?.world_position().abs_diff_eq(Vec3::new(12.0, 0.0, 0.0), 1e-5));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn set_parent_keep_world(
         &mut self,
         child: Entity,
@@ -222,6 +301,22 @@ pub trait SceneGraphExt {
     /// # Errors
     ///
     /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let root = world.spawn_node(LocalTransform::from_translation(Vec3::new(10.0, 0.0, 0.0)));
+    /// let child = world.spawn_child(root, LocalTransform::from_translation(Vec3::X))?;
+    /// world.detach(child)?;
+    /// assert_eq!(world.node(child)?.parent(), None);
+    /// assert!(world.node(root)?.children().is_empty());
+    /// assert_eq!(world.node(child)?.world_position(), Vec3::X); // the local transform is kept
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn detach(&mut self, child: Entity) -> Result<(), HierarchyError>;
 
     /// Makes `child` a root whose local transform is its current world
@@ -230,6 +325,21 @@ pub trait SceneGraphExt {
     /// # Errors
     ///
     /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let root = world.spawn_node(LocalTransform::from_translation(Vec3::new(10.0, 0.0, 0.0)));
+    /// let child = world.spawn_child(root, LocalTransform::from_translation(Vec3::X))?;
+    /// world.detach_keep_world(child)?;
+    /// assert_eq!(world.node(child)?.parent(), None);
+    /// assert!(world.node(child)?.local().translation.abs_diff_eq(Vec3::new(11.0, 0.0, 0.0), 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn detach_keep_world(&mut self, child: Entity) -> Result<(), HierarchyError>;
 
     /// Despawns `node`; its children become roots keeping their local
@@ -239,6 +349,25 @@ pub trait SceneGraphExt {
     /// # Errors
     ///
     /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{attached_node, LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let root = world.spawn_node(LocalTransform::from_translation(Vec3::new(10.0, 0.0, 0.0)));
+    /// let child = world.spawn_child(root, LocalTransform::from_translation(Vec3::X))?;
+    /// let lamp = world.spawn(());
+    /// world.attach_object(root, lamp)?;
+    /// world.despawn_node(root)?;
+    /// assert!(!world.contains(root));
+    /// assert_eq!(world.node(child)?.parent(), None); // a root now
+    /// assert_eq!(world.node(child)?.world_position(), Vec3::X); // with its local transform
+    /// assert!(world.contains(lamp) && attached_node(&world, lamp).is_none()); // detached
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn despawn_node(&mut self, node: Entity) -> Result<(), HierarchyError>;
 
     /// Despawns `node` and all its descendants; returns how many entities
@@ -248,6 +377,23 @@ pub trait SceneGraphExt {
     /// # Errors
     ///
     /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{attached_node, LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let root = world.spawn_node(LocalTransform::IDENTITY);
+    /// let arm = world.spawn_child(root, LocalTransform::IDENTITY)?;
+    /// let hand = world.spawn_child(arm, LocalTransform::IDENTITY)?;
+    /// let ring = world.spawn(());
+    /// world.attach_object(hand, ring)?;
+    /// assert_eq!(world.despawn_recursive(arm)?, 2); // arm and hand
+    /// assert!(world.node(root)?.children().is_empty());
+    /// assert!(world.contains(ring) && attached_node(&world, ring).is_none());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn despawn_recursive(&mut self, node: Entity) -> Result<usize, HierarchyError>;
 
     /// Despawns `node`, all its descendants and every object attached to
@@ -256,6 +402,22 @@ pub trait SceneGraphExt {
     /// # Errors
     ///
     /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let root = world.spawn_node(LocalTransform::IDENTITY);
+    /// let hand = world.spawn_child(root, LocalTransform::IDENTITY)?;
+    /// let ring = world.spawn(());
+    /// world.attach_object(hand, ring)?;
+    /// assert_eq!(world.despawn_recursive_with_objects(root)?, 3); // two nodes, one object
+    /// assert!(!world.contains(ring));
+    /// assert!(world.is_empty());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn despawn_recursive_with_objects(&mut self, node: Entity) -> Result<usize, HierarchyError>;
 
     /// Attaches `object` (any entity that is not a node) to `node`, after
@@ -295,6 +457,21 @@ pub trait SceneGraphExt {
     /// # Errors
     ///
     /// [`HierarchyError::NoSuchEntity`] for `object`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let lamp = world.spawn(());
+    /// world.attach_object(node, lamp)?;
+    /// assert_eq!(world.detach_object(lamp)?, Some(node));
+    /// assert_eq!(world.detach_object(lamp)?, None); // no longer attached
+    /// assert!(world.node(node)?.objects().is_empty());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn detach_object(&mut self, object: Entity) -> Result<Option<Entity>, HierarchyError>;
 
     /// Detaches every object of `node`; returns how many there were.
@@ -302,6 +479,22 @@ pub trait SceneGraphExt {
     /// # Errors
     ///
     /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{attached_node, LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let (mesh, light) = (world.spawn(()), world.spawn(()));
+    /// world.attach_object(node, mesh)?;
+    /// world.attach_object(node, light)?;
+    /// assert_eq!(world.detach_all_objects(node)?, 2);
+    /// assert!(world.node(node)?.objects().is_empty());
+    /// assert_eq!(attached_node(&world, light), None);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn detach_all_objects(&mut self, node: Entity) -> Result<usize, HierarchyError>;
 
     /// Sets the [`Visible`] flag of every object of `node` and, with
@@ -310,6 +503,23 @@ pub trait SceneGraphExt {
     /// # Errors
     ///
     /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, Visible};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let root = world.spawn_node(LocalTransform::IDENTITY);
+    /// let child = world.spawn_child(root, LocalTransform::IDENTITY)?;
+    /// let (lamp, bulb) = (world.spawn(()), world.spawn(()));
+    /// world.attach_object(root, lamp)?;
+    /// world.attach_object(child, bulb)?;
+    /// world.set_visible(root, false, false)?; // without cascade: the root's objects only
+    /// assert_eq!(*world.get::<&Visible>(lamp)?, Visible(false));
+    /// assert_eq!(*world.get::<&Visible>(bulb)?, Visible(true));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn set_visible(
         &mut self,
         node: Entity,
@@ -324,6 +534,23 @@ pub trait SceneGraphExt {
     /// # Errors
     ///
     /// [`HierarchyError::NoSuchEntity`] or [`HierarchyError::NotANode`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, Visible};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let root = world.spawn_node(LocalTransform::IDENTITY);
+    /// let child = world.spawn_child(root, LocalTransform::IDENTITY)?;
+    /// let (lamp, bulb) = (world.spawn(()), world.spawn((Visible(false),)));
+    /// world.attach_object(root, lamp)?;
+    /// world.attach_object(child, bulb)?;
+    /// world.flip_visibility(root, true)?; // each flag is inverted
+    /// assert_eq!(*world.get::<&Visible>(lamp)?, Visible(false));
+    /// assert_eq!(*world.get::<&Visible>(bulb)?, Visible(true));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn flip_visibility(&mut self, node: Entity, cascade: bool) -> Result<(), HierarchyError>;
 
     /// A read handle to a node.
@@ -331,6 +558,22 @@ pub trait SceneGraphExt {
     /// # Errors
     ///
     /// [`NodeError::NoSuchEntity`] or [`NodeError::NotANode`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, NodeError, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    /// assert_eq!(world.node(e)?.world_position(), Vec3::X);
+    /// let plain = world.spawn(());
+    /// assert_eq!(world.node(plain).unwrap_err(), NodeError::NotANode(plain));
+    /// world.despawn(e)?;
+    /// assert_eq!(world.node(e).unwrap_err(), NodeError::NoSuchEntity(e));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn node(&self, node: Entity) -> Result<NodeRef<'_>, NodeError>;
 
     /// An edit handle to a node, with OGRE's operations.
@@ -338,6 +581,21 @@ pub trait SceneGraphExt {
     /// # Errors
     ///
     /// [`NodeError::NoSuchEntity`] or [`NodeError::NotANode`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// world.node_mut(e)?.translate(Vec3::Y, TransformSpace::World)?;
+    /// assert_eq!(world.node(e)?.local().translation, Vec3::Y);
+    /// let plain = world.spawn(());
+    /// assert!(world.node_mut(plain).is_err()); // not a node
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     fn node_mut(&mut self, node: Entity) -> Result<NodeMut<'_>, NodeError>;
 }
 
@@ -628,6 +886,21 @@ fn attach(world: &mut World, child: Entity, parent: Entity) {
 
 /// The parent of `node` as propagation sees it (`None` for roots and for
 /// orphans whose `Parent` names a dead entity or a non-node).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{parent_of, LocalTransform, Parent, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let root = world.spawn_node(LocalTransform::IDENTITY);
+/// let child = world.spawn_child(root, LocalTransform::IDENTITY)?;
+/// assert_eq!(parent_of(&world, child), Some(root));
+/// world.despawn(root)?; // behind the API's back: the child is an orphan
+/// assert!(world.get::<&Parent>(child).is_ok());
+/// assert_eq!(parent_of(&world, child), None);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[must_use]
 pub fn parent_of(world: &World, node: Entity) -> Option<Entity> {
     live_parent(world, node)

@@ -104,30 +104,95 @@ pub fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
 macro_rules! node_reads {
     () => {
         /// The node's entity.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let e = world.spawn_node(LocalTransform::IDENTITY);
+        /// assert_eq!(world.node(e)?.entity(), e);
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn entity(&self) -> Entity {
             self.entity
         }
 
         /// The local transform.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::Vec3;
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let e = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+        /// assert_eq!(world.node(e)?.local(), LocalTransform::from_translation(Vec3::X));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn local(&self) -> LocalTransform {
             self.get_or_default::<LocalTransform>()
         }
 
         /// The inherit flags (both `true` when the node has no [`Inherit`]).
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use hecs_scene_graph::{Inherit, LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let e = world.spawn_node(LocalTransform::IDENTITY);
+        /// assert_eq!(world.node(e)?.inherit(), Inherit::ALL);
+        /// world.node_mut(e)?.set_inherit_scale(false);
+        /// assert_eq!(world.node(e)?.inherit(), Inherit { orientation: true, scale: false });
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn inherit(&self) -> Inherit {
             self.get_or_default::<Inherit>()
         }
 
         /// The initial state (identity when never set).
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::Vec3;
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let e = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+        /// // Never recorded: the identity, not the spawn transform.
+        /// assert_eq!(world.node(e)?.initial_state(), LocalTransform::IDENTITY);
+        /// world.node_mut(e)?.set_initial_state();
+        /// assert_eq!(world.node(e)?.initial_state().translation, Vec3::X);
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn initial_state(&self) -> LocalTransform {
             self.get_or_default::<InitialTransform>().0
         }
 
         /// The fixed yaw axis, if one is set.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::Vec3;
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let e = world.spawn_node(LocalTransform::IDENTITY);
+        /// assert_eq!(world.node(e)?.fixed_yaw_axis(), None);
+        /// world.node_mut(e)?.set_fixed_yaw_axis(Some(Vec3::new(0.0, 3.0, 0.0)))?;
+        /// assert_eq!(world.node(e)?.fixed_yaw_axis(), Some(Vec3::Y));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn fixed_yaw_axis(&self) -> Option<Vec3> {
             self.world
@@ -137,12 +202,39 @@ macro_rules! node_reads {
         }
 
         /// The parent, if the node has one that is a live node.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let root = world.spawn_node(LocalTransform::IDENTITY);
+        /// let child = world.spawn_child(root, LocalTransform::IDENTITY)?;
+        /// assert_eq!(world.node(child)?.parent(), Some(root));
+        /// assert_eq!(world.node(root)?.parent(), None);
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn parent(&self) -> Option<Entity> {
             live_parent(&*self.world, self.entity)
         }
 
         /// The children in insertion order.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let root = world.spawn_node(LocalTransform::IDENTITY);
+        /// let a = world.spawn_child(root, LocalTransform::IDENTITY)?;
+        /// let b = world.spawn_child(root, LocalTransform::IDENTITY)?;
+        /// assert_eq!(world.node(root)?.children(), vec![a, b]);
+        /// assert!(world.node(a)?.children().is_empty());
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn children(&self) -> Vec<Entity> {
             self.world
@@ -152,6 +244,21 @@ macro_rules! node_reads {
         }
 
         /// The attached objects in attach order (docs/SEMANTICS.md §7).
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let node = world.spawn_node(LocalTransform::IDENTITY);
+        /// let mesh = world.spawn(());
+        /// let light = world.spawn(());
+        /// world.attach_object(node, mesh)?;
+        /// world.attach_object(node, light)?;
+        /// assert_eq!(world.node(node)?.objects(), vec![mesh, light]);
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn objects(&self) -> Vec<Entity> {
             crate::objects::objects_of(self.world, self.entity).to_vec()
@@ -159,6 +266,20 @@ macro_rules! node_reads {
 
         /// The first attached object whose [`Name`](crate::Name) is `name`
         /// (OGRE's `SceneNode::getAttachedObject(name)`).
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use hecs_scene_graph::{LocalTransform, Name, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let node = world.spawn_node(LocalTransform::IDENTITY);
+        /// let mesh = world.spawn((Name::from("mesh"),));
+        /// world.attach_object(node, mesh)?;
+        /// assert_eq!(world.node(node)?.object_named("mesh"), Some(mesh));
+        /// assert_eq!(world.node(node)?.object_named("light"), None);
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn object_named(&self, name: &str) -> Option<Entity> {
             let objects = self.world.get::<&crate::Objects>(self.entity).ok()?;
@@ -170,36 +291,127 @@ macro_rules! node_reads {
 
         /// The derived transform, current even if the node or an ancestor
         /// changed since the last propagation (it walks up the ancestors).
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::{Quat, Vec3};
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let parent = world.spawn_node(LocalTransform::new(Vec3::new(10.0, 0.0, 0.0), Quat::IDENTITY, Vec3::splat(2.0)));
+        /// let child = world.spawn_child(parent, LocalTransform::from_translation(Vec3::X))?;
+        /// // No propagation has run: the value is computed from the local transforms.
+        /// let w = world.node(child)?.world_transform();
+        /// assert!(w.translation.abs_diff_eq(Vec3::new(12.0, 0.0, 0.0), 1e-5));
+        /// assert!(w.scale.abs_diff_eq(Vec3::splat(2.0), 1e-5));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn world_transform(&self) -> WorldTransform {
             derived(&*self.world, self.entity)
         }
 
         /// The derived position.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::{Quat, Vec3};
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let parent = world.spawn_node(LocalTransform::new(
+        ///     Vec3::new(10.0, 0.0, 0.0),
+        ///     Quat::from_rotation_y(std::f32::consts::FRAC_PI_2),
+        ///     Vec3::ONE,
+        /// ));
+        /// let child = world.spawn_child(parent, LocalTransform::from_translation(Vec3::X))?;
+        /// // The parent's quarter turn about Y takes +X to −Z.
+        /// assert!(world.node(child)?.world_position().abs_diff_eq(Vec3::new(10.0, 0.0, -1.0), 1e-5));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn world_position(&self) -> Vec3 {
             self.world_transform().translation
         }
 
         /// The derived orientation.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::Quat;
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let parent = world.spawn_node(LocalTransform::from_rotation(Quat::from_rotation_y(0.5)));
+        /// let child = world.spawn_child(parent, LocalTransform::from_rotation(Quat::from_rotation_y(0.25)))?;
+        /// let derived = world.node(child)?.world_rotation();
+        /// assert!(derived.abs_diff_eq(Quat::from_rotation_y(0.75), 1e-6));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn world_rotation(&self) -> Quat {
             self.world_transform().rotation
         }
 
         /// The derived scale.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::Vec3;
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let parent = world.spawn_node(LocalTransform::from_scale(Vec3::splat(2.0)));
+        /// let child = world.spawn_child(parent, LocalTransform::from_scale(Vec3::new(1.0, 3.0, 1.0)))?;
+        /// assert_eq!(world.node(child)?.world_scale(), Vec3::new(2.0, 6.0, 2.0));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn world_scale(&self) -> Vec3 {
             self.world_transform().scale
         }
 
         /// The world matrix `T(Dp) · R(Dq) · S(Ds)`.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::{Quat, Vec3};
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let e = world.spawn_node(LocalTransform::new(Vec3::new(1.0, 2.0, 3.0), Quat::IDENTITY, Vec3::splat(2.0)));
+        /// let m = world.node(e)?.world_matrix();
+        /// assert!(m.transform_point3(Vec3::X).abs_diff_eq(Vec3::new(3.0, 2.0, 3.0), 1e-5));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn world_matrix(&self) -> Affine3A {
             self.world_transform().matrix()
         }
 
         /// Local → world position: `Dp + Dq * (Ds ∘ l)`.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::{Quat, Vec3};
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let e = world.spawn_node(LocalTransform::new(
+        ///     Vec3::new(10.0, 0.0, 0.0),
+        ///     Quat::from_rotation_y(std::f32::consts::FRAC_PI_2),
+        ///     Vec3::splat(2.0),
+        /// ));
+        /// let p = world.node(e)?.local_to_world_position(Vec3::Z);
+        /// assert!(p.abs_diff_eq(Vec3::new(12.0, 0.0, 0.0), 1e-5));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn local_to_world_position(&self, local: Vec3) -> Vec3 {
             self.world_transform().transform_point(local)
@@ -207,6 +419,23 @@ macro_rules! node_reads {
 
         /// World → local position: `Dq⁻¹ * (w − Dp) ⊘ Ds`. Axes of zero
         /// derived scale give non-finite components.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::{Quat, Vec3};
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let e = world.spawn_node(LocalTransform::new(
+        ///     Vec3::new(10.0, 0.0, 0.0),
+        ///     Quat::from_rotation_y(std::f32::consts::FRAC_PI_2),
+        ///     Vec3::splat(2.0),
+        /// ));
+        /// let p = world.node(e)?.world_to_local_position(Vec3::new(12.0, 0.0, 0.0));
+        /// assert!(p.abs_diff_eq(Vec3::Z, 1e-5));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn world_to_local_position(&self, world: Vec3) -> Vec3 {
             self.world_transform().inverse_transform_point(world)
@@ -214,6 +443,21 @@ macro_rules! node_reads {
 
         /// Local → world direction: `Dq * d`, or `Dq * (Ds ∘ d)` when
         /// `use_scale`.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::{Quat, Vec3};
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let rotation = Quat::from_rotation_y(std::f32::consts::FRAC_PI_2);
+        /// let e = world.spawn_node(LocalTransform::new(Vec3::ZERO, rotation, Vec3::splat(2.0)));
+        /// let node = world.node(e)?;
+        /// assert!(node.local_to_world_direction(Vec3::Z, false).abs_diff_eq(Vec3::X, 1e-6));
+        /// assert!(node.local_to_world_direction(Vec3::Z, true).abs_diff_eq(Vec3::new(2.0, 0.0, 0.0), 1e-5));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn local_to_world_direction(&self, direction: Vec3, use_scale: bool) -> Vec3 {
             let w = self.world_transform();
@@ -226,6 +470,21 @@ macro_rules! node_reads {
 
         /// World → local direction: `Dq⁻¹ * d`, or `(Dq⁻¹ * d) ⊘ Ds` when
         /// `use_scale`.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::{Quat, Vec3};
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let rotation = Quat::from_rotation_y(std::f32::consts::FRAC_PI_2);
+        /// let e = world.spawn_node(LocalTransform::new(Vec3::ZERO, rotation, Vec3::splat(2.0)));
+        /// let node = world.node(e)?;
+        /// assert!(node.world_to_local_direction(Vec3::X, false).abs_diff_eq(Vec3::Z, 1e-6));
+        /// assert!(node.world_to_local_direction(Vec3::X, true).abs_diff_eq(Vec3::new(0.0, 0.0, 0.5), 1e-6));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn world_to_local_direction(&self, direction: Vec3, use_scale: bool) -> Vec3 {
             let w = self.world_transform();
@@ -234,12 +493,38 @@ macro_rules! node_reads {
         }
 
         /// Local → world orientation: `Dq * r`.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::Quat;
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let e = world.spawn_node(LocalTransform::from_rotation(Quat::from_rotation_y(0.5)));
+        /// let r = world.node(e)?.local_to_world_orientation(Quat::from_rotation_x(0.3));
+        /// assert!(r.abs_diff_eq(Quat::from_rotation_y(0.5) * Quat::from_rotation_x(0.3), 1e-6));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn local_to_world_orientation(&self, rotation: Quat) -> Quat {
             self.world_rotation() * rotation
         }
 
         /// World → local orientation: `Dq⁻¹ * r`.
+        ///
+        /// # Examples
+        ///
+        /// ```
+        /// use glam::Quat;
+        /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+        ///
+        /// let mut world = hecs::World::new();
+        /// let e = world.spawn_node(LocalTransform::from_rotation(Quat::from_rotation_y(0.5)));
+        /// let r = world.node(e)?.world_to_local_orientation(Quat::from_rotation_y(0.75));
+        /// assert!(r.abs_diff_eq(Quat::from_rotation_y(0.25), 1e-6));
+        /// # Ok::<(), Box<dyn std::error::Error>>(())
+        /// ```
         #[must_use]
         pub fn world_to_local_orientation(&self, rotation: Quat) -> Quat {
             self.world_rotation().inverse() * rotation
@@ -265,6 +550,23 @@ macro_rules! node_reads {
 /// Like `hecs::World::get`, a read panics if the component it reads is
 /// mutably borrowed elsewhere at the same time (through `World::get` with
 /// `&mut` or a live `QueryBorrow`).
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let root = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+/// let child = world.spawn_child(root, LocalTransform::from_translation(Vec3::Y))?;
+/// let node = world.node(child)?;
+/// assert_eq!(node.parent(), Some(root));
+/// assert!(node.world_position().abs_diff_eq(Vec3::new(1.0, 1.0, 0.0), 1e-6));
+/// let plain = world.spawn(());
+/// assert!(world.node(plain).is_err()); // not a node
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Copy)]
 pub struct NodeRef<'w> {
     world: &'w World,
@@ -341,6 +643,21 @@ impl<'w> NodeMut<'w> {
     node_reads!();
 
     /// A read-only view of the same node.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut node = world.node_mut(e)?;
+    /// node.set_position(Vec3::Y)?;
+    /// let view = node.as_ref();
+    /// assert_eq!(view.local().translation, Vec3::Y);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn as_ref(&self) -> NodeRef<'_> {
         NodeRef {
@@ -413,6 +730,23 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`] or [`NodeError::ZeroLength`] (rotation).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut node = world.node_mut(e)?;
+    /// node.set_local(LocalTransform::from_rotation(Quat::from_xyzw(0.0, 2.0, 0.0, 0.0)))?;
+    /// assert_eq!(node.local().rotation, Quat::from_xyzw(0.0, 1.0, 0.0, 0.0));
+    /// // A refused edit leaves the node unchanged.
+    /// assert!(node.set_local(LocalTransform::from_translation(Vec3::NAN)).is_err());
+    /// assert_eq!(node.local().translation, Vec3::ZERO);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_local(&mut self, local: LocalTransform) -> Result<(), NodeError> {
         let translation = self.finite_vec(local.translation, "translation")?;
         let rotation = self.unit_quat(local.rotation, "rotation")?;
@@ -426,6 +760,22 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut node = world.node_mut(e)?;
+    /// node.set_position(Vec3::new(1.0, 2.0, 3.0))?;
+    /// assert_eq!(node.local().translation, Vec3::new(1.0, 2.0, 3.0));
+    /// assert!(node.set_position(Vec3::splat(f32::INFINITY)).is_err());
+    /// assert_eq!(node.local().translation, Vec3::new(1.0, 2.0, 3.0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_position(&mut self, position: Vec3) -> Result<(), NodeError> {
         let p = self.finite_vec(position, "position")?;
         self.edit_local(|l| l.translation = p);
@@ -437,6 +787,22 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`] or [`NodeError::ZeroLength`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Quat;
+    /// use hecs_scene_graph::{LocalTransform, NodeError, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut node = world.node_mut(e)?;
+    /// node.set_rotation(Quat::from_rotation_y(0.5) * 3.0)?; // normalised
+    /// assert!(node.local().rotation.abs_diff_eq(Quat::from_rotation_y(0.5), 1e-6));
+    /// let zero = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+    /// assert!(matches!(node.set_rotation(zero), Err(NodeError::ZeroLength { .. })));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_rotation(&mut self, rotation: Quat) -> Result<(), NodeError> {
         let q = self.unit_quat(rotation, "rotation")?;
         self.edit_local(|l| l.rotation = q);
@@ -448,6 +814,21 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut node = world.node_mut(e)?;
+    /// node.set_scale(Vec3::new(1.0, 2.0, 3.0))?;
+    /// assert_eq!(node.local().scale, Vec3::new(1.0, 2.0, 3.0));
+    /// assert!(node.set_scale(Vec3::NAN).is_err());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_scale(&mut self, scale: Vec3) -> Result<(), NodeError> {
         let s = self.finite_vec(scale, "scale")?;
         self.edit_local(|l| l.scale = s);
@@ -463,6 +844,24 @@ impl<'w> NodeMut<'w> {
     ///
     /// [`NodeError::NonFinite`]; [`NodeError::SingularScale`] in `World`
     /// space when the parent's derived scale has a zero component.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let quarter_y = Quat::from_rotation_y(std::f32::consts::FRAC_PI_2);
+    /// let e = world.spawn_node(LocalTransform::from_rotation(quarter_y));
+    /// let mut node = world.node_mut(e)?;
+    /// // Along the node's own +Z, which its quarter turn points along +X.
+    /// node.translate(Vec3::Z, TransformSpace::Local)?;
+    /// assert!(node.local().translation.abs_diff_eq(Vec3::X, 1e-6));
+    /// node.translate(Vec3::Z, TransformSpace::Parent)?;
+    /// assert!(node.local().translation.abs_diff_eq(Vec3::new(1.0, 0.0, 1.0), 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn translate(&mut self, d: Vec3, space: TransformSpace) -> Result<(), NodeError> {
         let d = self.finite_vec(d, "d")?;
         let local = self.local();
@@ -494,6 +893,23 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`] or [`NodeError::ZeroLength`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Quat;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let parent = world.spawn_node(LocalTransform::from_rotation(Quat::from_rotation_y(0.5)));
+    /// let child = world.spawn_child(parent, LocalTransform::IDENTITY)?;
+    /// let mut node = world.node_mut(child)?;
+    /// node.rotate(Quat::from_rotation_x(0.3), TransformSpace::World)?;
+    /// // A world-space rotate makes the derived orientation `r * Dq`.
+    /// let expected = Quat::from_rotation_x(0.3) * Quat::from_rotation_y(0.5);
+    /// assert!(node.world_rotation().abs_diff_eq(expected, 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn rotate(&mut self, r: Quat, space: TransformSpace) -> Result<(), NodeError> {
         let r = self.unit_quat(r, "rotation")?;
         let q = self.local().rotation;
@@ -514,6 +930,22 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`]; [`NodeError::ZeroLength`] for a zero axis.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::{LocalTransform, NodeError, SceneGraphExt, TransformSpace};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut node = world.node_mut(e)?;
+    /// node.rotate_axis(Vec3::new(0.0, 0.0, 2.0), 0.4, TransformSpace::Local)?;
+    /// assert!(node.local().rotation.abs_diff_eq(Quat::from_rotation_z(0.4), 1e-6));
+    /// let refused = node.rotate_axis(Vec3::ZERO, 0.4, TransformSpace::Local);
+    /// assert!(matches!(refused, Err(NodeError::ZeroLength { .. })));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn rotate_axis(
         &mut self,
         axis: Vec3,
@@ -560,6 +992,22 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut node = world.node_mut(e)?;
+    /// node.pitch(std::f32::consts::FRAC_PI_2, TransformSpace::Local)?;
+    /// // A quarter turn about X lifts the forward axis −Z to +Y.
+    /// let forward = node.local().rotation * Vec3::NEG_Z;
+    /// assert!(forward.abs_diff_eq(Vec3::Y, 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn pitch(&mut self, angle: f32, space: TransformSpace) -> Result<(), NodeError> {
         self.rotate_axis(Vec3::X, angle, space)
     }
@@ -569,6 +1017,21 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut node = world.node_mut(e)?;
+    /// node.roll(std::f32::consts::FRAC_PI_2, TransformSpace::Local)?;
+    /// // A quarter turn about Z takes +X to +Y.
+    /// assert!((node.local().rotation * Vec3::X).abs_diff_eq(Vec3::Y, 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn roll(&mut self, angle: f32, space: TransformSpace) -> Result<(), NodeError> {
         self.rotate_axis(Vec3::Z, angle, space)
     }
@@ -578,6 +1041,20 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::from_scale(Vec3::new(1.0, 2.0, 1.0)));
+    /// let mut node = world.node_mut(e)?;
+    /// node.scale(Vec3::splat(2.0))?;
+    /// assert_eq!(node.local().scale, Vec3::new(2.0, 4.0, 2.0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn scale(&mut self, v: Vec3) -> Result<(), NodeError> {
         let v = self.finite_vec(v, "scale")?;
         self.edit_local(|l| l.scale *= v);
@@ -590,6 +1067,20 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut node = world.node_mut(e)?;
+    /// node.set_direction(Vec3::new(3.0, 0.0, 0.0), TransformSpace::World)?;
+    /// assert!((node.world_rotation() * Vec3::NEG_Z).abs_diff_eq(Vec3::X, 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_direction(&mut self, v: Vec3, space: TransformSpace) -> Result<(), NodeError> {
         self.set_direction_with(v, space, Vec3::NEG_Z)
     }
@@ -608,6 +1099,23 @@ impl<'w> NodeMut<'w> {
     ///
     /// [`NodeError::NonFinite`]; [`NodeError::ZeroLength`] for a zero
     /// `local_dir`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut node = world.node_mut(e)?;
+    /// node.set_direction_with(Vec3::Y, TransformSpace::World, Vec3::X)?;
+    /// assert!((node.world_rotation() * Vec3::X).abs_diff_eq(Vec3::Y, 1e-6));
+    /// let before = node.local().rotation;
+    /// node.set_direction_with(Vec3::ZERO, TransformSpace::World, Vec3::X)?; // does nothing
+    /// assert_eq!(node.local().rotation, before);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_direction_with(
         &mut self,
         v: Vec3,
@@ -658,6 +1166,21 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::from_translation(Vec3::new(5.0, 0.0, 0.0)));
+    /// let mut node = world.node_mut(e)?;
+    /// node.look_at(Vec3::ZERO, TransformSpace::World)?;
+    /// // From (5, 0, 0) the origin lies along −X.
+    /// assert!((node.world_rotation() * Vec3::NEG_Z).abs_diff_eq(Vec3::NEG_X, 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn look_at(&mut self, target: Vec3, space: TransformSpace) -> Result<(), NodeError> {
         self.look_at_with(target, space, Vec3::NEG_Z)
     }
@@ -671,6 +1194,21 @@ impl<'w> NodeMut<'w> {
     ///
     /// [`NodeError::NonFinite`]; [`NodeError::ZeroLength`] for a zero
     /// `local_dir`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt, TransformSpace};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::from_translation(Vec3::new(0.0, 0.0, -2.0)));
+    /// let mut node = world.node_mut(e)?;
+    /// node.look_at_with(Vec3::new(0.0, 0.0, 3.0), TransformSpace::World, Vec3::Y)?;
+    /// // The node's +Y now points at the target, along +Z.
+    /// assert!((node.world_rotation() * Vec3::Y).abs_diff_eq(Vec3::Z, 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn look_at_with(
         &mut self,
         target: Vec3,
@@ -693,6 +1231,22 @@ impl<'w> NodeMut<'w> {
     ///
     /// [`NodeError::NonFinite`]; [`NodeError::SingularScale`] when the
     /// parent's derived scale has a zero component.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let parent = world.spawn_node(LocalTransform::new(Vec3::new(10.0, 0.0, 0.0), Quat::IDENTITY, Vec3::splat(2.0)));
+    /// let child = world.spawn_child(parent, LocalTransform::IDENTITY)?;
+    /// let mut node = world.node_mut(child)?;
+    /// node.set_world_position(Vec3::new(12.0, 0.0, 0.0))?;
+    /// assert!(node.local().translation.abs_diff_eq(Vec3::X, 1e-6));
+    /// assert!(node.world_position().abs_diff_eq(Vec3::new(12.0, 0.0, 0.0), 1e-5));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_world_position(&mut self, position: Vec3) -> Result<(), NodeError> {
         let w = self.finite_vec(position, "position")?;
         let p = match self.parent_world() {
@@ -720,6 +1274,22 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`] or [`NodeError::ZeroLength`].
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Quat;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let parent = world.spawn_node(LocalTransform::from_rotation(Quat::from_rotation_y(0.5)));
+    /// let child = world.spawn_child(parent, LocalTransform::IDENTITY)?;
+    /// let mut node = world.node_mut(child)?;
+    /// node.set_world_rotation(Quat::from_rotation_y(0.75))?;
+    /// assert!(node.local().rotation.abs_diff_eq(Quat::from_rotation_y(0.25), 1e-6));
+    /// assert!(node.world_rotation().abs_diff_eq(Quat::from_rotation_y(0.75), 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_world_rotation(&mut self, rotation: Quat) -> Result<(), NodeError> {
         let r = self.unit_quat(rotation, "rotation")?;
         let q = match self.parent_world() {
@@ -731,12 +1301,46 @@ impl<'w> NodeMut<'w> {
     }
 
     /// Sets both inherit flags.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{Quat, Vec3};
+    /// use hecs_scene_graph::{Inherit, LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let parent = world.spawn_node(LocalTransform::new(Vec3::ZERO, Quat::from_rotation_y(0.5), Vec3::splat(2.0)));
+    /// let child = world.spawn_child(parent, LocalTransform::from_translation(Vec3::Y))?;
+    /// let mut node = world.node_mut(child)?;
+    /// node.set_inherit(Inherit::NONE);
+    /// assert_eq!(node.world_rotation(), Quat::IDENTITY);
+    /// assert_eq!(node.world_scale(), Vec3::ONE);
+    /// // The position still goes through the parent's full transform.
+    /// assert!(node.world_position().abs_diff_eq(Vec3::new(0.0, 2.0, 0.0), 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_inherit(&mut self, inherit: Inherit) {
         let _ = self.world.insert_one(self.entity, inherit);
         crate::mark_changed(self.world, self.entity);
     }
 
     /// Sets whether the node inherits its parent's orientation.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Quat;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let parent = world.spawn_node(LocalTransform::from_rotation(Quat::from_rotation_y(0.5)));
+    /// let child = world.spawn_child(parent, LocalTransform::from_rotation(Quat::from_rotation_x(0.3)))?;
+    /// let mut node = world.node_mut(child)?;
+    /// node.set_inherit_orientation(false);
+    /// assert!(node.world_rotation().abs_diff_eq(Quat::from_rotation_x(0.3), 1e-6));
+    /// assert!(!node.inherit().orientation);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_inherit_orientation(&mut self, on: bool) {
         let inherit = self.inherit();
         self.set_inherit(Inherit {
@@ -746,6 +1350,22 @@ impl<'w> NodeMut<'w> {
     }
 
     /// Sets whether the node inherits its parent's scale.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let parent = world.spawn_node(LocalTransform::from_scale(Vec3::splat(2.0)));
+    /// let child = world.spawn_child(parent, LocalTransform::from_translation(Vec3::X))?;
+    /// let mut node = world.node_mut(child)?;
+    /// node.set_inherit_scale(false);
+    /// assert_eq!(node.world_scale(), Vec3::ONE);
+    /// assert!(node.world_position().abs_diff_eq(Vec3::new(2.0, 0.0, 0.0), 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_inherit_scale(&mut self, on: bool) {
         let inherit = self.inherit();
         self.set_inherit(Inherit {
@@ -759,6 +1379,23 @@ impl<'w> NodeMut<'w> {
     /// # Errors
     ///
     /// [`NodeError::NonFinite`] or [`NodeError::ZeroLength`] for the axis.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::IDENTITY);
+    /// let mut node = world.node_mut(e)?;
+    /// node.set_fixed_yaw_axis(Some(Vec3::new(0.0, 0.0, 5.0)))?;
+    /// assert_eq!(node.fixed_yaw_axis(), Some(Vec3::Z)); // normalised
+    /// assert!(node.set_fixed_yaw_axis(Some(Vec3::ZERO)).is_err());
+    /// node.set_fixed_yaw_axis(None)?;
+    /// assert_eq!(node.fixed_yaw_axis(), None);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_fixed_yaw_axis(&mut self, axis: Option<Vec3>) -> Result<(), NodeError> {
         match axis {
             Some(axis) => {
@@ -829,6 +1466,20 @@ impl<'w> NodeMut<'w> {
     }
 
     /// Records the current local transform as the initial state.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    /// let mut node = world.node_mut(e)?;
+    /// node.set_initial_state();
+    /// assert_eq!(node.initial_state(), LocalTransform::from_translation(Vec3::X));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_initial_state(&mut self) {
         let local = self.local();
         let _ = self.world.insert_one(self.entity, InitialTransform(local));
@@ -837,6 +1488,22 @@ impl<'w> NodeMut<'w> {
     /// Restores the local transform recorded by
     /// [`set_initial_state`](Self::set_initial_state) (identity if never
     /// recorded).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let e = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    /// let mut node = world.node_mut(e)?;
+    /// node.set_initial_state();
+    /// node.set_position(Vec3::new(5.0, 5.0, 5.0))?;
+    /// node.reset_to_initial_state();
+    /// assert_eq!(node.local().translation, Vec3::X);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn reset_to_initial_state(&mut self) {
         let initial = self.initial_state();
         self.edit_local(|l| *l = initial);

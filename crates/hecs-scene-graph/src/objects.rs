@@ -11,11 +11,39 @@ use smallvec::SmallVec;
 /// creates it and only the detaching calls remove it, which keeps the
 /// node's [`Objects`] in step; the type has no public constructor and is not
 /// `Clone`.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{AttachedTo, LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let lamp = world.spawn(());
+/// world.attach_object(node, lamp)?;
+/// assert_eq!(world.get::<&AttachedTo>(lamp)?.get(), node);
+/// world.detach_object(lamp)?;
+/// assert!(world.get::<&AttachedTo>(lamp).is_err());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, PartialEq, Eq, Hash)]
 pub struct AttachedTo(pub(crate) Entity, pub(crate) Link);
 
 impl AttachedTo {
     /// The node.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{AttachedTo, LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let lamp = world.spawn(());
+    /// world.attach_object(node, lamp)?;
+    /// assert_eq!(world.get::<&AttachedTo>(lamp)?.get(), node);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn get(&self) -> Entity {
         self.0
@@ -35,6 +63,21 @@ impl AttachedTo {
 /// always carry one, empty when nothing is attached, so attaching never
 /// moves a node to another archetype (which would cost propagation its
 /// parents-first storage order).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{LocalTransform, Objects, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// assert!(world.get::<&Objects>(node)?.is_empty()); // every node has one
+/// let (a, b) = (world.spawn(()), world.spawn(()));
+/// world.attach_object(node, a)?;
+/// world.attach_object(node, b)?;
+/// assert_eq!(world.get::<&Objects>(node)?.iter().copied().collect::<Vec<_>>(), vec![a, b]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Debug, PartialEq, Eq, Default)]
@@ -42,6 +85,21 @@ pub struct Objects(pub(crate) SmallVec<[Entity; 2]>);
 
 impl Objects {
     /// The objects as a slice, in attach order.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{LocalTransform, Objects, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// let (a, b) = (world.spawn(()), world.spawn(()));
+    /// world.attach_object(node, a)?;
+    /// world.attach_object(node, b)?;
+    /// world.detach_object(a)?;
+    /// assert_eq!(world.get::<&Objects>(node)?.as_slice(), &[b]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn as_slice(&self) -> &[Entity] {
         &self.0
@@ -68,6 +126,23 @@ impl<'a> IntoIterator for &'a Objects {
 /// them unless asked not to (docs/SEMANTICS.md §7).
 ///
 /// Attaching an object gives it one if it has none.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{LocalTransform, SceneGraphExt, Visible};
+///
+/// let mut world = hecs::World::new();
+/// let root = world.spawn_node(LocalTransform::IDENTITY);
+/// let child = world.spawn_child(root, LocalTransform::IDENTITY)?;
+/// let (lamp, bulb) = (world.spawn(()), world.spawn(()));
+/// world.attach_object(root, lamp)?;
+/// world.attach_object(child, bulb)?;
+/// assert_eq!(*world.get::<&Visible>(lamp)?, Visible(true)); // given on attach
+/// world.set_visible(root, false, true)?; // cascade: the child's objects too
+/// assert_eq!(*world.get::<&Visible>(bulb)?, Visible(false));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -83,6 +158,27 @@ impl Default for Visible {
 /// keeps the objects with `query_mask & m != 0` (docs/SEMANTICS.md §7).
 ///
 /// Attaching an object gives it one if it has none.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let enemy = world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE)?), QueryMask(0b10)));
+/// world.attach_object(node, enemy)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// update_bounds(&world, &cache, &mut bounds);
+/// let (area, mut hits) = (Aabb::new(Vec3::splat(-5.0), Vec3::splat(5.0))?, Vec::new());
+/// bounds.query_box(&area, QueryFilter::with_mask(0b01), &mut hits);
+/// assert!(hits.is_empty());
+/// bounds.query_box(&area, QueryFilter::with_mask(0b10), &mut hits);
+/// assert_eq!(hits, vec![QueryHit { object: enemy, node }]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(transparent))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -95,6 +191,20 @@ impl Default for QueryMask {
 }
 
 /// The node `object` is attached to, if it is attached to a live node.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{attached_node, LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let lamp = world.spawn(());
+/// assert_eq!(attached_node(&world, lamp), None);
+/// world.attach_object(node, lamp)?;
+/// assert_eq!(attached_node(&world, lamp), Some(node));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[must_use]
 pub fn attached_node(world: &World, object: Entity) -> Option<Entity> {
     let node = world.get::<&AttachedTo>(object).ok()?.0;

@@ -15,6 +15,16 @@ mod tracked;
 pub use tracked::DEFAULT_VERIFY_INTERVAL;
 
 /// Marks a root in [`Topology::parents`].
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{Topology, NO_PARENT};
+///
+/// let topology = Topology::from_parents(&[NO_PARENT, 0, 0]);
+/// assert_eq!(topology.parents(), &[NO_PARENT, 0, 0]);
+/// assert_eq!(topology.parents().iter().filter(|&&p| p == NO_PARENT).count(), 1);
+/// ```
 pub const NO_PARENT: u32 = u32::MAX;
 
 /// A hierarchy flattened for propagation: node `i` of some slices has
@@ -23,6 +33,17 @@ pub const NO_PARENT: u32 = u32::MAX;
 ///
 /// Built once per hierarchy change by [`Topology::from_parents`], which
 /// checks its input, so a `Topology` is always valid.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{Topology, NO_PARENT};
+///
+/// // Node 0 hangs from node 1, which comes later: it waits for its parent.
+/// let topology = Topology::from_parents(&[1, NO_PARENT, NO_PARENT]);
+/// assert_eq!(topology.order(), &[1, 0, 2]);
+/// assert_eq!(topology.cycles_broken(), 0);
+/// ```
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Topology {
     order: Vec<u32>,
@@ -43,6 +64,18 @@ impl Topology {
     /// # Panics
     ///
     /// If there are `u32::MAX` nodes or more.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{Topology, NO_PARENT};
+    ///
+    /// // Entry 9 is out of range: node 1 becomes a root.
+    /// let topology = Topology::from_parents(&[NO_PARENT, 9, 0]);
+    /// assert_eq!(topology.len(), 3);
+    /// assert_eq!(topology.parents(), &[NO_PARENT, NO_PARENT, 0]);
+    /// assert_eq!(topology.order(), &[0, 1, 2]);
+    /// ```
     #[must_use]
     pub fn from_parents(parents: &[u32]) -> Self {
         let mut t = Self::default();
@@ -151,18 +184,46 @@ impl Topology {
     }
 
     /// Number of nodes.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{Topology, NO_PARENT};
+    ///
+    /// assert_eq!(Topology::from_parents(&[NO_PARENT, 0, 1]).len(), 3);
+    /// assert_eq!(Topology::default().len(), 0);
+    /// ```
     #[must_use]
     pub fn len(&self) -> usize {
         self.parents.len()
     }
 
     /// Whether there are no nodes.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{Topology, NO_PARENT};
+    ///
+    /// assert!(Topology::from_parents(&[]).is_empty());
+    /// assert!(!Topology::from_parents(&[NO_PARENT]).is_empty());
+    /// ```
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.parents.is_empty()
     }
 
     /// The nodes, parents before children.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{Topology, NO_PARENT};
+    ///
+    /// // 0 → 2 → 1: node 2 is emitted before its child 1.
+    /// let topology = Topology::from_parents(&[NO_PARENT, 2, 0]);
+    /// assert_eq!(topology.order(), &[0, 2, 1]);
+    /// ```
     #[must_use]
     pub fn order(&self) -> &[u32] {
         &self.order
@@ -170,12 +231,33 @@ impl Topology {
 
     /// The parent of each node ([`NO_PARENT`] for roots, including the
     /// nodes made roots to break a cycle).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{Topology, NO_PARENT};
+    ///
+    /// // 0 and 1 are each other's parent: the loop is cut at 0.
+    /// let topology = Topology::from_parents(&[1, 0]);
+    /// assert_eq!(topology.parents(), &[NO_PARENT, 0]);
+    /// ```
     #[must_use]
     pub fn parents(&self) -> &[u32] {
         &self.parents
     }
 
     /// How many parent loops were cut.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{Topology, NO_PARENT};
+    ///
+    /// // Two loops: 0 ↔ 1 and 2 → 2.
+    /// let topology = Topology::from_parents(&[1, 0, 2, NO_PARENT]);
+    /// assert_eq!(topology.cycles_broken(), 2);
+    /// assert_eq!(Topology::from_parents(&[NO_PARENT, 0]).cycles_broken(), 0);
+    /// ```
     #[must_use]
     pub fn cycles_broken(&self) -> usize {
         self.cuts.len()
@@ -183,6 +265,17 @@ impl Topology {
 
     /// The nodes made roots to cut a parent loop, one per loop: the
     /// smallest index on the loop, in the order the loops were found.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{Topology, NO_PARENT};
+    ///
+    /// // 0 is a root; 1 → 3 → 2 → 1 is a loop, cut at its smallest index.
+    /// let topology = Topology::from_parents(&[NO_PARENT, 3, 1, 2]);
+    /// assert_eq!(topology.cuts().collect::<Vec<_>>(), vec![1]);
+    /// assert_eq!(topology.parents()[1], NO_PARENT);
+    /// ```
     pub fn cuts(&self) -> impl ExactSizeIterator<Item = u32> + '_ {
         self.cuts.iter().map(|&(node, _)| node)
     }
@@ -230,12 +323,12 @@ pub(crate) struct TopologyScratch {
     stamp: Vec<u32>,
 }
 
-/// Sets `v` to `n` copies of `value`, keeping its allocation.
 /// The heap bytes `v` holds.
 pub(crate) fn heap<T>(v: &Vec<T>) -> usize {
     v.capacity() * std::mem::size_of::<T>()
 }
 
+/// Sets `v` to `n` copies of `value`, keeping its allocation.
 pub(crate) fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
     v.clear();
     v.resize(n, value);
@@ -261,6 +354,17 @@ pub(crate) fn set_index(index: &mut Vec<u32>, e: Entity, i: usize) {
 
 /// Slice lengths given to [`propagate_slices`] that do not match the
 /// topology.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{propagate_slices, Inherit, LengthMismatch, LocalTransform, Topology, WorldTransformA, NO_PARENT};
+///
+/// let topology = Topology::from_parents(&[NO_PARENT, 0]);
+/// let mut worlds = [WorldTransformA::IDENTITY; 2];
+/// let result = propagate_slices(&topology, &[LocalTransform::IDENTITY; 2], &[Inherit::ALL], &[true; 2], &mut worlds, &mut [false; 2]);
+/// assert_eq!(result, Err(LengthMismatch { nodes: 2, slice: "inherit", len: 1 }));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LengthMismatch {
     /// Nodes in the topology.
@@ -422,6 +526,23 @@ enum Gather {
 }
 
 /// What one [`propagate_transforms`] pass did and found.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache};
+///
+/// let mut world = hecs::World::new();
+/// let mut cache = TransformCache::new();
+/// let root = world.spawn_node(LocalTransform::IDENTITY);
+/// world.spawn_child(root, LocalTransform::IDENTITY)?;
+/// let first = propagate_transforms(&mut world, &mut cache);
+/// assert_eq!((first.nodes, first.updated, first.rebuilt), (2, 2, true));
+/// let second = propagate_transforms(&mut world, &mut cache);
+/// assert_eq!((second.nodes, second.updated, second.rebuilt), (2, 0, false));
+/// assert_eq!((second.orphans, second.cycles_broken, second.non_finite), (0, 0, 0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
 pub struct PropagationStats {
@@ -480,6 +601,22 @@ pub struct PropagationStats {
 /// over nodes, so the gather walks the `World`'s storage in order; the
 /// kernel then writes each `WorldTransform` straight into its archetype
 /// column.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache};
+///
+/// let mut world = hecs::World::new();
+/// let mut cache = TransformCache::new(); // one per World, kept across frames
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// assert_eq!(propagate_transforms(&mut world, &mut cache).updated, 1);
+/// assert_eq!(propagate_transforms(&mut world, &mut cache).updated, 0);
+/// world.node_mut(node)?.translate(Vec3::X, hecs_scene_graph::TransformSpace::World)?;
+/// assert_eq!(propagate_transforms(&mut world, &mut cache).updated, 1);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Default)]
 pub struct TransformCache {
     pub(crate) entities: Vec<Entity>,
@@ -588,6 +725,16 @@ const MAX_DEFERRED_FRACTION: usize = 8;
 /// Below this many nodes [`propagate_transforms`] stays on the calling
 /// thread: splitting costs more than it saves. The animation crate's
 /// sampling uses the same threshold (over the nodes its players bind).
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{TransformCache, DEFAULT_MIN_PARALLEL_NODES};
+///
+/// let cache = TransformCache::new();
+/// assert_eq!(cache.min_parallel_nodes(), DEFAULT_MIN_PARALLEL_NODES);
+/// assert_eq!(DEFAULT_MIN_PARALLEL_NODES, 8192);
+/// ```
 pub const DEFAULT_MIN_PARALLEL_NODES: usize = 8192;
 
 /// [`TransformCache::set_min_parallel_nodes`]'s value, defaulting to
@@ -808,12 +955,38 @@ impl WorldSink for Columns<'_, '_> {
 
 impl TransformCache {
     /// An empty cache; the first pass fills it.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::TransformCache;
+    ///
+    /// let cache = TransformCache::new();
+    /// assert!(cache.topology().is_empty());
+    /// assert_eq!(cache.last_pass_tasks(), 0);
+    /// assert_eq!(cache.sentinel(), None);
+    /// ```
     #[must_use]
     pub fn new() -> Self {
         Self::default()
     }
 
     /// Forgets everything: the next pass rebuilds and recomputes every node.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// world.spawn_node(LocalTransform::IDENTITY);
+    /// world.spawn_node(LocalTransform::IDENTITY);
+    /// propagate_transforms(&mut world, &mut cache);
+    /// cache.clear();
+    /// let stats = propagate_transforms(&mut world, &mut cache);
+    /// assert_eq!((stats.rebuilt, stats.updated), (true, 2));
+    /// ```
     pub fn clear(&mut self) {
         self.entities.clear();
         self.slot_of_id.clear();
@@ -839,6 +1012,24 @@ impl TransformCache {
     /// of a frame where nothing moved (see `docs/PERFORMANCE.md`). A cache
     /// that does not trust takes its entity out of the world at its next
     /// pass.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache, WorldTransform};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// cache.trust_world_transforms(false);
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// propagate_transforms(&mut world, &mut cache);
+    /// world.get::<&mut WorldTransform>(node)?.translation = Vec3::X; // a hand write
+    /// assert_eq!(propagate_transforms(&mut world, &mut cache).updated, 1);
+    /// assert_eq!(world.get::<&WorldTransform>(node)?.translation, Vec3::ZERO);
+    /// assert_eq!(cache.sentinel(), None); // no entity of its own in the world
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn trust_world_transforms(&mut self, trust: bool) {
         self.verify_worlds = !trust;
     }
@@ -855,12 +1046,40 @@ impl TransformCache {
     /// spawning one tree after another gives). It does not apply in the
     /// pass that rebuilds the flat order or the pass after it. Other
     /// layouts, and a single tree, are walked on the calling thread.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache, WorldTransform};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// cache.set_min_parallel_nodes(0); // split whenever the pool has threads
+    /// assert_eq!(cache.min_parallel_nodes(), 0);
+    /// let root = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    /// let leaf = world.spawn_child(root, LocalTransform::from_translation(Vec3::X))?;
+    /// propagate_transforms(&mut world, &mut cache);
+    /// assert_eq!(world.get::<&WorldTransform>(leaf)?.translation, Vec3::new(2.0, 0.0, 0.0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_min_parallel_nodes(&mut self, nodes: usize) {
         self.min_parallel_nodes = MinParallelNodes(nodes);
     }
 
     /// The value [`set_min_parallel_nodes`](Self::set_min_parallel_nodes)
     /// set.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{TransformCache, DEFAULT_MIN_PARALLEL_NODES};
+    ///
+    /// let mut cache = TransformCache::new();
+    /// assert_eq!(cache.min_parallel_nodes(), DEFAULT_MIN_PARALLEL_NODES);
+    /// cache.set_min_parallel_nodes(100);
+    /// assert_eq!(cache.min_parallel_nodes(), 100);
+    /// ```
     #[must_use]
     pub fn min_parallel_nodes(&self) -> usize {
         self.min_parallel_nodes.0
@@ -869,12 +1088,40 @@ impl TransformCache {
     /// How many tasks the last pass was split into: 1 when it ran on the
     /// calling thread, as every pass that rebuilds the flat order does (0
     /// before the first pass). For diagnostics and tests.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// assert_eq!(cache.last_pass_tasks(), 0);
+    /// world.spawn_node(LocalTransform::IDENTITY);
+    /// propagate_transforms(&mut world, &mut cache);
+    /// assert_eq!(cache.last_pass_tasks(), 1); // a rebuild runs on the calling thread
+    /// ```
     #[must_use]
     pub fn last_pass_tasks(&self) -> usize {
         self.tasks
     }
 
     /// The flat topology of the last pass.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache, NO_PARENT};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// let root = world.spawn_node(LocalTransform::IDENTITY);
+    /// world.spawn_child(root, LocalTransform::IDENTITY)?;
+    /// propagate_transforms(&mut world, &mut cache);
+    /// assert_eq!(cache.topology().len(), 2);
+    /// assert_eq!(cache.topology().parents(), &[NO_PARENT, 0]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn topology(&self) -> &Topology {
         &self.topology
@@ -1064,15 +1311,46 @@ impl TransformCache {
 
     /// The [`ChildOf`](crate::ChildOf) requests the last pass refused, each
     /// with the error the hierarchy API gave.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{propagate_transforms, ChildOf, HierarchyError, TransformCache};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// let gone = world.spawn(());
+    /// world.despawn(gone)?;
+    /// let entity = world.spawn((ChildOf(gone),));
+    /// assert_eq!(propagate_transforms(&mut world, &mut cache).refused_requests, 1);
+    /// let refused = &cache.refused_requests()[0];
+    /// assert_eq!((refused.entity, refused.parent), (entity, gone));
+    /// assert_eq!(refused.error, HierarchyError::NoSuchEntity(gone));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn refused_requests(&self) -> &[crate::RefusedRequest] {
         &self.refused
     }
 
-    /// The cache position of node `e`, if the last pass saw it.
     /// The heap memory the cache holds (the capacities of its buffers), in
     /// bytes: with the nodes' components, what propagation costs in memory
     /// (docs/PERFORMANCE.md lists it per standard scene).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// assert_eq!(cache.heap_bytes(), 0);
+    /// for _ in 0..100 {
+    ///     world.spawn_node(LocalTransform::IDENTITY);
+    /// }
+    /// propagate_transforms(&mut world, &mut cache);
+    /// assert!(cache.heap_bytes() >= 100 * std::mem::size_of::<LocalTransform>());
+    /// ```
     #[must_use]
     pub fn heap_bytes(&self) -> usize {
         let t = &self.topology;
@@ -1167,6 +1445,21 @@ impl TransformCache {
     /// `World::clear` (see [`trust_world_transforms`](Self::trust_world_transforms)),
     /// once a pass has put it there: leave it out when you count or save
     /// your entities.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// world.spawn_node(LocalTransform::IDENTITY);
+    /// assert_eq!(cache.sentinel(), None);
+    /// propagate_transforms(&mut world, &mut cache);
+    /// let sentinel = cache.sentinel().expect("a trusting cache keeps one");
+    /// assert!(world.contains(sentinel));
+    /// assert_eq!(world.len(), 2); // the node and the sentinel
+    /// ```
     #[must_use]
     pub fn sentinel(&self) -> Option<Entity> {
         self.sentinel.map(|(e, _)| e)
@@ -1193,6 +1486,23 @@ impl TransformCache {
     /// The nodes whose world rotation, as the last pass left it, is finite
     /// but not a unit quaternion (see [`PropagationStats::non_unit`]): a
     /// scan of the cache's copies, for reporting them by entity.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Quat;
+    /// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// world.spawn_node(LocalTransform::IDENTITY);
+    /// let bad = world.spawn_node(LocalTransform::IDENTITY);
+    /// // A hand write that skips normalising.
+    /// world.get::<&mut LocalTransform>(bad)?.rotation = Quat::from_xyzw(0.0, 0.0, 0.0, 2.0);
+    /// assert_eq!(propagate_transforms(&mut world, &mut cache).non_unit, 1);
+    /// assert_eq!(cache.non_unit_nodes().collect::<Vec<_>>(), vec![bad]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn non_unit_nodes(&self) -> impl Iterator<Item = Entity> + '_ {
         self.entities
             .iter()
@@ -1204,6 +1514,22 @@ impl TransformCache {
     /// The nodes whose world transform, as the last pass left it, is not
     /// finite (see [`PropagationStats::non_finite`]): a scan of the cache's
     /// copies, for reporting them by entity.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// let root = world.spawn_node(LocalTransform::IDENTITY);
+    /// let bad = world.spawn_child(root, LocalTransform::IDENTITY)?;
+    /// world.get::<&mut LocalTransform>(bad)?.translation = Vec3::NAN;
+    /// assert_eq!(propagate_transforms(&mut world, &mut cache).non_finite, 1);
+    /// assert_eq!(cache.non_finite_nodes().collect::<Vec<_>>(), vec![bad]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn non_finite_nodes(&self) -> impl Iterator<Item = Entity> + '_ {
         self.entities
             .iter()

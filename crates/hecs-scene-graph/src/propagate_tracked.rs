@@ -24,6 +24,16 @@ use std::num::NonZeroU32;
 
 /// The default of [`TransformCache::set_verify_interval`]: every 64th pass
 /// in debug builds, never in release builds.
+///
+/// # Examples
+///
+/// ```
+/// use std::num::NonZeroU32;
+/// use hecs_scene_graph::DEFAULT_VERIFY_INTERVAL;
+///
+/// let expected = if cfg!(debug_assertions) { NonZeroU32::new(64) } else { None };
+/// assert_eq!(DEFAULT_VERIFY_INTERVAL, expected);
+/// ```
 pub const DEFAULT_VERIFY_INTERVAL: Option<NonZeroU32> = if cfg!(debug_assertions) {
     NonZeroU32::new(64)
 } else {
@@ -165,6 +175,27 @@ impl TransformCache {
     ///
     /// Like a trusting cache, a tracked cache keeps one entity in the
     /// world ([`sentinel`](Self::sentinel)), which holds its log.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{mark_changed, propagate_transforms, LocalTransform, SceneGraphExt, TransformCache, WorldTransform};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// cache.track_changes(true);
+    /// cache.set_verify_interval(None);
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// propagate_transforms(&mut world, &mut cache);
+    /// world.get::<&mut LocalTransform>(node)?.translation = Vec3::X;
+    /// propagate_transforms(&mut world, &mut cache); // not marked: not seen
+    /// assert_eq!(world.get::<&WorldTransform>(node)?.translation, Vec3::ZERO);
+    /// mark_changed(&mut world, node);
+    /// propagate_transforms(&mut world, &mut cache);
+    /// assert_eq!(world.get::<&WorldTransform>(node)?.translation, Vec3::X);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn track_changes(&mut self, on: bool) {
         match (on, self.tracked.is_some()) {
             (true, false) => self.tracked = Some(Box::new(Tracked::new())),
@@ -174,6 +205,19 @@ impl TransformCache {
     }
 
     /// Whether the cache is in tracked mode ([`track_changes`](Self::track_changes)).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::TransformCache;
+    ///
+    /// let mut cache = TransformCache::new();
+    /// assert!(!cache.tracks_changes());
+    /// cache.track_changes(true);
+    /// assert!(cache.tracks_changes());
+    /// cache.track_changes(false);
+    /// assert!(!cache.tracks_changes());
+    /// ```
     #[must_use]
     pub fn tracks_changes(&self) -> bool {
         self.tracked.is_some()
@@ -185,6 +229,24 @@ impl TransformCache {
     /// [`PropagationStats::unmarked`]); `None` never verifies. The default
     /// is [`DEFAULT_VERIFY_INTERVAL`]: every 64th pass in debug builds,
     /// never in release builds. Does nothing outside tracked mode.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache, WorldTransform};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// cache.track_changes(true);
+    /// cache.set_verify_interval(std::num::NonZeroU32::new(1)); // every pass verifies
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// propagate_transforms(&mut world, &mut cache);
+    /// world.get::<&mut LocalTransform>(node)?.translation = Vec3::X; // not marked
+    /// assert_eq!(propagate_transforms(&mut world, &mut cache).unmarked, 1);
+    /// assert_eq!(world.get::<&WorldTransform>(node)?.translation, Vec3::X);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn set_verify_interval(&mut self, passes: Option<NonZeroU32>) {
         if let Some(t) = &mut self.tracked {
             t.verify_every = passes;
@@ -193,6 +255,25 @@ impl TransformCache {
 
     /// The nodes the last verification of a tracked cache found changed
     /// without a mark (empty outside tracked mode).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{propagate_transforms, LocalTransform, SceneGraphExt, TransformCache};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let mut cache = TransformCache::new();
+    /// cache.track_changes(true);
+    /// cache.set_verify_interval(std::num::NonZeroU32::new(1));
+    /// world.spawn_node(LocalTransform::IDENTITY);
+    /// let node = world.spawn_node(LocalTransform::IDENTITY);
+    /// propagate_transforms(&mut world, &mut cache);
+    /// world.get::<&mut LocalTransform>(node)?.scale = Vec3::splat(2.0); // not marked
+    /// propagate_transforms(&mut world, &mut cache);
+    /// assert_eq!(cache.unmarked_nodes(), &[node]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn unmarked_nodes(&self) -> &[Entity] {
         self.tracked.as_ref().map_or(&[], |t| &t.unmarked)

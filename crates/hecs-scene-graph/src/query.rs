@@ -11,6 +11,27 @@ use std::fmt;
 
 /// Which objects a query keeps: those whose query mask shares a bit with
 /// `mask`, and, with `visible_only`, only visible ones.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+/// let node = world.spawn_node(LocalTransform::IDENTITY);
+/// let ghost = world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE)?), Visible(false)));
+/// world.attach_object(node, ghost)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// update_bounds(&world, &cache, &mut bounds);
+/// let (area, mut hits) = (Aabb::new(Vec3::ZERO, Vec3::ONE)?, Vec::new());
+/// bounds.query_box(&area, QueryFilter::ALL, &mut hits);
+/// assert_eq!(hits.len(), 1); // hidden objects are found...
+/// bounds.query_box(&area, QueryFilter { visible_only: true, ..QueryFilter::ALL }, &mut hits);
+/// assert!(hits.is_empty()); // ...unless asked not to
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct QueryFilter {
     /// Kept: objects with `query_mask & mask != 0`.
@@ -21,12 +42,31 @@ pub struct QueryFilter {
 
 impl QueryFilter {
     /// Every object, hidden ones included (OGRE's scene queries' default).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::QueryFilter;
+    ///
+    /// assert_eq!(QueryFilter::ALL, QueryFilter::default());
+    /// assert_eq!(QueryFilter::ALL.mask, u32::MAX);
+    /// assert!(!QueryFilter::ALL.visible_only);
+    /// ```
     pub const ALL: Self = Self {
         mask: u32::MAX,
         visible_only: false,
     };
 
     /// Objects whose query mask shares a bit with `mask`.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use hecs_scene_graph::QueryFilter;
+    ///
+    /// let filter = QueryFilter::with_mask(0b0100);
+    /// assert_eq!(filter, QueryFilter { mask: 0b0100, visible_only: false });
+    /// ```
     #[must_use]
     pub fn with_mask(mask: u32) -> Self {
         Self { mask, ..Self::ALL }
@@ -40,6 +80,25 @@ impl Default for QueryFilter {
 }
 
 /// An object a box or sphere query found, and its node.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+/// let node = world.spawn_node(LocalTransform::from_translation(Vec3::new(3.0, 0.0, 0.0)));
+/// let rock = world.spawn((LocalBounds(Aabb::from_center(Vec3::ZERO, Vec3::splat(0.5))?),));
+/// world.attach_object(node, rock)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// update_bounds(&world, &cache, &mut bounds);
+/// let mut hits = Vec::new();
+/// bounds.query_sphere(Vec3::ZERO, 3.0, QueryFilter::ALL, &mut hits)?;
+/// assert_eq!(hits, vec![QueryHit { object: rock, node }]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct QueryHit {
     /// The object.
@@ -49,6 +108,25 @@ pub struct QueryHit {
 }
 
 /// An object a ray query found: where the ray enters its world box.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+/// let node = world.spawn_node(LocalTransform::from_translation(Vec3::new(0.0, 0.0, -10.0)));
+/// let wall = world.spawn((LocalBounds(Aabb::from_center(Vec3::ZERO, Vec3::ONE)?),));
+/// world.attach_object(node, wall)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// update_bounds(&world, &cache, &mut bounds);
+/// let mut hits = Vec::new();
+/// bounds.query_ray(Vec3::ZERO, Vec3::NEG_Z, QueryFilter::ALL, &mut hits)?;
+/// assert_eq!((hits[0].object, hits[0].node, hits[0].distance), (wall, node, 9.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RayHit {
     /// The object.
@@ -64,6 +142,27 @@ pub struct RayHit {
 
 /// One entry of the render list: a visible object and its world matrix
 /// (its node's, OGRE's `_getParentNodeFullTransform`).
+///
+/// # Examples
+///
+/// ```
+/// use glam::{camera::rh::{proj::directx::perspective, view::look_at_mat4}, Vec3};
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+/// let node = world.spawn_node(LocalTransform::from_translation(Vec3::Y));
+/// let mesh = world.spawn((LocalBounds(Aabb::from_center(Vec3::ZERO, Vec3::ONE)?),));
+/// world.attach_object(node, mesh)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// update_bounds(&world, &cache, &mut bounds);
+/// let view = look_at_mat4(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y);
+/// let frustum = Frustum::from_view_projection(perspective(1.0, 1.0, 0.1, 100.0) * view)?;
+/// let mut list = Vec::new();
+/// bounds.query_frustum(&cache, &frustum, u32::MAX, &mut list)?;
+/// assert_eq!((list[0].object, list[0].node, list[0].world.translation), (mesh, node, Vec3::Y.into()));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderItem {
     /// The object.
@@ -75,6 +174,20 @@ pub struct RenderItem {
 }
 
 /// Why a query was refused.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{BoundsCache, QueryError, QueryFilter};
+///
+/// let bounds = BoundsCache::new();
+/// let mut hits = Vec::new();
+/// let negative = bounds.query_sphere(Vec3::ZERO, -1.0, QueryFilter::ALL, &mut hits);
+/// assert_eq!(negative, Err(QueryError::NegativeRadius(-1.0)));
+/// let zero = bounds.query_ray(Vec3::ZERO, Vec3::ZERO, QueryFilter::ALL, &mut Vec::new());
+/// assert_eq!(zero, Err(QueryError::ZeroDirection));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum QueryError {
@@ -109,6 +222,27 @@ impl std::error::Error for QueryError {}
 impl BoundsCache {
     /// The objects whose world box intersects `b` (touching counts), in
     /// depth-first order; `out` is cleared first.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::*;
+    ///
+    /// let mut world = hecs::World::new();
+    /// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+    /// let near = world.spawn_node(LocalTransform::IDENTITY);
+    /// let far = world.spawn_node(LocalTransform::from_translation(Vec3::new(10.0, 0.0, 0.0)));
+    /// let (a, b) = (world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE)?),)), world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE)?),)));
+    /// world.attach_object(near, a)?;
+    /// world.attach_object(far, b)?;
+    /// propagate_transforms(&mut world, &mut cache);
+    /// update_bounds(&world, &cache, &mut bounds);
+    /// let mut hits = Vec::new();
+    /// bounds.query_box(&Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0))?, QueryFilter::ALL, &mut hits);
+    /// assert_eq!(hits, vec![QueryHit { object: a, node: near }]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn query_box(&self, b: &Aabb, filter: QueryFilter, out: &mut Vec<QueryHit>) {
         let b = Bounds::of(Some(b));
         let reach = |x: &Bounds| {
@@ -132,6 +266,28 @@ impl BoundsCache {
     ///
     /// [`QueryError::NonFinite`] or [`QueryError::NegativeRadius`]; `out`
     /// is left empty.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::*;
+    ///
+    /// let mut world = hecs::World::new();
+    /// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+    /// let node = world.spawn_node(LocalTransform::from_translation(Vec3::new(5.0, 0.0, 0.0)));
+    /// let rock = world.spawn((LocalBounds(Aabb::new(Vec3::ZERO, Vec3::ONE)?),));
+    /// world.attach_object(node, rock)?;
+    /// propagate_transforms(&mut world, &mut cache);
+    /// update_bounds(&world, &cache, &mut bounds);
+    /// let mut hits = Vec::new();
+    /// // The box starts at x = 5: a radius of 5 reaches it, 4.9 does not.
+    /// bounds.query_sphere(Vec3::ZERO, 5.0, QueryFilter::ALL, &mut hits)?;
+    /// assert_eq!(hits.len(), 1);
+    /// bounds.query_sphere(Vec3::ZERO, 4.9, QueryFilter::ALL, &mut hits)?;
+    /// assert!(hits.is_empty());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn query_sphere(
         &self,
         center: Vec3,
@@ -160,6 +316,28 @@ impl BoundsCache {
     ///
     /// [`QueryError::NonFinite`] or [`QueryError::ZeroDirection`]; `out` is
     /// left empty.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::*;
+    ///
+    /// let mut world = hecs::World::new();
+    /// let (mut cache, mut bounds) = (TransformCache::new(), BoundsCache::new());
+    /// for x in [8.0, 3.0] {
+    ///     let node = world.spawn_node(LocalTransform::from_translation(Vec3::new(x, 0.0, 0.0)));
+    ///     let rock = world.spawn((LocalBounds(Aabb::from_center(Vec3::ZERO, Vec3::splat(0.5))?),));
+    ///     world.attach_object(node, rock)?;
+    /// }
+    /// propagate_transforms(&mut world, &mut cache);
+    /// update_bounds(&world, &cache, &mut bounds);
+    /// let mut hits = Vec::new();
+    /// bounds.query_ray(Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0), QueryFilter::ALL, &mut hits)?;
+    /// // Nearest first, distances along the normalised direction.
+    /// assert_eq!(hits.iter().map(|h| h.distance).collect::<Vec<_>>(), vec![2.5, 7.5]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn query_ray(
         &self,
         origin: Vec3,
@@ -213,6 +391,28 @@ impl BoundsCache {
     /// the last [`update_bounds`](crate::update_bounds) (or is another
     /// cache): the boxes would not be those of the matrices. `out` is left
     /// empty.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::{camera::rh::{proj::directx::perspective, view::look_at_mat4}, Vec3};
+    /// use hecs_scene_graph::*;
+    ///
+    /// let mut world = hecs::World::new();
+    /// let (mut cache, mut bounds, mut list) = (TransformCache::new(), BoundsCache::new(), Vec::new());
+    /// for z in [0.0, 20.0] { // in front of the camera at z = 10, and behind it
+    ///     let node = world.spawn_node(LocalTransform::from_translation(Vec3::new(0.0, 0.0, z)));
+    ///     let mesh = world.spawn((LocalBounds(Aabb::from_center(Vec3::ZERO, Vec3::ONE)?),));
+    ///     world.attach_object(node, mesh)?;
+    /// }
+    /// propagate_transforms(&mut world, &mut cache);
+    /// update_bounds(&world, &cache, &mut bounds);
+    /// let camera = look_at_mat4(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y);
+    /// let frustum = Frustum::from_view_projection(perspective(1.0, 1.0, 0.1, 100.0) * camera)?;
+    /// bounds.query_frustum(&cache, &frustum, u32::MAX, &mut list)?;
+    /// assert_eq!(list.iter().map(|item| item.world.translation.z).collect::<Vec<_>>(), vec![0.0]);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn query_frustum(
         &self,
         transforms: &TransformCache,

@@ -52,6 +52,25 @@ pub struct ChildOf(pub Entity);
 
 /// A [`ChildOf`] request that was refused: nothing changed but the
 /// request's removal.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let mut cache = TransformCache::new();
+/// let a = world.spawn_node(LocalTransform::IDENTITY);
+/// let b = world.spawn_child(a, LocalTransform::IDENTITY)?;
+/// world.insert_one(a, ChildOf(b))?; // a under its own child: refused
+/// assert_eq!(propagate_transforms(&mut world, &mut cache).refused_requests, 1);
+/// let refused = &cache.refused_requests()[0];
+/// assert_eq!((refused.entity, refused.parent), (a, b));
+/// assert_eq!(refused.error, HierarchyError::Cycle { child: a, parent: b });
+/// assert!(world.get::<&ChildOf>(a).is_err()); // the request is removed
+/// assert_eq!(parent_of(&world, a), None);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RefusedRequest {
     /// The entity that carried the request.

@@ -14,6 +14,23 @@ use hecs::{Entity, World};
 ///
 /// Set with [`NodeMut::set_auto_tracking`](crate::NodeMut::set_auto_tracking),
 /// which checks the target; the fields are read-only.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::{AutoTrack, LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let camera = world.spawn_node(LocalTransform::IDENTITY);
+/// let ship = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+/// world.node_mut(camera)?.set_auto_tracking(Some(ship), Vec3::NEG_Z, Vec3::Y)?;
+/// let track = *world.get::<&AutoTrack>(camera)?;
+/// assert_eq!((track.target(), track.offset()), (ship, Vec3::Y));
+/// world.node_mut(camera)?.set_auto_tracking(None, Vec3::NEG_Z, Vec3::ZERO)?;
+/// assert!(world.get::<&AutoTrack>(camera).is_err()); // switched off
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
@@ -31,6 +48,20 @@ pub struct AutoTrack {
 
 impl AutoTrack {
     /// The tracked node.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{AutoTrack, LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let camera = world.spawn_node(LocalTransform::IDENTITY);
+    /// let ship = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    /// world.node_mut(camera)?.set_auto_tracking(Some(ship), Vec3::NEG_Z, Vec3::ZERO)?;
+    /// assert_eq!(world.get::<&AutoTrack>(camera)?.target(), ship);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn target(&self) -> Entity {
         self.target
@@ -38,12 +69,40 @@ impl AutoTrack {
 
     /// The node's direction that is turned towards the target (unit;
     /// OGRE's default is `−Z`).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{AutoTrack, LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let camera = world.spawn_node(LocalTransform::IDENTITY);
+    /// let ship = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    /// world.node_mut(camera)?.set_auto_tracking(Some(ship), Vec3::new(0.0, 0.0, 2.0), Vec3::ZERO)?;
+    /// assert_eq!(world.get::<&AutoTrack>(camera)?.local_direction(), Vec3::Z); // unit
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn local_direction(&self) -> Vec3 {
         self.local_direction
     }
 
     /// Added to the target's derived position (world space).
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use glam::Vec3;
+    /// use hecs_scene_graph::{AutoTrack, LocalTransform, SceneGraphExt};
+    ///
+    /// let mut world = hecs::World::new();
+    /// let camera = world.spawn_node(LocalTransform::IDENTITY);
+    /// let ship = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+    /// world.node_mut(camera)?.set_auto_tracking(Some(ship), Vec3::NEG_Z, Vec3::new(0.0, 2.0, 0.0))?;
+    /// assert_eq!(world.get::<&AutoTrack>(camera)?.offset(), Vec3::new(0.0, 2.0, 0.0));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     #[must_use]
     pub fn offset(&self) -> Vec3 {
         self.offset
@@ -51,6 +110,25 @@ impl AutoTrack {
 }
 
 /// What one [`track_targets`] pass did.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let mut cache = TransformCache::new();
+/// let camera = world.spawn_node(LocalTransform::IDENTITY);
+/// let ship = world.spawn_node(LocalTransform::from_translation(Vec3::X));
+/// world.node_mut(camera)?.set_auto_tracking(Some(ship), Vec3::NEG_Z, Vec3::ZERO)?;
+/// world.despawn_node(ship)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// let report = track_targets(&mut world, &mut cache);
+/// assert_eq!((report.tracked, report.lost), (0, vec![(camera, ship)]));
+/// assert!(world.get::<&AutoTrack>(camera).is_err()); // tracking switched off
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
 pub struct TrackingReport {
@@ -83,6 +161,26 @@ pub struct TrackingReport {
 ///
 /// After [`propagate_transforms`](crate::propagate_transforms) with the same
 /// `cache`, before the bounds pass.
+///
+/// # Examples
+///
+/// ```
+/// use glam::Vec3;
+/// use hecs_scene_graph::*;
+///
+/// let mut world = hecs::World::new();
+/// let mut cache = TransformCache::new();
+/// let camera = world.spawn_node(LocalTransform::IDENTITY);
+/// let lens = world.spawn_child(camera, LocalTransform::from_translation(Vec3::NEG_Z))?;
+/// let ship = world.spawn_node(LocalTransform::from_translation(Vec3::new(10.0, 0.0, 0.0)));
+/// world.node_mut(camera)?.set_auto_tracking(Some(ship), Vec3::NEG_Z, Vec3::ZERO)?;
+/// propagate_transforms(&mut world, &mut cache);
+/// let report = track_targets(&mut world, &mut cache);
+/// assert_eq!((report.tracked, report.updated), (1, 2)); // the camera and its child
+/// // The child's world transform already follows the turn.
+/// assert!(world.get::<&WorldTransform>(lens)?.translation.abs_diff_eq(Vec3::X, 1e-5));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn track_targets(world: &mut World, cache: &mut TransformCache) -> TrackingReport {
     let mut report = TrackingReport::default();
     let mut trackers = std::mem::take(&mut cache.trackers);

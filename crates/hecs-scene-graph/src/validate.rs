@@ -9,6 +9,24 @@ use std::fmt;
 /// One inconsistency found by [`validate`]. The hierarchy API never creates
 /// any of them; they come from editing `Parent` / `Children` or despawning
 /// entities behind its back.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::{validate, Children, Inconsistency, LocalTransform, SceneGraphExt};
+///
+/// let mut world = hecs::World::new();
+/// let parent = world.spawn_node(LocalTransform::IDENTITY);
+/// let child = world.spawn_child(parent, LocalTransform::IDENTITY)?;
+/// world.remove_one::<Children>(parent)?; // behind the API's back
+/// assert_eq!(validate(&world), vec![Inconsistency::MissingChild { parent, node: child }]);
+/// let lamp = world.spawn(());
+/// world.attach_object(child, lamp)?;
+/// world.despawn(child)?; // the lamp stays attached to a dead node
+/// let found = validate(&world);
+/// assert!(found.contains(&Inconsistency::DanglingAttachment { object: lamp, node: child }));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum Inconsistency {
