@@ -278,10 +278,19 @@ fn demo_picture(
         .take(FEATURED)
         .collect();
     pic.text(
-        (900.0, 134.0),
+        (900.0, 118.0),
         "rigs in view, from the front",
         16.0,
         INK,
+        Anchor::Start,
+    );
+    // The benchmark rig has the 68 joints of a humanoid but the bone
+    // offsets of docs/SCENES.md, not a body's: say so under the title.
+    pic.text(
+        (900.0, 140.0),
+        "the benchmark rig: 68 humanoid joints, synthetic bone offsets, animated",
+        13.0,
+        MUTED,
         Anchor::Start,
     );
     let joints = HUMANOID68.len();
