@@ -603,3 +603,18 @@ fn markers_are_found_along_the_time_after_a_switch_away_from_ping_pong() {
         assert_eq!(a.ended, ended, "{mode:?}");
     }
 }
+
+/// A playback set by hand far shorter than its clip's markers (1e-30 s
+/// against a marker at 0.5): an advance returns at once, no marker is
+/// listed (no lap of the short playback holds one), and the time stays in
+/// the playback.
+#[test]
+fn an_advance_ends_when_the_markers_lie_past_the_playback_length() {
+    let list = markers(1.0, &[("mid", 0.5)]);
+    for mode in [LoopMode::Loop, LoopMode::PingPong] {
+        let mut p = playback(1e-30, mode, 1.0, 0.0);
+        let a = p.advance(1.0 / 60.0, &list);
+        assert!(a.markers.is_empty(), "{mode:?}");
+        assert!((0.0..=1e-30).contains(&p.time()), "{mode:?}: {}", p.time());
+    }
+}

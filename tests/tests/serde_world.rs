@@ -265,4 +265,10 @@ fn a_saved_player_outside_its_clip_is_refused_and_its_ids_stay_unique() {
     )
     .expect("binds");
     assert_ne!(second, first, "a fresh state id");
+
+    // A state id that leaves no id to give is refused, naming the counter.
+    let full = text.replacen("\"id\":0", &format!("\"id\":{}", u32::MAX), 1);
+    assert_ne!(full, text, "the edit applies");
+    let e = serde_json::from_str::<AnimationPlayer>(&full).expect_err("exhausted");
+    assert!(e.to_string().contains("counters exhausted"), "{e}");
 }

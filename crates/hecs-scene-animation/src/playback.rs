@@ -432,9 +432,18 @@ fn crossings<F: Fn(usize) -> (usize, f32)>(
     } else {
         ((hi / l).floor() + 1.0, (lo / l).floor() - 1.0, -1.0)
     };
-    while out.markers.len() < MAX_MARKER_HITS && (k - end) * step <= 0.0 {
+    // Every lap inside the span holds each marker in `[0, L)` once, so
+    // `MAX_MARKER_HITS + 2` laps list all that can be listed; the bound
+    // also ends a playback whose length is not its clip's (markers past
+    // `L`, which no lap near the span holds) and a `k` too large to step.
+    let mut laps = 0;
+    while out.markers.len() < MAX_MARKER_HITS
+        && (k - end) * step <= 0.0
+        && laps <= MAX_MARKER_HITS + 2
+    {
         lap(k, l, points, forward, &inside, out);
         k += step;
+        laps += 1;
     }
     let listed = (out.markers.len() - before) as f64;
     out.markers_dropped += (total - listed).max(0.0) as u64;

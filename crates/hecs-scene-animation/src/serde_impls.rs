@@ -77,8 +77,16 @@ impl<'de> Deserialize<'de> for AnimationPlayer {
         };
         for s in &mut player.states {
             s.cursors = vec![[0; 3]; s.targets.len()];
-            // A hand-edited counter must not hand out a state's id again.
+            // A hand-edited counter must not hand out a state's id or an
+            // enable stamp again (the stamps order the Relative blend).
             player.next_id = player.next_id.max(s.id.0.saturating_add(1));
+            player.next_stamp = player.next_stamp.max(s.enable_stamp.saturating_add(1));
+        }
+        if player.next_id == u32::MAX || player.next_stamp == u64::MAX {
+            return Err(D::Error::custom(format!(
+                "player counters exhausted (next state id {}, next enable stamp {}): no room for another state",
+                player.next_id, player.next_stamp
+            )));
         }
         player.reindex();
         Ok(player)

@@ -5,7 +5,7 @@
 //! tiny-skia fills like any other path, so text is anti-aliased, kerned
 //! and can turn (vertical axis titles).
 
-use ab_glyph::{Font, FontRef, OutlineCurve, PxScale, ScaleFont};
+use ab_glyph::{Font, FontRef, GlyphId, OutlineCurve, PxScale, ScaleFont};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::OnceLock;
@@ -82,23 +82,34 @@ pub(crate) struct Picture {
     shapes: Vec<Shape>,
 }
 
-/// The width of `text` set at `size` pixels (kerning included).
-pub(crate) fn text_width(text: &str, size: f32) -> f32 {
-    let Ok(font) = font() else {
-        return 0.6 * size * text.chars().count() as f32;
-    };
+/// Lays out `text` at `size` pixels: calls `glyph` with each glyph and
+/// its pen position (kerning included) and returns the advance of the
+/// whole text.
+fn layout(
+    font: &FontRef<'static>,
+    text: &str,
+    size: f32,
+    mut glyph: impl FnMut(GlyphId, f32),
+) -> f32 {
     let scaled = font.as_scaled(PxScale::from(size));
-    let mut width = 0.0;
+    let mut pen = 0.0;
     let mut previous = None;
     for c in text.chars() {
         let id = font.glyph_id(c);
         if let Some(p) = previous {
-            width += scaled.kern(p, id);
+            pen += scaled.kern(p, id);
         }
-        width += scaled.h_advance(id);
+        glyph(id, pen);
+        pen += scaled.h_advance(id);
         previous = Some(id);
     }
-    width
+    pen
+}
+
+/// The width of `text` set at `size` pixels (0 if the font cannot be
+/// read; drawing then reports that).
+pub(crate) fn text_width(text: &str, size: f32) -> f32 {
+    font().map_or(0.0, |font| layout(font, text, size, |_, _| {}))
 }
 
 impl Picture {
@@ -319,56 +330,70 @@ fn text_path(text: &str, size: f32, start: f32) -> Result<Option<tiny_skia::Path
     let scaled = font.as_scaled(PxScale::from(size));
     let (sx, sy) = (scaled.h_scale_factor(), scaled.v_scale_factor());
     let mut pb = PathBuilder::new();
-    let mut pen = start;
-    let mut previous = None;
-    for c in text.chars() {
-        let id = font.glyph_id(c);
-        if let Some(p) = previous {
-            pen += scaled.kern(p, id);
-        }
+    layout(font, text, size, |id, pen| {
         if let Some(outline) = font.outline(id) {
-            let at = |p: ab_glyph::Point| (pen + p.x * sx, -p.y * sy);
-            let mut last: Option<(f32, f32)> = None;
-            for curve in &outline.curves {
-                let (first, rest) = match *curve {
-                    OutlineCurve::Line(a, b) => (a, vec![b]),
-                    OutlineCurve::Quad(a, b, c) => (a, vec![b, c]),
-                    OutlineCurve::Cubic(a, b, c, d) => (a, vec![b, c, d]),
-                };
-                let first = at(first);
-                if last != Some(first) {
-                    if last.is_some() {
-                        pb.close();
-                    }
-                    pb.move_to(first.0, first.1);
-                }
-                let rest: Vec<(f32, f32)> = rest.into_iter().map(at).collect();
-                match rest.as_slice() {
-                    [b] => pb.line_to(b.0, b.1),
-                    [b, c] => pb.quad_to(b.0, b.1, c.0, c.1),
-                    [b, c, d] => pb.cubic_to(b.0, b.1, c.0, c.1, d.0, d.1),
-                    _ => {}
-                }
-                last = rest.last().copied();
-            }
+            let at = |p: ab_glyph::Point| (start + pen + p.x * sx, -p.y * sy);
+            outline_to_path(&mut pb, &outline.curves, at);
+        }
+    });
+    Ok(pb.finish())
+}
+
+/// Appends a glyph's outline curves to `pb`, each contour closed, with
+/// `at` placing the font's points.
+fn outline_to_path(
+    pb: &mut PathBuilder,
+    curves: &[OutlineCurve],
+    at: impl Fn(ab_glyph::Point) -> (f32, f32),
+) {
+    let mut last: Option<(f32, f32)> = None;
+    for curve in curves {
+        let (first, rest) = match *curve {
+            OutlineCurve::Line(a, b) => (a, vec![b]),
+            OutlineCurve::Quad(a, b, c) => (a, vec![b, c]),
+            OutlineCurve::Cubic(a, b, c, d) => (a, vec![b, c, d]),
+        };
+        let first = at(first);
+        if last != Some(first) {
             if last.is_some() {
                 pb.close();
             }
+            pb.move_to(first.0, first.1);
         }
-        pen += scaled.h_advance(id);
-        previous = Some(id);
+        let rest: Vec<(f32, f32)> = rest.into_iter().map(&at).collect();
+        match rest.as_slice() {
+            [b] => pb.line_to(b.0, b.1),
+            [b, c] => pb.quad_to(b.0, b.1, c.0, c.1),
+            [b, c, d] => pb.cubic_to(b.0, b.1, c.0, c.1, d.0, d.1),
+            _ => {}
+        }
+        last = rest.last().copied();
     }
-    Ok(pb.finish())
+    if last.is_some() {
+        pb.close();
+    }
 }
 
 fn hex([r, g, b]: Rgb) -> String {
     format!("#{r:02x}{g:02x}{b:02x}")
 }
 
+/// `text` as SVG text content: `&`, `<` and `>` escaped, and what XML 1.0
+/// cannot hold (control characters but tab, line feed and carriage return;
+/// U+FFFE, U+FFFF) shown as U+FFFD.
 fn escape(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '\t' | '\n' | '\r' => out.push(c),
+            c if c < ' ' || c == '\u{FFFE}' || c == '\u{FFFF}' => out.push('\u{FFFD}'),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 fn svg_shape(out: &mut String, shape: &Shape) {

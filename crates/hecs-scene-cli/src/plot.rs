@@ -74,9 +74,15 @@ fn ticks(lo: f32, hi: f32) -> Vec<f32> {
         .map(|m| m * power)
         .find(|&s| s >= raw)
         .unwrap_or(10.0 * power);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    (first..=last).map(|k| k as f32 * step).collect()
+    // A span too small for `f32` steps (a clip of 1e-45 s) or ticks too
+    // many to be steps of one span: none.
+    let (first, last) = ((lo / step).ceil(), (hi / step).floor());
+    if !(step > 0.0 && first.is_finite() && last.is_finite() && last - first <= 100.0) {
+        return Vec::new();
+    }
+    (first as i64..=last as i64)
+        .map(|k| k as f32 * step)
+        .collect()
 }
 
 /// The range a panel shows for `values`: padded, then widened to whole

@@ -420,6 +420,37 @@ fn a_gif_goes_with_a_scene_and_a_clip_and_ends_in_gif() {
 }
 
 #[test]
+fn a_clip_too_short_for_ticks_and_a_name_xml_cannot_hold_still_plot() {
+    let file = temp("tiny.json");
+    std::fs::write(
+        &file,
+        r#"{ "nodes": [{ "name": "a\u0001<&>" }], "animations": [{ "name": "t", "length": 1e-45,
+  "tracks": [{ "node": "a\u0001<&>", "keyframes": [{ "time": 0 }, { "time": 1e-45, "translation": [1, 0, 0] }] }] }] }"#,
+    )
+    .expect("written");
+    let file = file.to_str().unwrap();
+    let png = temp("tiny.png");
+    let o = run(&[
+        "plot",
+        file,
+        "--animation",
+        "t",
+        "--node",
+        "0",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let svg = temp("tiny.svg");
+    let o = run(&["plot", file, "--scene", "--out", svg.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&svg).expect("written");
+    // The control character XML cannot hold is replaced; the rest escaped.
+    assert!(text.contains(">a\u{FFFD}&lt;&amp;&gt;<"), "{text}");
+    assert!(!text.contains('\u{1}'));
+}
+
+#[test]
 fn bench_json_prints_one_line_with_every_field() {
     let o = run(&[
         "bench",
