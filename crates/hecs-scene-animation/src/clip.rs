@@ -1223,21 +1223,11 @@ fn build_vec3(c: &RawChannel<Vec3>) -> Channel<Vec3> {
     }
 }
 
-/// `q` normalised, or `None` for a zero quaternion. Scaling by the largest
-/// component first keeps huge and tiny (but non-zero) keys finite; a key
-/// that is already unit to rounding is kept bit for bit, so normalising is
-/// idempotent.
+/// `q` normalised ([`normalised`](hecs_scene_graph::normalised): a key
+/// already unit to rounding is kept bit for bit, so normalising is
+/// idempotent), or `None` for a zero or non-finite quaternion.
 pub(crate) fn unit(q: Quat) -> Option<Quat> {
-    if (q.length_squared() - 1.0).abs() <= 4.0 * f32::EPSILON {
-        return Some(q);
-    }
-    let m = q.x.abs().max(q.y.abs()).max(q.z.abs()).max(q.w.abs());
-    if !(m > 0.0 && m.is_finite()) {
-        return None;
-    }
-    let s = q / m;
-    let n = s / s.length();
-    n.is_finite().then_some(n)
+    hecs_scene_graph::normalised(q.to_array()).map(Quat::from_array)
 }
 
 /// A checked rotation channel, built: keys normalised, tangents made. A

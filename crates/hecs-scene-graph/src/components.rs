@@ -952,3 +952,37 @@ impl From<WorldTransformA> for WorldTransform {
         }
     }
 }
+
+/// `v` at unit length, for values read back from a file or a save: `v`
+/// itself, bit for bit, when it is already unit to `f32` rounding (`|v|²`
+/// within 1e-6 of 1, summed in `f64`), else `v / |v|` computed in `f64`
+/// (so huge and tiny vectors stay finite); `None` for a zero or non-finite
+/// `v`. Normalising twice gives the same bits as once, which makes load →
+/// save → load the identity. The scene-file loader, saved `AutoTrack`s and
+/// clip keys all normalise with it.
+///
+/// # Examples
+///
+/// ```
+/// use hecs_scene_graph::normalised;
+///
+/// assert_eq!(normalised([0.0, 3.0, 4.0]), Some([0.0, 0.6, 0.8]));
+/// let q = [0.0, 0.70710677, 0.0, 0.70710677];
+/// assert_eq!(normalised(q), Some(q)); // already unit: kept bit for bit
+/// let once = normalised([1.0, 2.0, 3.0]).unwrap();
+/// assert_eq!(normalised(once), Some(once));
+/// assert_eq!(normalised([0.0; 3]), None);
+/// assert_eq!(normalised([f32::NAN, 0.0, 1.0]), None);
+/// ```
+#[must_use]
+pub fn normalised<const N: usize>(v: [f32; N]) -> Option<[f32; N]> {
+    let len2: f64 = v.iter().map(|&c| f64::from(c) * f64::from(c)).sum();
+    if len2 <= 0.0 || !len2.is_finite() {
+        return None;
+    }
+    if (len2 - 1.0).abs() <= 1e-6 {
+        return Some(v);
+    }
+    let len = len2.sqrt();
+    Some(v.map(|c| (f64::from(c) / len) as f32))
+}

@@ -64,7 +64,7 @@ pub use bounds::{BoundsCache, BoundsStats, update_bounds};
 pub use changes::{change_marks_wanted, mark_changed, mark_changed_all};
 pub use components::{
     Children, FixedYawAxis, Inherit, InitialTransform, LocalTransform, Name, Parent,
-    TransformSpace, UNIT_TOLERANCE, WorldTransform, WorldTransformA,
+    TransformSpace, UNIT_TOLERANCE, WorldTransform, WorldTransformA, normalised,
 };
 pub use error::{BatchError, HierarchyError, NodeError};
 pub use frustum::{DepthRange, Frustum, FrustumError};

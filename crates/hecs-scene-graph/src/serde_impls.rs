@@ -98,8 +98,7 @@ impl TryFrom<AutoTrackData> for AutoTrack {
             ));
         }
         // A direction written unit stays as it was, bit for bit.
-        let unit = (dir.length_squared() - 1.0).abs() <= 4.0 * f32::EPSILON;
-        let local_direction = if unit { Some(dir) } else { dir.try_normalize() };
+        let local_direction = crate::normalised(dir.to_array()).map(Vec3::from_array);
         let local_direction = local_direction.ok_or_else(|| {
             format!("auto-tracking of {target:?}: local_direction {dir} has no direction")
         })?;

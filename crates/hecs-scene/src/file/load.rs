@@ -10,7 +10,7 @@ use hecs_scene_animation::{
     Interpolation, LoadedClip, RawChannel, RawClip, RawTrack, RotationMode, StateId,
 };
 use hecs_scene_graph::{
-    Aabb, AabbError, BatchError, Inherit, LocalTransform, NewNode, NewTrack, NodeBatch,
+    Aabb, AabbError, BatchError, Inherit, LocalTransform, NewNode, NewTrack, NodeBatch, normalised,
 };
 use std::collections::HashMap;
 use std::path::Path;
@@ -333,21 +333,6 @@ pub(super) struct Plan {
     clips: Vec<(Clip, ApplyMode, Vec<usize>)>,
 }
 
-/// `v` normalised in `f64`, or `None` for a zero vector. A vector already
-/// of unit length to `f32` rounding is kept bit for bit, so that load →
-/// save → load reproduces it exactly.
-pub(super) fn normalise<const N: usize>(v: [f32; N]) -> Option<[f32; N]> {
-    let len2: f64 = v.iter().map(|&c| f64::from(c) * f64::from(c)).sum();
-    if len2 <= 0.0 || !len2.is_finite() {
-        return None;
-    }
-    if (len2 - 1.0).abs() <= 1e-6 {
-        return Some(v);
-    }
-    let len = len2.sqrt();
-    Some(v.map(|c| (f64::from(c) / len) as f32))
-}
-
 /// The first component that is not finite.
 pub(super) fn non_finite(values: &[f32]) -> Option<Problem> {
     values
@@ -509,7 +494,7 @@ fn check_tracking(
     if let Some(p) = non_finite(&t.local_direction) {
         return Err(("auto_track.local_direction", p));
     }
-    let Some(local_direction) = normalise(t.local_direction) else {
+    let Some(local_direction) = normalised(t.local_direction) else {
         return Err(("auto_track.local_direction", Problem::ZeroAxis));
     };
     if let Some(p) = non_finite(&t.offset) {
@@ -538,7 +523,7 @@ fn new_node(n: &NodeDesc, parent: Option<usize>) -> Result<NewNode, FieldError> 
             if let Some(p) = non_finite(&axis) {
                 return Err(("fixed_yaw_axis", p));
             }
-            let axis = normalise(axis).ok_or(("fixed_yaw_axis", Problem::ZeroAxis))?;
+            let axis = normalised(axis).ok_or(("fixed_yaw_axis", Problem::ZeroAxis))?;
             Some(Vec3::from_array(axis))
         }
     };
@@ -562,7 +547,7 @@ fn check_rotation(q: [f32; 4]) -> Result<Quat, Problem> {
     if let Some(p) = non_finite(&q) {
         return Err(p);
     }
-    normalise(q)
+    normalised(q)
         .map(Quat::from_array)
         .ok_or(Problem::ZeroRotation)
 }

@@ -1,5 +1,5 @@
 use super::error::{Place, Problem, SAVE_SOURCE, SceneFileError};
-use super::load::{non_finite, normalise};
+use super::load::non_finite;
 use super::model::{
     AnimationDesc, AutoTrackDesc, BoundsDesc, ChannelDesc, InterpolationDesc, KeyframeDesc,
     MarkerDesc, NodeDesc, ObjectDesc, RotationInterpolationDesc, SceneFile, TrackDesc, TrsDesc,
@@ -10,7 +10,7 @@ use hecs_scene_animation::{
 };
 use hecs_scene_graph::{
     AutoTrack, FixedYawAxis, Inherit, InitialTransform, LocalBounds, LocalTransform, Name, Objects,
-    QueryMask, Visible, WorldTransform, attached_node, parent_of,
+    QueryMask, Visible, WorldTransform, attached_node, normalised, parent_of,
 };
 use std::collections::HashMap;
 use std::path::Path;
@@ -232,7 +232,7 @@ fn describe_node(
             if let Some(p) = non_finite(&axis) {
                 return Err(("fixed_yaw_axis", p));
             }
-            normalise(axis).ok_or(("fixed_yaw_axis", Problem::ZeroAxis))?;
+            normalised(axis).ok_or(("fixed_yaw_axis", Problem::ZeroAxis))?;
             Some(axis)
         }
     };
@@ -268,7 +268,7 @@ fn trs_desc(local: LocalTransform) -> Result<TrsDesc, (&'static str, Problem)> {
             return Err((field, p));
         }
     }
-    if normalise(desc.rotation).is_none() {
+    if normalised(desc.rotation).is_none() {
         return Err(("rotation", Problem::ZeroRotation));
     }
     Ok(desc)
