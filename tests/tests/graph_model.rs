@@ -366,9 +366,8 @@ fn check(world: &mut World, model: &mut Model, cache: &mut TransformCache, propa
         })
         .collect();
     let stats = propagate_transforms(world, cache);
-    // A pass that rebuilt the order drops the entities despawned behind
-    // the API's back from their parents' `Children` (a despawn always
-    // makes the next pass rebuild; a relink, also `rebuilt`, finds none).
+    // A pass that rebuilt or relinked the order drops the entities
+    // despawned behind the API's back from their parents' `Children`.
     if stats.rebuilt {
         let live: HashSet<Entity> = model.nodes.keys().copied().collect();
         for n in model.nodes.values_mut() {

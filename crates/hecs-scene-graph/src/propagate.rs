@@ -871,8 +871,8 @@ pub(crate) fn same_node(
 /// Drops from every [`Children`] the entities that are gone (despawned
 /// with plain `hecs`, say by a `CommandBuffer`): the API keeps the lists in
 /// step, and this keeps them so after a plain despawn too. Runs with every
-/// rebuild of the flat order, which a despawn of a node the cache knew
-/// always causes (a relink, which keeps the same nodes, has none to drop).
+/// rebuild and relink of the flat order (every pass that reports
+/// `rebuilt`), which a despawn of a node the cache knew always causes.
 fn prune_children(world: &World) {
     for children in world.query::<&mut Children>().iter() {
         if children.0.iter().any(|&c| !world.contains(c)) {
@@ -1202,8 +1202,7 @@ impl TransformCache {
         if self.relinks.is_empty() {
             return Gather::Same;
         }
-        // The same nodes in the same places: none was despawned since the
-        // last pass, so no `Children` names a dead node to prune.
+        prune_children(world);
         self.relink();
         Gather::Relinked
     }
