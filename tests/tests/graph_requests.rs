@@ -199,3 +199,34 @@ fn child_of_on_an_object_attaches_it_and_moves_it_from_another_node() {
     assert_eq!(bounds.min(), Vec3::new(9.0, -1.0, -1.0));
     assert_eq!(validate(&world), vec![]);
 }
+
+/// A child spawned and despawned by plain hecs between two passes is never
+/// seen by the cache; the next pass that relinks another node (the same
+/// nodes in the same places, so a relink and not a rebuild) still drops it
+/// from its parent's `Children`.
+#[test]
+fn a_relink_drops_a_child_the_cache_never_saw() {
+    use hecs_scene::{
+        Children, LocalTransform, SceneGraphExt, TransformCache, propagate_transforms, validate,
+    };
+
+    let mut world = hecs::World::new();
+    let mut cache = TransformCache::new();
+    let (a, b) = (
+        world.spawn_node(LocalTransform::IDENTITY),
+        world.spawn_node(LocalTransform::IDENTITY),
+    );
+    let moved = world
+        .spawn_child(a, LocalTransform::IDENTITY)
+        .expect("a live parent");
+    propagate_transforms(&mut world, &mut cache);
+    let ghost = world
+        .spawn_child(a, LocalTransform::IDENTITY)
+        .expect("a live parent");
+    world.despawn(ghost).expect("live"); // behind the API's back
+    world.set_parent(moved, b).expect("no cycle");
+    let stats = propagate_transforms(&mut world, &mut cache);
+    assert!(stats.rebuilt);
+    assert!(world.get::<&Children>(a).map_or(true, |c| c.is_empty()));
+    assert_eq!(validate(&world), vec![]);
+}
