@@ -399,13 +399,26 @@ fn run_scene(args: &PlotArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// What the scene plot shows: every node's position, every object's world
-/// box with its visibility, and the counts.
+/// What the scene plot shows: every node's position and parent (by node
+/// index; `None` for a node not loaded), every object's world box with its
+/// visibility, and the counts.
 struct SceneContent {
-    nodes: Vec<(usize, Vec3)>,
+    positions: Vec<Option<Vec3>>,
+    parents: Vec<Option<usize>>,
+    nodes: usize,
     boxes: Vec<(Aabb, bool)>,
     objects: usize,
     hidden: usize,
+}
+
+impl SceneContent {
+    /// The loaded nodes: index and world position.
+    fn nodes(&self) -> impl Iterator<Item = (usize, Vec3)> + '_ {
+        self.positions
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| p.map(|p| (i, p)))
+    }
 }
 
 fn scene_content(loaded: &Loaded, pose: &Pose) -> SceneContent {
@@ -415,14 +428,11 @@ fn scene_content(loaded: &Loaded, pose: &Pose) -> SceneContent {
             .get::<&WorldTransform>(e)
             .map_or(Vec3::ZERO, |w| w.translation)
     };
-    let nodes = loaded
-        .nodes
-        .iter()
-        .enumerate()
-        .filter_map(|(i, e)| e.map(|e| (i, position(e))))
-        .collect();
+    let positions: Vec<Option<Vec3>> = loaded.nodes.iter().map(|e| e.map(position)).collect();
     let mut content = SceneContent {
-        nodes,
+        nodes: positions.iter().flatten().count(),
+        positions,
+        parents: loaded.parent_indices(),
         boxes: Vec::new(),
         objects: 0,
         hidden: 0,
@@ -448,7 +458,7 @@ fn scene_content(loaded: &Loaded, pose: &Pose) -> SceneContent {
 /// The world box the views show: everything drawn, padded.
 fn extent(content: &SceneContent) -> (Vec3, Vec3) {
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    let points = content.nodes.iter().map(|n| n.1);
+    let points = content.nodes().map(|n| n.1);
     let corners = content.boxes.iter().flat_map(|(b, _)| [b.min(), b.max()]);
     for p in points.chain(corners).filter(|p| p.is_finite()) {
         lo = lo.min(p);
@@ -491,9 +501,7 @@ fn scene_picture(loaded: &Loaded, pose: &Pose, args: &PlotArgs, time: f32) -> Pi
     pic.text((24.0, 36.0), &title, TITLE, INK, Anchor::Start);
     let counts = format!(
         "{} nodes, {} objects ({} hidden); world positions after auto-tracking, in scene units",
-        content.nodes.len(),
-        content.objects,
-        content.hidden
+        content.nodes, content.objects, content.hidden
     );
     pic.text((24.0, 60.0), &counts, LABEL, MUTED, Anchor::Start);
     let views = [
@@ -609,17 +617,15 @@ fn draw_view(
             1.5,
         );
     }
-    let parents = loaded.parent_indices();
-    let position_of = |i: usize| content.nodes.iter().find(|n| n.0 == i).map(|n| n.1);
-    for &(i, q) in &content.nodes {
-        if let Some(p) = parents[i].and_then(position_of) {
+    for (i, q) in content.nodes() {
+        if let Some(p) = content.parents[i].and_then(|p| content.positions[p]) {
             pic.line((px(p), py(p)), (px(q), py(q)), BONE, 1.5);
         }
     }
-    for &(i, q) in &content.nodes {
+    for (i, q) in content.nodes() {
         let (x, y) = (px(q), py(q));
         pic.circle(x, y, 3.5, NODE);
-        if content.nodes.len() <= MAX_LABELS {
+        if content.nodes <= MAX_LABELS {
             let key = ((x / 4.0).round() as i64, (y / 4.0).round() as i64);
             let name = loaded.node_label(i);
             match labels.iter_mut().find(|l| l.0 == key) {
