@@ -9,6 +9,7 @@ use crate::pose::{Playback, Pose};
 use glam::Vec3;
 use hecs_scene::animation::{ClipEnd, Track, TrackSample, sample_track};
 use hecs_scene::{Aabb, SceneGraphExt, Visible, WorldTransform};
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 pub(crate) struct PlotArgs {
@@ -617,14 +618,24 @@ fn draw_view(
             1.5,
         );
     }
+    // A bone or a dot at the pixel of one already drawn adds nothing (a
+    // large scene puts thousands on one pixel): drawn once.
+    let pixel = |v: f32| v.round() as i32;
+    let mut drawn = HashSet::new();
     for (i, q) in content.nodes() {
         if let Some(p) = content.parents[i].and_then(|p| content.positions[p]) {
-            pic.line((px(p), py(p)), (px(q), py(q)), BONE, 1.5);
+            let (a, b) = ((px(p), py(p)), (px(q), py(q)));
+            if drawn.insert([pixel(a.0), pixel(a.1), pixel(b.0), pixel(b.1)]) {
+                pic.line(a, b, BONE, 1.5);
+            }
         }
     }
+    drawn.clear();
     for (i, q) in content.nodes() {
         let (x, y) = (px(q), py(q));
-        pic.circle(x, y, 3.5, NODE);
+        if drawn.insert([pixel(x), pixel(y), 0, 0]) {
+            pic.circle(x, y, 3.5, NODE);
+        }
         if content.nodes <= MAX_LABELS {
             let key = ((x / 4.0).round() as i64, (y / 4.0).round() as i64);
             let name = loaded.node_label(i);
