@@ -143,7 +143,7 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
         ]);
         if args.gif.is_some() && k % every == 0 {
             let shown = rig_of.in_view(&render_list, args.rigs);
-            let roots = root_positions(&world, &entities, joints);
+            let roots = world_positions(&world, entities.iter().step_by(joints));
             gif_frames.push(crowd_picture(&roots, &shown, centre, k));
         }
         bar.inc(1);
@@ -163,8 +163,8 @@ pub(crate) fn run(args: &DemoArgs) -> Result<(), Failure> {
         visible_rigs.len(),
         args.rigs
     );
-    let positions = joint_positions(&world, &entities);
-    let roots = root_positions(&world, &entities, joints);
+    let positions = world_positions(&world, entities.iter());
+    let roots: Vec<Vec3> = positions.iter().step_by(joints).copied().collect();
     let counts = (render_list.len(), objects.len());
     demo_picture(&positions, &roots, &shown, centre, counts)
         .write(&args.out)
@@ -217,23 +217,18 @@ impl RigOf {
     }
 }
 
-fn joint_positions(world: &World, entities: &[hecs::Entity]) -> Vec<Vec3> {
+/// The world position of each of `entities`, in order.
+fn world_positions<'a>(
+    world: &World,
+    entities: impl Iterator<Item = &'a hecs::Entity>,
+) -> Vec<Vec3> {
     entities
-        .iter()
         .map(|&e| {
             world
                 .get::<&WorldTransform>(e)
                 .map_or(Vec3::ZERO, |w| w.translation)
         })
         .collect()
-}
-
-/// Each rig's root joint's world position.
-fn root_positions(world: &World, entities: &[hecs::Entity], joints: usize) -> Vec<Vec3> {
-    joint_positions(
-        world,
-        &entities.iter().step_by(joints).copied().collect::<Vec<_>>(),
-    )
 }
 
 const PAPER: Rgb = [250, 250, 247];

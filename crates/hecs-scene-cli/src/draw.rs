@@ -348,26 +348,29 @@ fn outline_to_path(
 ) {
     let mut last: Option<(f32, f32)> = None;
     for curve in curves {
-        let (first, rest) = match *curve {
-            OutlineCurve::Line(a, b) => (a, vec![b]),
-            OutlineCurve::Quad(a, b, c) => (a, vec![b, c]),
-            OutlineCurve::Cubic(a, b, c, d) => (a, vec![b, c, d]),
+        let (first, end) = match *curve {
+            OutlineCurve::Line(a, b)
+            | OutlineCurve::Quad(a, _, b)
+            | OutlineCurve::Cubic(a, _, _, b) => (at(a), at(b)),
         };
-        let first = at(first);
         if last != Some(first) {
             if last.is_some() {
                 pb.close();
             }
             pb.move_to(first.0, first.1);
         }
-        let rest: Vec<(f32, f32)> = rest.into_iter().map(&at).collect();
-        match rest.as_slice() {
-            [b] => pb.line_to(b.0, b.1),
-            [b, c] => pb.quad_to(b.0, b.1, c.0, c.1),
-            [b, c, d] => pb.cubic_to(b.0, b.1, c.0, c.1, d.0, d.1),
-            _ => {}
+        match *curve {
+            OutlineCurve::Line(..) => pb.line_to(end.0, end.1),
+            OutlineCurve::Quad(_, b, _) => {
+                let b = at(b);
+                pb.quad_to(b.0, b.1, end.0, end.1);
+            }
+            OutlineCurve::Cubic(_, b, c, _) => {
+                let (b, c) = (at(b), at(c));
+                pb.cubic_to(b.0, b.1, c.0, c.1, end.0, end.1);
+            }
         }
-        last = rest.last().copied();
+        last = Some(end);
     }
     if last.is_some() {
         pb.close();
