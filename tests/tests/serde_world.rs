@@ -16,7 +16,9 @@ use hecs_scene::animation::{
 };
 use hecs_scene::fixtures::{FlatHierarchy, humanoid_parents, setup_animated, setup_crowd};
 use hecs_scene::persist::SceneContext;
-use hecs_scene::{Inherit, LocalTransform, Name, Scene, SceneGraphExt, propagate_transforms};
+use hecs_scene::{
+    AutoTrack, Inherit, LocalTransform, Name, Scene, SceneGraphExt, propagate_transforms,
+};
 use hecs_scene_tests::world_transform_bits;
 
 const DT: f32 = 1.0 / 60.0;
@@ -211,6 +213,19 @@ fn saved_values_a_component_refuses_are_errors_naming_them() {
     assert_ne!(swapped, text, "the edit applies");
     let e = serde_json::from_str::<ClipLibrary>(&swapped).expect_err("unsorted keys");
     assert!(e.to_string().contains("walk"), "{e}");
+
+    // An auto-tracking with a zero direction.
+    let eye = world.spawn_node(LocalTransform::IDENTITY);
+    let mut node = world.node_mut(eye).expect("a node");
+    node.set_auto_tracking(Some(root), Vec3::NEG_Z, Vec3::ZERO)
+        .expect("a live target");
+    let track = *world.get::<&AutoTrack>(eye).expect("tracking");
+    let text = serde_json::to_string(&track).expect("serializes");
+    assert_eq!(serde_json::from_str::<AutoTrack>(&text).ok(), Some(track));
+    let zero = text.replacen("[0.0,0.0,-1.0]", "[0.0,0.0,0.0]", 1);
+    assert_ne!(zero, text, "the edit applies");
+    let e = serde_json::from_str::<AutoTrack>(&zero).expect_err("zero direction");
+    assert!(e.to_string().contains("local_direction"), "{e}");
 }
 
 #[test]

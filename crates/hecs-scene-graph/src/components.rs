@@ -958,8 +958,8 @@ impl From<WorldTransformA> for WorldTransform {
 /// within 1e-6 of 1, summed in `f64`), else `v / |v|` computed in `f64`
 /// (so huge and tiny vectors stay finite); `None` for a zero or non-finite
 /// `v`. Normalising twice gives the same bits as once, which makes load →
-/// save → load the identity. The scene-file loader, saved `AutoTrack`s and
-/// clip keys all normalise with it.
+/// save → load the identity. The scene-file loader, auto-tracking
+/// directions (set or restored) and clip keys all normalise with it.
 ///
 /// # Examples
 ///

@@ -89,23 +89,17 @@ impl TryFrom<AutoTrackData> for AutoTrack {
     fn try_from(d: AutoTrackData) -> Result<Self, String> {
         let AutoTrackData {
             target,
-            local_direction: dir,
-            offset,
-        } = d;
-        if !(dir.is_finite() && offset.is_finite()) {
-            return Err(format!(
-                "auto-tracking of {target:?}: local_direction {dir} and offset {offset} must be finite"
-            ));
-        }
-        // A direction written unit stays as it was, bit for bit.
-        let local_direction = crate::normalised(dir.to_array()).map(Vec3::from_array);
-        let local_direction = local_direction.ok_or_else(|| {
-            format!("auto-tracking of {target:?}: local_direction {dir} has no direction")
-        })?;
-        Ok(Self {
-            target,
             local_direction,
             offset,
+        } = d;
+        crate::track::vectors(target, local_direction, offset).map_err(|(argument, zero)| {
+            let value = if argument == "offset" {
+                offset
+            } else {
+                local_direction
+            };
+            let problem = if zero { "is zero" } else { "is not finite" };
+            format!("auto-tracking of {target:?}: {argument} {value} {problem}")
         })
     }
 }

@@ -245,22 +245,37 @@ pub(crate) fn checked(
     if target == node {
         return Err(NodeError::TracksItself(node));
     }
-    let finite = |v: Vec3, argument| {
-        if v.is_finite() {
-            Ok(v)
+    vectors(target, local_direction, offset).map_err(|(argument, zero)| {
+        if zero {
+            NodeError::ZeroLength { node, argument }
         } else {
-            Err(NodeError::NonFinite { node, argument })
+            NodeError::NonFinite { node, argument }
         }
-    };
-    let local_direction = finite(local_direction, "local_direction")?
-        .try_normalize()
-        .ok_or(NodeError::ZeroLength {
-            node,
-            argument: "local_direction",
-        })?;
+    })
+}
+
+/// The checks of an [`AutoTrack`] that need no world, shared by
+/// [`checked`] and a saved one read back with serde: `local_direction`
+/// finite and not zero, then `offset` finite. The direction is
+/// [`normalised`](crate::normalised) (a unit one kept bit for bit). An
+/// error names the argument and whether it was zero (else not finite).
+pub(crate) fn vectors(
+    target: Entity,
+    local_direction: Vec3,
+    offset: Vec3,
+) -> Result<AutoTrack, (&'static str, bool)> {
+    if !local_direction.is_finite() {
+        return Err(("local_direction", false));
+    }
+    let local_direction = crate::normalised(local_direction.to_array())
+        .map(Vec3::from_array)
+        .ok_or(("local_direction", true))?;
+    if !offset.is_finite() {
+        return Err(("offset", false));
+    }
     Ok(AutoTrack {
         target,
         local_direction,
-        offset: finite(offset, "offset")?,
+        offset,
     })
 }
