@@ -109,9 +109,10 @@ impl Topology {
             stamp,
         } = scratch;
         refill(emitted, n, false);
-        // Children waiting for their parent, as linked lists.
+        // Children waiting for their parent, as linked lists (an entry of
+        // `next_waiting` is read only once its node is linked in).
         refill(first_waiting, n, NO_PARENT);
-        refill(next_waiting, n, NO_PARENT);
+        next_waiting.resize(n, NO_PARENT);
         stack.clear();
         // Emits `node` and, depth first, everything waiting below it.
         let emit = |node: u32,
@@ -134,9 +135,19 @@ impl Topology {
                 }
             }
         };
+        // No node has waited yet: the order so far is the index order.
+        let mut waited = false;
         for k in 0..n {
             let p = self.parents[k];
-            if p == NO_PARENT || emitted[p as usize] {
+            if p != NO_PARENT && !emitted[p as usize] {
+                next_waiting[k] = first_waiting[p as usize];
+                first_waiting[p as usize] = k as u32;
+                waited = true;
+            } else if first_waiting[k] == NO_PARENT {
+                // The usual case, without the stack: nothing waits below.
+                emitted[k] = true;
+                self.order.push(k as u32);
+            } else {
                 emit(
                     k as u32,
                     &mut self.order,
@@ -145,15 +156,15 @@ impl Topology {
                     first_waiting,
                     next_waiting,
                 );
-            } else {
-                next_waiting[k] = first_waiting[p as usize];
-                first_waiting[p as usize] = k as u32;
             }
         }
         // Whatever is left hangs off a loop of parent links: walk up from it
         // to the first node met twice, which lies on the loop, and cut there.
-        refill(stamp, n, NO_PARENT);
-        for i in 0..n {
+        // (Every node on a loop waited.)
+        if waited {
+            refill(stamp, n, NO_PARENT);
+        }
+        for i in (0..n).take_while(|_| waited) {
             if !emitted[i] {
                 let mut j = i;
                 while stamp[j] != i as u32 {
@@ -180,7 +191,9 @@ impl Topology {
                 );
             }
         }
-        self.identity = self.order.iter().enumerate().all(|(i, &o)| i == o as usize);
+        // A node that waited comes after a later index, so the order is
+        // the index order exactly when none did.
+        self.identity = !waited;
     }
 
     /// Number of nodes.
@@ -330,7 +343,10 @@ pub(crate) fn heap<T>(v: &Vec<T>) -> usize {
 
 /// Sets `v` to `n` copies of `value`, keeping its allocation.
 pub(crate) fn refill<T: Copy>(v: &mut Vec<T>, n: usize, value: T) {
-    v.clear();
+    // `fill` over the kept part compiles to a memset where `resize` writes
+    // element by element.
+    v.truncate(n);
+    v.fill(value);
     v.resize(n, value);
 }
 
@@ -873,10 +889,13 @@ pub(crate) fn same_node(
 /// step, and this keeps them so after a plain despawn too. Runs with every
 /// rebuild and relink of the flat order (every pass that reports
 /// `rebuilt`), which a despawn of a node the cache knew always causes.
-fn prune_children(world: &World) {
+/// `known` names entities the caller knows are alive (asked first: it is
+/// cheaper than asking the `World`).
+fn prune_children(world: &World, known: impl Fn(Entity) -> bool) {
+    let alive = |c: Entity| known(c) || world.contains(c);
     for children in world.query::<&mut Children>().iter() {
-        if children.0.iter().any(|&c| !world.contains(c)) {
-            children.0.retain(|c| world.contains(*c));
+        if !children.0.iter().all(|&c| alive(c)) {
+            children.0.retain(|c| alive(*c));
         }
     }
 }
@@ -1202,7 +1221,9 @@ impl TransformCache {
         if self.relinks.is_empty() {
             return Gather::Same;
         }
-        prune_children(world);
+        // The walk above found every node of the cache where it was, so
+        // alive.
+        prune_children(world, |c| self.slot(c).is_some());
         self.relink();
         Gather::Relinked
     }
@@ -1564,7 +1585,7 @@ impl TransformCache {
     /// Reads every node afresh and rebuilds the topology; every node is
     /// dirty afterwards.
     fn rebuild(&mut self, world: &mut World) {
-        prune_children(world);
+        prune_children(world, |_| false);
         self.rebuilds = Link::stamp();
         self.entities.clear();
         self.parent_links.clear();
