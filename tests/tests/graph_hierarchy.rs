@@ -849,3 +849,33 @@ fn validate_changes_nothing() {
     assert_eq!(validate(&world), first);
     assert!(world.contains(a));
 }
+
+#[test]
+fn a_child_listed_twice_is_reported_and_a_reparent_drops_every_copy() {
+    // Only a saved `Children` read back can list a child twice (the API
+    // never does): made here through serde.
+    let mut world = World::new();
+    let (a, b) = (
+        world.spawn_node(LocalTransform::IDENTITY),
+        world.spawn_node(LocalTransform::IDENTITY),
+    );
+    let c = world.spawn_child(a, LocalTransform::IDENTITY).unwrap();
+    let saved = serde_json::to_string(&*world.get::<&hecs_scene::Children>(a).unwrap()).unwrap();
+    let twice = format!("[{0},{0}]", saved.trim_matches(['[', ']']));
+    let children: hecs_scene::Children = serde_json::from_str(&twice).unwrap();
+    world.insert_one(a, children).unwrap();
+    assert_eq!(raw_children(&world, a), vec![c, c]);
+    assert!(
+        validate(&world).contains(&Inconsistency::DuplicateChild {
+            parent: a,
+            child: c
+        }),
+        "{:?}",
+        validate(&world)
+    );
+
+    world.set_parent(c, b).unwrap();
+    assert_eq!(raw_children(&world, a), Vec::<Entity>::new());
+    assert_eq!(raw_children(&world, b), vec![c]);
+    assert_eq!(validate(&world), vec![]);
+}

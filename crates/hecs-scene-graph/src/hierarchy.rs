@@ -101,8 +101,19 @@ fn check_not_descendant(
 /// Removes `child` from the `Children` of `parent` (the component stays,
 /// possibly empty). A missing entry (a hand-edited hierarchy) is fine.
 fn unlink_child(world: &mut World, parent: Entity, child: Entity) {
-    if let Ok(mut children) = world.get::<&mut Children>(parent) {
-        children.0.retain(|c| *c != child);
+    let Ok(mut children) = world.get::<&mut Children>(parent) else {
+        return;
+    };
+    // Over the slice: a long list (one root with 100,000 children) is
+    // scanned once, and its tail moved in one block.
+    let list = &mut children.0;
+    let Some(i) = list.iter().position(|c| *c == child) else {
+        return;
+    };
+    list.remove(i);
+    // A hand-made list may name it twice: every copy goes.
+    if list[i..].contains(&child) {
+        list.retain(|c| *c != child);
     }
 }
 
