@@ -1751,12 +1751,30 @@ impl TransformCache {
         if !self.fusable || !self.same_archetypes(world) {
             return Fused::NotApplicable;
         }
-        let parents = self.topology.parents();
+        // Every array cut to `n` entries, so that one `k < n` check covers
+        // every index below (they all have `n` entries; a cache that did
+        // not would take the other path).
+        let (Some(entities), Some(links), Some(is_deferred), Some(parents)) = (
+            self.entities.get(..n),
+            self.parent_links.get(..n),
+            self.is_deferred.get(..n),
+            self.topology.parents.get(..n),
+        ) else {
+            return Fused::NotApplicable;
+        };
+        let (Some(locals), Some(inherit), Some(worlds), Some(changed)) = (
+            self.locals.get_mut(..n),
+            self.inherit.get_mut(..n),
+            self.worlds.get_mut(..n),
+            self.changed.get_mut(..n),
+        ) else {
+            return Fused::NotApplicable;
+        };
         let mut flat = Flat {
-            locals: &mut self.locals,
-            inherit: &mut self.inherit,
-            worlds: &mut self.worlds,
-            changed: &mut self.changed,
+            locals,
+            inherit,
+            worlds,
+            changed,
             trust_worlds: self.trust_pass,
             poison: Vec4::ZERO,
         };
@@ -1772,9 +1790,9 @@ impl TransformCache {
             let same = k < n
                 && same_node(
                     Row::Entity(entity),
-                    self.entities[k],
+                    entities[k],
                     parent.map(|p| p.1),
-                    self.parent_links[k],
+                    links[k],
                 );
             if !same {
                 self.forget_from(k);
@@ -1785,7 +1803,7 @@ impl TransformCache {
             // last wrote (a hand write, or another world whose entity
             // handles happen to match, e.g. after `World::clear`) is
             // recomputed too (`refresh`).
-            if !self.is_deferred[k]
+            if !is_deferred[k]
                 && flat.step(
                     k,
                     parents[k],

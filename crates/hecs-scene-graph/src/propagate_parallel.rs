@@ -422,34 +422,64 @@ fn walk(
     for current in 0..parts.len() {
         let (earlier, rest) = parts.split_at_mut(current);
         let part = &mut rest[0];
-        for i in 0..part.locals.len() {
-            if part.skip[i] {
+        // Every slice of the part has its length (else the walk stops, and
+        // the pass takes the sequential path): bound by the loop, the
+        // indexing below checks nothing.
+        let len = part.locals.len();
+        let lens = [
+            part.entities.len(),
+            part.parent_links.len(),
+            part.parents.len(),
+            part.skip.len(),
+            part.inherit.len(),
+            part.changed.len(),
+            part.worlds.len(),
+            part.ids.len(),
+            part.now_locals.len(),
+            part.out.len(),
+            part.now_parents.map_or(len, <[_]>::len),
+            part.now_inherit.map_or(len, <[_]>::len),
+        ];
+        if lens.iter().any(|&l| l != len) {
+            return stop(rest, 0);
+        }
+        let (position, now_parents, now_inherit) =
+            (part.position, part.now_parents, part.now_inherit);
+        let (entities, links, parents) = (part.entities, part.parent_links, part.parents);
+        let (skip, ids, now_locals) = (part.skip, part.ids, part.now_locals);
+        let locals = &mut part.locals[..len];
+        let cached_inherit = &mut part.inherit[..len];
+        let changed = &mut part.changed[..len];
+        let worlds = &mut part.worlds[..len];
+        let out = &mut part.out[..len];
+        for i in 0..len {
+            if skip[i] {
                 // Another unit's node, the top of a big tree (walked
                 // before), or one whose parent comes later (walked after).
                 continue;
             }
-            let now_link = part.now_parents.map(|c| c[i].1);
-            let row = Row::Id(part.ids[i], world);
-            if !same_node(row, part.entities[i], now_link, part.parent_links[i]) {
+            let now_link = now_parents.map(|c| c[i].1);
+            let row = Row::Id(ids[i], world);
+            if !same_node(row, entities[i], now_link, links[i]) {
                 return stop(rest, i);
             }
-            let local = &part.now_locals[i];
-            let inherit = part.now_inherit.map_or_else(Inherit::default, |c| c[i]);
+            let local = &now_locals[i];
+            let inherit = now_inherit.map_or_else(Inherit::default, |c| c[i]);
             let dirty = refresh(
-                (&mut part.locals[i], &mut part.inherit[i], &part.worlds[i]),
-                (local, inherit, &part.out[i]),
+                (&mut locals[i], &mut cached_inherit[i], &worlds[i]),
+                (local, inherit, &out[i]),
                 trust,
             );
-            let p = part.parents[i];
+            let p = parents[i];
             // The parent is in this task's pieces (in this part, before
             // `i`, or an earlier one; a pinned parent lying there was
             // written before the tasks), else pinned (the plan makes sure
             // of it). Read by reference (see `WorldSink`).
             let parent: Option<(bool, &WorldTransformA)> = if p == NO_PARENT {
                 None
-            } else if p >= part.position {
-                let j = (p - part.position) as usize;
-                Some((part.changed[j], &part.worlds[j]))
+            } else if p >= position {
+                let j = (p - position) as usize;
+                Some((changed[j], &worlds[j]))
             } else if let Some(e) = earlier
                 .iter()
                 .rfind(|e| p >= e.position && ((p - e.position) as usize) < e.worlds.len())
@@ -463,12 +493,12 @@ fn walk(
             };
             let parent = parent.map(|(changed, world)| (move || changed, move || world));
             let recomputed = node_step(dirty, parent, local, inherit);
-            part.changed[i] = recomputed.is_some();
+            changed[i] = recomputed.is_some();
             if let Some(w) = recomputed {
                 updated += 1;
                 poison += w.finite_probe();
-                part.out[i] = w.into();
-                part.worlds[i] = w;
+                out[i] = w.into();
+                worlds[i] = w;
             }
         }
     }
