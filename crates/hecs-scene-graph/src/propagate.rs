@@ -488,7 +488,13 @@ fn run_kernel<S: WorldSink + ?Sized>(
     worlds: &mut S,
     changed: &mut [bool],
 ) -> usize {
-    let parents = topology.parents();
+    // Cut to the node count (every caller passes that many: the cache's
+    // arrays, or slices `propagate_slices` checked), so that the order's
+    // bound covers every index below.
+    let n = topology.len();
+    let (parents, locals, inherit, dirty) =
+        (topology.parents(), &locals[..n], &inherit[..n], &dirty[..n]);
+    let changed = &mut changed[..n];
     let mut updated = 0;
     // Two copies of one loop body: a closure called per node was measured
     // to run slower than the plain loop (it was not inlined).
