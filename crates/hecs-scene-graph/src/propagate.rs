@@ -793,27 +793,52 @@ fn refresh(
     changed
 }
 
-/// The cache's per-node arrays a fused walk updates.
-struct Flat<'a> {
-    locals: &'a mut [LocalTransform],
-    inherit: &'a mut [Inherit],
-    worlds: &'a mut [WorldTransformA],
-    changed: &'a mut [bool],
-    trust_worlds: bool,
+/// The cache's per-node arrays a fused walk updates (all of them, or one
+/// task's piece of each).
+pub(crate) struct Flat<'a> {
+    pub(crate) locals: &'a mut [LocalTransform],
+    pub(crate) inherit: &'a mut [Inherit],
+    pub(crate) worlds: &'a mut [WorldTransformA],
+    pub(crate) changed: &'a mut [bool],
+    pub(crate) trust_worlds: bool,
     /// The sum of the written world transforms' finite probes.
-    poison: Vec4,
+    pub(crate) poison: Vec4,
+}
+
+/// Where a fused walk finds a node's parent.
+#[derive(Clone, Copy)]
+pub(crate) enum ParentAt<'p> {
+    /// None: a root.
+    Root,
+    /// At this index of the walk's own arrays (computed before the node).
+    Here(u32),
+    /// Outside them: whether it was recomputed this pass, and its world
+    /// transform (another task's piece, or a node walked before the tasks).
+    #[cfg_attr(not(feature = "parallel"), allow(dead_code))]
+    There(bool, &'p WorldTransformA),
+}
+
+impl ParentAt<'_> {
+    /// The parent at index `p` of the walk's arrays, or a root.
+    pub(crate) fn index(p: u32) -> Self {
+        if p == NO_PARENT {
+            Self::Root
+        } else {
+            Self::Here(p)
+        }
+    }
 }
 
 impl Flat<'_> {
-    /// One node `k` (parent `p`) of a fused walk: the change test, then,
-    /// if it or its parent changed, the world transform from the parent's
-    /// flat copy, written to `out` and the copy. Returns whether it was
-    /// recomputed.
+    /// One node `k` of a fused walk, on one thread or many: the change
+    /// test, then, if it or its parent changed, the world transform from
+    /// the parent's flat copy, written to `out` and the copy. Returns
+    /// whether it was recomputed.
     #[inline(always)]
-    fn step(
+    pub(crate) fn step(
         &mut self,
         k: usize,
-        p: u32,
+        parent: ParentAt<'_>,
         local: &LocalTransform,
         inherit: Inherit,
         out: &mut WorldTransform,
@@ -824,8 +849,18 @@ impl Flat<'_> {
             self.trust_worlds,
         );
         let (changed, worlds) = (&*self.changed, &*self.worlds);
-        let parent = (p != NO_PARENT).then_some((|| changed[p as usize], || &worlds[p as usize]));
-        let recomputed = node_step(dirty, parent, local, inherit);
+        // Read by reference (see `WorldSink`), lazily (see `node_step`).
+        let recomputed = match parent {
+            ParentAt::Root => {
+                let none = None::<(fn() -> bool, fn() -> &'static WorldTransformA)>;
+                node_step(dirty, none, local, inherit)
+            }
+            ParentAt::Here(p) => {
+                let p = p as usize;
+                node_step(dirty, Some((|| changed[p], || &worlds[p])), local, inherit)
+            }
+            ParentAt::There(c, w) => node_step(dirty, Some((move || c, move || w)), local, inherit),
+        };
         self.changed[k] = recomputed.is_some();
         if let Some(w) = recomputed {
             self.poison += w.finite_probe();
@@ -1737,7 +1772,13 @@ impl TransformCache {
             let inherit = inherit_columns[a]
                 .as_ref()
                 .map_or_else(Inherit::default, |c| c[row]);
-            if flat.step(d, parents[d], &locals[a][row], inherit, &mut outs[a][row]) {
+            if flat.step(
+                d,
+                ParentAt::index(parents[d]),
+                &locals[a][row],
+                inherit,
+                &mut outs[a][row],
+            ) {
                 updated += 1;
             }
         }
@@ -1812,7 +1853,7 @@ impl TransformCache {
             if !is_deferred[k]
                 && flat.step(
                     k,
-                    parents[k],
+                    ParentAt::index(parents[k]),
                     local,
                     inherit.copied().unwrap_or_default(),
                     out,

@@ -28,8 +28,8 @@
 //! hierarchy edited every frame is rebuilt every frame anyway).
 
 use super::{
-    Fused, NO_PARENT, NodeColumns, Row, TransformCache, WorldTransformA, node_step, refill,
-    refresh, same_node,
+    Flat, Fused, NO_PARENT, NodeColumns, ParentAt, Row, TransformCache, WorldTransformA, refill,
+    same_node,
 };
 use crate::components::Link;
 use crate::{Inherit, LocalTransform, Parent, WorldTransform};
@@ -447,11 +447,15 @@ fn walk(
             (part.position, part.now_parents, part.now_inherit);
         let (entities, links, parents) = (part.entities, part.parent_links, part.parents);
         let (skip, ids, now_locals) = (part.skip, part.ids, part.now_locals);
-        let locals = &mut part.locals[..len];
-        let cached_inherit = &mut part.inherit[..len];
-        let changed = &mut part.changed[..len];
-        let worlds = &mut part.worlds[..len];
         let out = &mut part.out[..len];
+        let mut flat = Flat {
+            locals: &mut part.locals[..len],
+            inherit: &mut part.inherit[..len],
+            worlds: &mut part.worlds[..len],
+            changed: &mut part.changed[..len],
+            trust_worlds: trust,
+            poison: Vec4::ZERO,
+        };
         for i in 0..len {
             if skip[i] {
                 // Another unit's node, the top of a big tree (walked
@@ -463,44 +467,34 @@ fn walk(
             if !same_node(row, entities[i], now_link, links[i]) {
                 return stop(rest, i);
             }
-            let local = &now_locals[i];
-            let inherit = now_inherit.map_or_else(Inherit::default, |c| c[i]);
-            let dirty = refresh(
-                (&mut locals[i], &mut cached_inherit[i], &worlds[i]),
-                (local, inherit, &out[i]),
-                trust,
-            );
             let p = parents[i];
             // The parent is in this task's pieces (in this part, before
             // `i`, or an earlier one; a pinned parent lying there was
             // written before the tasks), else pinned (the plan makes sure
-            // of it). Read by reference (see `WorldSink`).
-            let parent: Option<(bool, &WorldTransformA)> = if p == NO_PARENT {
-                None
-            } else if p >= position {
-                let j = (p - position) as usize;
-                Some((changed[j], &worlds[j]))
+            // of it).
+            // (One compare for the usual case, this part: `NO_PARENT`
+            // lies past every part.)
+            let parent = if p.wrapping_sub(position) < len as u32 {
+                ParentAt::Here(p - position)
+            } else if p == NO_PARENT {
+                ParentAt::Root
             } else if let Some(e) = earlier
                 .iter()
                 .rfind(|e| p >= e.position && ((p - e.position) as usize) < e.worlds.len())
             {
                 let j = (p - e.position) as usize;
-                Some((e.changed[j], &e.worlds[j]))
+                ParentAt::There(e.changed[j], &e.worlds[j])
             } else if let Ok(j) = pinned.binary_search_by_key(&p, |v| v.0) {
-                Some((pinned[j].1, &pinned[j].2))
+                ParentAt::There(pinned[j].1, &pinned[j].2)
             } else {
                 return stop(rest, i);
             };
-            let parent = parent.map(|(changed, world)| (move || changed, move || world));
-            let recomputed = node_step(dirty, parent, local, inherit);
-            changed[i] = recomputed.is_some();
-            if let Some(w) = recomputed {
+            let inherit = now_inherit.map_or_else(Inherit::default, |c| c[i]);
+            if flat.step(i, parent, &now_locals[i], inherit, &mut out[i]) {
                 updated += 1;
-                poison += w.finite_probe();
-                out[i] = w.into();
-                worlds[i] = w;
             }
         }
+        poison += flat.poison;
     }
     Some((updated, poison))
 }
