@@ -879,3 +879,24 @@ fn a_child_listed_twice_is_reported_and_a_reparent_drops_every_copy() {
     assert_eq!(raw_children(&world, b), vec![c]);
     assert_eq!(validate(&world), vec![]);
 }
+
+#[test]
+fn reparenting_out_of_a_long_list_keeps_the_siblings_in_order() {
+    // Twenty children: the search goes eight entries at a time, so these
+    // are the first, a block's last and next, and the last of the tail.
+    let mut world = World::new();
+    let (root, other) = (
+        world.spawn_node(LocalTransform::IDENTITY),
+        world.spawn_node(LocalTransform::IDENTITY),
+    );
+    let mut kids: Vec<Entity> = (0..20)
+        .map(|_| world.spawn_child(root, LocalTransform::IDENTITY).unwrap())
+        .collect();
+    for i in [19, 15, 8, 7, 0] {
+        world.set_parent(kids[i], other).unwrap();
+        let moved = kids.remove(i);
+        assert_eq!(raw_children(&world, root), kids, "after moving child {i}");
+        assert_eq!(raw_children(&world, other).last(), Some(&moved));
+    }
+    assert_eq!(validate(&world), vec![]);
+}

@@ -107,14 +107,35 @@ fn unlink_child(world: &mut World, parent: Entity, child: Entity) {
     // Over the slice: a long list (one root with 100,000 children) is
     // scanned once, and its tail moved in one block.
     let list = &mut children.0;
-    let Some(i) = list.iter().position(|c| *c == child) else {
+    let Some(i) = find(list, child) else {
         return;
     };
     list.remove(i);
     // A hand-made list may name it twice: every copy goes.
-    if list[i..].contains(&child) {
+    if find(&list[i..], child).is_some() {
         list.retain(|c| *c != child);
     }
+}
+
+/// The first index of `e` in `list`: the ids of eight entries at a time
+/// compared without a branch (vector compares), then the block that holds
+/// it searched for the whole handle.
+fn find(list: &[Entity], e: Entity) -> Option<usize> {
+    const BLOCK: usize = 8;
+    let id = e.id();
+    let blocks = list.chunks_exact(BLOCK);
+    let tail = blocks.remainder();
+    let at = |block: &[Entity]| block.iter().position(|c| *c == e);
+    for (b, block) in blocks.enumerate() {
+        let ids: [u32; BLOCK] = std::array::from_fn(|j| block[j].id());
+        let hits = ids.iter().fold(0u32, |n, &x| n + u32::from(x == id));
+        if hits != 0
+            && let Some(j) = at(block)
+        {
+            return Some(b * BLOCK + j);
+        }
+    }
+    at(tail).map(|j| list.len() - tail.len() + j)
 }
 
 pub(crate) fn link_child(world: &mut World, parent: Entity, child: Entity) {
