@@ -808,6 +808,86 @@ fn topology_breaks_parent_loops_and_counts_them() {
     }
 }
 
+/// The order `Topology` documents, written another way (recursion over
+/// sorted child lists): nodes in index order, except that a node whose
+/// parent is not out yet waits, and comes right after its parent with the
+/// other waiting children in index order, each followed by its own waiting
+/// subtree; then each parent loop left over is cut at its smallest index
+/// (found from the smallest node not out, walking up), the cut node
+/// emitted the same way.
+fn reference_order(parents: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    fn emit(i: usize, waiting: &[Vec<usize>], out: &mut Vec<bool>, order: &mut Vec<u32>) {
+        if out[i] {
+            return;
+        }
+        out[i] = true;
+        order.push(i as u32);
+        for &c in &waiting[i] {
+            emit(c, waiting, out, order);
+        }
+    }
+    let n = parents.len();
+    let mut parents: Vec<u32> = parents
+        .iter()
+        .map(|&p| if (p as usize) < n { p } else { NO_PARENT })
+        .collect();
+    let (mut out, mut order) = (vec![false; n], Vec::new());
+    let mut waiting: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (k, &p) in parents.iter().enumerate() {
+        if p == NO_PARENT || out[p as usize] {
+            emit(k, &waiting, &mut out, &mut order);
+        } else {
+            waiting[p as usize].push(k);
+        }
+    }
+    for i in 0..n {
+        if out[i] {
+            continue;
+        }
+        let mut seen = vec![false; n];
+        let mut j = i;
+        while !seen[j] {
+            seen[j] = true;
+            j = parents[j] as usize;
+        }
+        let mut on_loop = vec![j];
+        let mut k = parents[j] as usize;
+        while k != j {
+            on_loop.push(k);
+            k = parents[k] as usize;
+        }
+        let cut = *on_loop.iter().min().unwrap();
+        parents[cut] = NO_PARENT;
+        emit(cut, &waiting, &mut out, &mut order);
+    }
+    (order, parents)
+}
+
+#[test]
+fn topology_order_is_the_documented_one_on_random_parents_with_loops() {
+    let mut rng = Rng::new(41);
+    for case in 0..400 {
+        let n = 1 + rng.below(40);
+        // Any parent at all: later ones wait, and loops are common.
+        let parents: Vec<u32> = (0..n)
+            .map(|_| match rng.below(6) {
+                0 => NO_PARENT,
+                1 => (n + rng.below(3)) as u32,
+                _ => rng.below(n) as u32,
+            })
+            .collect();
+        let topology = Topology::from_parents(&parents);
+        let (order, cut_parents) = reference_order(&parents);
+        assert_eq!(topology.order(), &order[..], "case {case}: {parents:?}");
+        assert_eq!(
+            topology.parents(),
+            &cut_parents[..],
+            "case {case}: {parents:?}"
+        );
+        assert_parents_first(&topology);
+    }
+}
+
 #[test]
 fn topology_cuts_each_loop_at_its_first_node_by_index() {
     // Node 0 hangs off the loop 1 ↔ 2: the documented cut is at node 1.

@@ -87,7 +87,9 @@ impl Topology {
     ///
     /// The order is the index order wherever that is already parents-first:
     /// a node whose parent comes later waits and is emitted, with its
-    /// waiting subtree, right after its parent. Scenes spawned parents-first
+    /// waiting subtree, right after its parent (waiting siblings in index
+    /// order; `tests/tests/graph_propagation.rs` checks this against a
+    /// second implementation). Scenes spawned parents-first
     /// therefore get the identity order and a purely sequential pass.
     pub(crate) fn rebuild(&mut self, parents: &[u32], scratch: &mut TopologyScratch) {
         let n = parents.len();
@@ -114,48 +116,27 @@ impl Topology {
         refill(first_waiting, n, NO_PARENT);
         next_waiting.resize(n, NO_PARENT);
         stack.clear();
-        // Emits `node` and, depth first, everything waiting below it.
-        let emit = |node: u32,
-                    order: &mut Vec<u32>,
-                    emitted: &mut [bool],
-                    stack: &mut Vec<u32>,
-                    first: &[u32],
-                    next: &[u32]| {
-            stack.push(node);
-            while let Some(i) = stack.pop() {
-                if emitted[i as usize] {
-                    continue;
-                }
-                emitted[i as usize] = true;
-                order.push(i);
-                let mut c = first[i as usize];
-                while c != NO_PARENT {
-                    stack.push(c);
-                    c = next[c as usize];
-                }
-            }
-        };
+        // Cut to `n`, so that the loop's bound covers the indexing below.
+        let (parents, emitted, first, next) = (
+            &self.parents[..n],
+            &mut emitted[..n],
+            &mut first_waiting[..n],
+            &mut next_waiting[..n],
+        );
         // No node has waited yet: the order so far is the index order.
         let mut waited = false;
         for k in 0..n {
-            let p = self.parents[k];
+            let p = parents[k];
             if p != NO_PARENT && !emitted[p as usize] {
-                next_waiting[k] = first_waiting[p as usize];
-                first_waiting[p as usize] = k as u32;
+                next[k] = first[p as usize];
+                first[p as usize] = k as u32;
                 waited = true;
-            } else if first_waiting[k] == NO_PARENT {
+            } else if first[k] == NO_PARENT {
                 // The usual case, without the stack: nothing waits below.
                 emitted[k] = true;
                 self.order.push(k as u32);
             } else {
-                emit(
-                    k as u32,
-                    &mut self.order,
-                    emitted,
-                    stack,
-                    first_waiting,
-                    next_waiting,
-                );
+                emit_waiting(k as u32, &mut self.order, emitted, stack, first, next);
             }
         }
         // Whatever is left hangs off a loop of parent links: walk up from it
@@ -181,14 +162,7 @@ impl Topology {
                 let j = cut;
                 self.cuts.push((j as u32, self.parents[j]));
                 self.parents[j] = NO_PARENT;
-                emit(
-                    j as u32,
-                    &mut self.order,
-                    emitted,
-                    stack,
-                    first_waiting,
-                    next_waiting,
-                );
+                emit_waiting(j as u32, &mut self.order, emitted, stack, first, next);
             }
         }
         // A node that waited comes after a later index, so the order is
@@ -334,6 +308,40 @@ pub(crate) struct TopologyScratch {
     next_waiting: Vec<u32>,
     stack: Vec<u32>,
     stamp: Vec<u32>,
+}
+
+/// Emits `node` and, depth first, everything waiting below it (the lists
+/// of [`Topology::rebuild`]): a node's waiting children in list order, the
+/// last one taken next without the stack, so that a waiting chain costs no
+/// stack traffic. A node met again (on a parent loop just cut) is skipped.
+fn emit_waiting(
+    node: u32,
+    order: &mut Vec<u32>,
+    emitted: &mut [bool],
+    stack: &mut Vec<u32>,
+    first: &[u32],
+    next: &[u32],
+) {
+    let mut i = node;
+    loop {
+        if !emitted[i as usize] {
+            emitted[i as usize] = true;
+            order.push(i);
+            let mut c = first[i as usize];
+            if c != NO_PARENT {
+                while next[c as usize] != NO_PARENT {
+                    stack.push(c);
+                    c = next[c as usize];
+                }
+                i = c;
+                continue;
+            }
+        }
+        match stack.pop() {
+            Some(j) => i = j,
+            None => return,
+        }
+    }
 }
 
 /// The heap bytes `v` holds.
