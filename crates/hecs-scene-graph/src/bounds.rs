@@ -145,6 +145,11 @@ struct OrderScratch {
     stack: Vec<(u32, u32)>,
     /// (node position, id, object) of the objects their node does not list.
     unlisted: Vec<(u32, u32, Entity)>,
+    /// Node slot `s`'s `Objects` list is `listed[listed_at[s] .. listed_at[s + 1]]`.
+    listed_at: Vec<u32>,
+    listed: Vec<Entity>,
+    /// By object id: the object and the node its `AttachedTo` names.
+    attached: Vec<Option<(Entity, Entity)>>,
 }
 
 /// A node of the pre-order: its world box and its links.
@@ -379,6 +384,9 @@ impl BoundsCache {
             heap(&o.roots),
             heap(&o.stack),
             heap(&o.unlisted),
+            heap(&o.listed_at),
+            heap(&o.listed),
+            heap(&o.attached),
         ]
         .iter()
         .sum()
@@ -639,7 +647,7 @@ impl BoundsCache {
     fn rebuild(&mut self, world: &World, transforms: &TransformCache) {
         self.built_for = Some(transforms.rebuilds);
         self.order_nodes(world, transforms);
-        self.list_objects(world);
+        self.list_objects(world, transforms);
         let (n, m) = (self.entity.len(), self.object.len());
         refill(&mut self.queued, n, 0);
         let none = ObjectRecord {
@@ -692,7 +700,12 @@ impl BoundsCache {
             fill[p as usize] += 1;
         }
         refill(rank, n, u32::MAX);
-        for k in 0..n {
+        // One pass over the `Children` column (a group without a list
+        // stays in slot order, as its unlisted children would sort).
+        for (e, children) in world.query::<(Entity, &Children)>().iter() {
+            let Some(k) = transforms.slot(e) else {
+                continue;
+            };
             let group = &mut kids[first[k] as usize..first[k + 1] as usize];
             if group.len() < 2 {
                 continue;
@@ -702,11 +715,9 @@ impl BoundsCache {
             for &s in group.iter() {
                 rank[s as usize] = u32::MAX;
             }
-            if let Ok(children) = world.get::<&Children>(entities[k]) {
-                for (r, &c) in children.iter().enumerate() {
-                    if let Some(s) = transforms.slot(c) {
-                        rank[s] = r as u32;
-                    }
+            for (r, &c) in children.iter().enumerate() {
+                if let Some(s) = transforms.slot(c) {
+                    rank[s] = r as u32;
                 }
             }
             // Unstable (it allocates nothing), the slot breaking ties.
@@ -771,20 +782,25 @@ impl BoundsCache {
     /// object's side decides, as [`Parent`](crate::Parent) does for
     /// children), in the node's [`Objects`] order, then any the node does
     /// not list (left by edits behind the API's back) by entity id.
-    fn list_objects(&mut self, world: &World) {
+    fn list_objects(&mut self, world: &World, transforms: &TransformCache) {
         self.object.clear();
         self.object_node.clear();
         self.object_of_id.clear();
+        self.gather_lists(world, transforms);
+        let OrderScratch {
+            listed_at,
+            listed,
+            attached,
+            ..
+        } = &self.scratch;
         for (i, &node) in self.entity.iter().enumerate() {
             self.nodes[i].first_object = self.object.len() as u32;
-            let Ok(objects) = world.get::<&Objects>(node) else {
-                continue;
-            };
-            for &o in objects.iter() {
+            let s = self.nodes[i].slot as usize;
+            for &o in &listed[listed_at[s] as usize..listed_at[s + 1] as usize] {
                 // An object names one node; a list may hold it twice (an
                 // `AttachedTo` removed by hand, then the object attached
                 // again), and it counts once.
-                let ours = world.get::<&AttachedTo>(o).is_ok_and(|a| a.0 == node);
+                let ours = attached.get(o.id() as usize) == Some(&Some((o, node)));
                 if ours && !self.is_listed(o) {
                     set_index(&mut self.object_of_id, o, self.object.len());
                     self.object.push(o);
@@ -801,6 +817,44 @@ impl BoundsCache {
             slot: NO_PARENT,
         });
         self.add_unlisted(world);
+    }
+
+    /// Reads the `Objects` of every node (grouped by node slot) and the
+    /// `AttachedTo` of every object into the scratch buffers, a pass over
+    /// each column instead of a `World` lookup per node and per object.
+    fn gather_lists(&mut self, world: &World, transforms: &TransformCache) {
+        let OrderScratch {
+            listed_at,
+            listed,
+            attached,
+            ..
+        } = &mut self.scratch;
+        let n = transforms.entities.len();
+        refill(listed_at, n + 1, 0);
+        let mut lists = world.query::<(Entity, &Objects)>();
+        for (e, objects) in lists.iter() {
+            if let Some(s) = transforms.slot(e) {
+                listed_at[s + 1] += objects.len() as u32;
+            }
+        }
+        for s in 0..n {
+            listed_at[s + 1] += listed_at[s];
+        }
+        refill(listed, listed_at[n] as usize, Entity::DANGLING);
+        for (e, objects) in lists.iter() {
+            if let Some(s) = transforms.slot(e) {
+                let at = listed_at[s] as usize;
+                listed[at..at + objects.len()].copy_from_slice(objects.as_slice());
+            }
+        }
+        attached.clear();
+        for (o, at) in world.query::<(Entity, &AttachedTo)>().iter() {
+            let id = o.id() as usize;
+            if id >= attached.len() {
+                attached.resize(id + 1, None);
+            }
+            attached[id] = Some((o, at.0));
+        }
     }
 
     /// Puts the objects that name a node of the order but are missing
