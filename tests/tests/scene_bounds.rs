@@ -10,8 +10,8 @@ use glam::{Quat, Vec3};
 use hecs::{Entity, World};
 use hecs_scene::{
     Aabb, AttachedTo, AutoTrack, BoundsCache, BoundsStats, FixedYawAxis, Inherit, LocalBounds,
-    LocalTransform, Objects, Scene, SceneGraphExt, TrackingReport, TransformCache, Visible,
-    WorldTransform, propagate_transforms, track_targets, update_bounds,
+    LocalTransform, Objects, QueryFilter, QueryHit, Scene, SceneGraphExt, TrackingReport,
+    TransformCache, Visible, WorldTransform, propagate_transforms, track_targets, update_bounds,
 };
 use hecs_scene_tests::{
     Rng, is_live_node, reference_parent, reference_world_transform, rotate_vector,
@@ -1115,6 +1115,93 @@ proptest! {
             if let Err(e) = check_against_reference(&f.world, &f.bounds) {
                 return Err(TestCaseError::fail(format!("frame {k} again: {e}")));
             }
+        }
+    }
+}
+
+/// The nodes with their boxes, each object's box, and a query's hits.
+type BoundsView = (
+    Vec<(Entity, Option<Aabb>)>,
+    Vec<Option<Aabb>>,
+    Vec<QueryHit>,
+);
+
+/// Everything a `BoundsCache` shows, in its order: the nodes in
+/// pre-order with their boxes, each object's box, and a box query around
+/// everything (objects in depth-first order).
+fn bounds_view(bounds: &BoundsCache, objects: &[Entity]) -> BoundsView {
+    let nodes = bounds
+        .nodes()
+        .iter()
+        .map(|&n| (n, bounds.node_bounds(n)))
+        .collect();
+    let boxes = objects.iter().map(|&o| bounds.object_bounds(o)).collect();
+    let mut hits = Vec::new();
+    let all = aabb([-1e6; 3], [1e6; 3]);
+    bounds.query_box(&all, QueryFilter::ALL, &mut hits);
+    (nodes, boxes, hits)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 128,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
+
+    /// A frame whose only edits are reparents keeps the node set and the
+    /// objects, so the bounds cache lays its objects out again in the new
+    /// order instead of reading them afresh: what it shows then, and after
+    /// a next frame that changes objects' boxes and flags (found through
+    /// the re-laid-out places), is exactly what a cache built from scratch
+    /// for the same frame shows, order included.
+    #[test]
+    fn a_relinked_frame_shows_what_a_fresh_bounds_cache_shows(
+        spec in scene_spec(),
+        frames in proptest::collection::vec(
+            proptest::collection::vec(
+                (any::<Index>(), proptest::option::of(any::<Index>()), any::<bool>()),
+                1..4,
+            ),
+            1..5,
+        ),
+        object_edits in proptest::collection::vec(
+            (any::<Index>(), proptest::option::of(box_spec()), any::<bool>()),
+            1..4,
+        ),
+    ) {
+        let mut f = Frame::new();
+        let mut h = Harness::build(&mut f.world, &spec);
+        f.run();
+        for (k, edits) in frames.iter().enumerate() {
+            for (n, p, keep) in edits {
+                h.apply(&mut f.world, &Edit::Reparent(*n, *p, *keep));
+            }
+            let stats = f.run();
+            let mut fresh = BoundsCache::new();
+            update_bounds(&f.world, &f.cache, &mut fresh);
+            let (got, want) = (
+                bounds_view(&f.bounds, &h.objects),
+                bounds_view(&fresh, &h.objects),
+            );
+            prop_assert_eq!(got, want, "frame {}, rebuilt {}", k, stats.rebuilt);
+            for (o, b, visible) in &object_edits {
+                h.apply(&mut f.world, &Edit::SetBounds(*o, b.clone()));
+                h.apply(&mut f.world, &Edit::Hide(*o, *visible));
+            }
+            f.run();
+            let mut fresh = BoundsCache::new();
+            update_bounds(&f.world, &f.cache, &mut fresh);
+            let (mut got, mut want) = (Vec::new(), Vec::new());
+            let all = aabb([-1e6; 3], [1e6; 3]);
+            f.bounds.query_box(&all, QueryFilter { mask: u32::MAX, visible_only: true }, &mut got);
+            fresh.query_box(&all, QueryFilter { mask: u32::MAX, visible_only: true }, &mut want);
+            prop_assert_eq!(got, want, "frame {} after the object edits", k);
+            prop_assert_eq!(
+                bounds_view(&f.bounds, &h.objects),
+                bounds_view(&fresh, &h.objects),
+                "frame {} after the object edits", k
+            );
         }
     }
 }

@@ -127,6 +127,9 @@ pub struct BoundsCache {
     object_of_id: Vec<u32>,
     /// The propagation rebuild and pass the order and boxes are for.
     pub(crate) built_for: Option<u64>,
+    /// The propagation cache's node set (`TransformCache::node_set`) the
+    /// object lists were read for.
+    built_nodes: Option<u64>,
     pub(crate) pass_seen: Option<u64>,
     scratch: OrderScratch,
 }
@@ -150,6 +153,15 @@ struct OrderScratch {
     listed: Vec<Entity>,
     /// By object id: the object and the node its `AttachedTo` names.
     attached: Vec<Option<(Entity, Entity)>>,
+    /// What a re-layout moves from (`BoundsCache::reorder`).
+    old_nodes: Vec<NodeRecord>,
+    old_pos_of_slot: Vec<u32>,
+    old_objects: Vec<ObjectRecord>,
+    old_object: Vec<Entity>,
+    old_visible: Vec<bool>,
+    old_mask: Vec<u32>,
+    /// Old object index → new one.
+    moved_to: Vec<u32>,
 }
 
 /// A node of the pre-order: its world box and its links.
@@ -232,10 +244,19 @@ pub fn update_bounds(
     transforms: &TransformCache,
     bounds: &mut BoundsCache,
 ) -> BoundsStats {
-    let rebuilt = bounds.built_for != Some(transforms.rebuilds) || !bounds.same_objects(world);
-    if rebuilt {
-        bounds.rebuild(world, transforms);
-    }
+    let stale = bounds.built_for != Some(transforms.rebuilds);
+    let rebuilt =
+        if stale && bounds.built_nodes == Some(transforms.node_set) && bounds.same_objects(world) {
+            // A relink (the same nodes, other parents) of the same objects:
+            // they are laid out again in the new order, not read again.
+            bounds.reorder(world, transforms);
+            true
+        } else if stale || !bounds.same_objects(world) {
+            bounds.rebuild(world, transforms);
+            true
+        } else {
+            false
+        };
     // Which nodes moved: those the pass after the last one seen recomputed;
     // none for the same pass again; every node when a pass was missed.
     let moved = match bounds.pass_seen {
@@ -387,6 +408,13 @@ impl BoundsCache {
             heap(&o.listed_at),
             heap(&o.listed),
             heap(&o.attached),
+            heap(&o.old_nodes),
+            heap(&o.old_pos_of_slot),
+            heap(&o.old_objects),
+            heap(&o.old_object),
+            heap(&o.old_visible),
+            heap(&o.old_mask),
+            heap(&o.moved_to),
         ]
         .iter()
         .sum()
@@ -646,6 +674,7 @@ impl BoundsCache {
     /// Builds the depth-first order and the object lists afresh.
     fn rebuild(&mut self, world: &World, transforms: &TransformCache) {
         self.built_for = Some(transforms.rebuilds);
+        self.built_nodes = Some(transforms.node_set);
         self.order_nodes(world, transforms);
         self.list_objects(world, transforms);
         let (n, m) = (self.entity.len(), self.object.len());
@@ -658,6 +687,60 @@ impl BoundsCache {
         refill(&mut self.visible, m, true);
         refill(&mut self.mask, m, u32::MAX);
         self.store_objects(world);
+    }
+
+    /// After a relink of the same nodes, with the same objects (checked by
+    /// `same_objects`, which took their values): the pre-order derived
+    /// again, and each node's objects, records and flags moved, in their
+    /// order, to the node's new place. What a [`rebuild`](Self::rebuild)
+    /// would give, without reading the objects' columns again: a node's
+    /// objects do not depend on where the node is.
+    fn reorder(&mut self, world: &World, transforms: &TransformCache) {
+        self.built_for = Some(transforms.rebuilds);
+        let o = &mut self.scratch;
+        std::mem::swap(&mut self.nodes, &mut o.old_nodes);
+        std::mem::swap(&mut self.pos_of_slot, &mut o.old_pos_of_slot);
+        std::mem::swap(&mut self.objects, &mut o.old_objects);
+        std::mem::swap(&mut self.object, &mut o.old_object);
+        std::mem::swap(&mut self.visible, &mut o.old_visible);
+        std::mem::swap(&mut self.mask, &mut o.old_mask);
+        self.order_nodes(world, transforms);
+        let o = &mut self.scratch;
+        refill(&mut o.moved_to, o.old_object.len(), NO_PARENT);
+        self.objects.clear();
+        self.object.clear();
+        self.visible.clear();
+        self.mask.clear();
+        self.object_node.clear();
+        for i in 0..self.entity.len() {
+            self.nodes[i].first_object = self.object.len() as u32;
+            let was = o.old_pos_of_slot[self.nodes[i].slot as usize] as usize;
+            let range =
+                o.old_nodes[was].first_object as usize..o.old_nodes[was + 1].first_object as usize;
+            for j in range {
+                o.moved_to[j] = self.object.len() as u32;
+                self.objects.push(o.old_objects[j]);
+                self.object.push(o.old_object[j]);
+                self.visible.push(o.old_visible[j]);
+                self.mask.push(o.old_mask[j]);
+                self.object_node.push(i as u32);
+            }
+        }
+        // The end record closes the last node's range.
+        self.nodes.push(NodeRecord {
+            bounds: Bounds::NULL,
+            skip: 0,
+            parent: NO_PARENT,
+            first_object: self.object.len() as u32,
+            slot: NO_PARENT,
+        });
+        for j in &mut self.stored_j {
+            if *j != NO_PARENT {
+                *j = o.moved_to[*j as usize];
+            }
+        }
+        index_by_id(&mut self.object_of_id, &self.object);
+        refill(&mut self.queued, self.entity.len(), 0);
     }
 
     /// The nodes in pre-order from `transforms`' view of the hierarchy

@@ -699,6 +699,10 @@ pub struct TransformCache {
     /// so that the parallel plan and the bounds know which rebuild of
     /// which cache they were made for.
     pub(crate) rebuilds: u64,
+    /// A stamp of the last full rebuild, which a relink keeps: under one
+    /// stamp the nodes and their positions are the same (the bounds pass
+    /// then re-lays out what it has instead of reading it all again).
+    pub(crate) node_set: u64,
     /// The last pass did not rebuild.
     stable: bool,
     /// Tasks the last pass was split into (1: it ran on the calling thread).
@@ -1636,6 +1640,7 @@ impl TransformCache {
     fn rebuild(&mut self, world: &mut World) {
         prune_children(world, |_| false);
         self.rebuilds = Link::stamp();
+        self.node_set = self.rebuilds;
         self.entities.clear();
         self.parent_links.clear();
         self.rebuild_parents.clear();
