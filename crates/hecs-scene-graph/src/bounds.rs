@@ -726,7 +726,19 @@ impl BoundsCache {
                 self.object_node.push(i as u32);
             }
         }
-        // The end record closes the last node's range.
+        for j in &mut self.stored_j {
+            if *j != NO_PARENT {
+                *j = o.moved_to[*j as usize];
+            }
+        }
+        self.close_object_ranges();
+        index_by_id(&mut self.object_of_id, &self.object);
+        refill(&mut self.queued, self.entity.len(), 0);
+    }
+
+    /// Pushes the end record, whose `first_object` closes the last node's
+    /// object range.
+    fn close_object_ranges(&mut self) {
         self.nodes.push(NodeRecord {
             bounds: Bounds::NULL,
             skip: 0,
@@ -734,13 +746,6 @@ impl BoundsCache {
             first_object: self.object.len() as u32,
             slot: NO_PARENT,
         });
-        for j in &mut self.stored_j {
-            if *j != NO_PARENT {
-                *j = o.moved_to[*j as usize];
-            }
-        }
-        index_by_id(&mut self.object_of_id, &self.object);
-        refill(&mut self.queued, self.entity.len(), 0);
     }
 
     /// The nodes in pre-order from `transforms`' view of the hierarchy
@@ -891,14 +896,7 @@ impl BoundsCache {
                 }
             }
         }
-        // The end record closes the last node's range.
-        self.nodes.push(NodeRecord {
-            bounds: Bounds::NULL,
-            skip: 0,
-            parent: NO_PARENT,
-            first_object: self.object.len() as u32,
-            slot: NO_PARENT,
-        });
+        self.close_object_ranges();
         self.add_unlisted(world);
     }
 
