@@ -852,8 +852,9 @@ fn validate_changes_nothing() {
 
 #[test]
 fn a_child_listed_twice_is_reported_and_a_reparent_drops_every_copy() {
-    // Only a saved `Children` read back can list a child twice (the API
-    // never does): made here through serde.
+    // A list names a child twice after edits behind the API's back (a
+    // `Parent` moved by hand from one node to another, then `set_parent`),
+    // or when a saved one is read back: made here through serde.
     let mut world = World::new();
     let (a, b) = (
         world.spawn_node(LocalTransform::IDENTITY),
