@@ -9,7 +9,10 @@
 //! (nothing); `humanoids/propagate_dynamic/1`: the propagation pass of the
 //! `dynamic` frames, the ratio's denominator; `humanoids/baseline/1`: the
 //! floor's full pass, and `humanoids/baseline_sparse/1` its pass over the
-//! sparse frame's moved nodes, each after the frame's propagation.
+//! sparse frame's moved nodes, each after the frame's propagation;
+//! `humanoids/relink/1`: the pass after a frame whose only edit moves one
+//! joint to another rig (`set_parent_keep_world`), which renews the order
+//! (docs/PERFORMANCE.md, "A relink with objects").
 //!
 //! Group `propagate`: the `dynamic` propagation pass alone, in a loop of
 //! propagations, without objects (`humanoids/dynamic/1`) and with them
@@ -21,7 +24,7 @@
 use criterion::measurement::WallTime;
 use criterion::{BenchmarkGroup, Criterion, Throughput, criterion_group, criterion_main};
 use hecs_scene::fixtures::{Fixture, JOINT_BOX_HALF, Workload, crowd_frustum, setup_crowd};
-use hecs_scene::{BoundsCache, WorldTransformA, update_bounds};
+use hecs_scene::{BoundsCache, SceneGraphExt, WorldTransformA, update_bounds};
 use hecs_scene_benches::{Baseline, BoundsBaseline, EcsScene, sparse_flags};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -117,6 +120,20 @@ fn bounds_pass(c: &mut Criterion) {
         ecs.propagate();
         let w = if frame % 2 == 0 { &worlds } else { &shifted };
         timed(|| floor.pass_changed(black_box(w), &changed))
+    });
+    // Last, as it edits the hierarchy: a hand of rig 5 goes to rig 7's or
+    // rig 8's root, every frame another.
+    let (hand, roots) = (
+        ecs.entities[5 * 68 + 20],
+        [ecs.entities[7 * 68], ecs.entities[8 * 68]],
+    );
+    let mut frame = 0;
+    frames(&mut group, "humanoids/relink/1", || {
+        frame += 1;
+        let moved = ecs.world.set_parent_keep_world(hand, roots[frame % 2]);
+        assert!(moved.is_ok(), "the joint moves: {moved:?}");
+        ecs.propagate();
+        timed(|| update_bounds(&ecs.world, &ecs.cache, &mut bounds))
     });
     group.finish();
 }
