@@ -705,6 +705,16 @@ impl BoundsCache {
         std::mem::swap(&mut self.visible, &mut o.old_visible);
         std::mem::swap(&mut self.mask, &mut o.old_mask);
         self.order_nodes(world, transforms);
+        self.move_objects();
+        self.close_object_ranges();
+        index_by_id(&mut self.object_of_id, &self.object);
+        refill(&mut self.queued, self.entity.len(), 0);
+    }
+
+    /// The objects of each node of the new pre-order, taken in their order
+    /// from the node's old place (`scratch.old_*`); the storage rows' object
+    /// indices follow them.
+    fn move_objects(&mut self) {
         let o = &mut self.scratch;
         refill(&mut o.moved_to, o.old_object.len(), NO_PARENT);
         self.objects.clear();
@@ -731,9 +741,6 @@ impl BoundsCache {
                 *j = o.moved_to[*j as usize];
             }
         }
-        self.close_object_ranges();
-        index_by_id(&mut self.object_of_id, &self.object);
-        refill(&mut self.queued, self.entity.len(), 0);
     }
 
     /// Pushes the end record, whose `first_object` closes the last node's
