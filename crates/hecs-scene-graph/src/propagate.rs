@@ -165,8 +165,9 @@ impl Topology {
                 emit_waiting(j as u32, &mut self.order, emitted, stack, first, next);
             }
         }
-        // A node that waited comes after a later index, so the order is
-        // the index order exactly when none did.
+        // With no node waiting the order is the index order; when one
+        // waited it is not, except perhaps after a loop was cut: the flag
+        // then says no, which only costs the kernel its fastest loop.
         self.identity = !waited;
     }
 
