@@ -904,7 +904,7 @@ impl BoundsCache {
             }
         }
         self.close_object_ranges();
-        self.add_unlisted(world);
+        self.add_unlisted();
     }
 
     /// Reads the `Objects` of every node (grouped by node slot) and the
@@ -946,13 +946,15 @@ impl BoundsCache {
     }
 
     /// Puts the objects that name a node of the order but are missing
-    /// from its [`Objects`] after the listed ones, by entity id. A look at
-    /// the `AttachedTo` column when there are none.
-    fn add_unlisted(&mut self, world: &World) {
+    /// from its [`Objects`] after the listed ones, by entity id, from the
+    /// attachments [`gather_lists`](Self::gather_lists) read (no second
+    /// pass over the `AttachedTo` column).
+    fn add_unlisted(&mut self) {
         let mut unlisted = std::mem::take(&mut self.scratch.unlisted);
         unlisted.clear();
-        for (o, at) in world.query::<(Entity, &AttachedTo)>().iter() {
-            match self.position(at.0) {
+        // Every object and its node, as `gather_lists` read them.
+        for &(o, node) in self.scratch.attached.iter().flatten() {
+            match self.position(node) {
                 Some(i) if !self.is_listed(o) => unlisted.push((i, o.id(), o)),
                 _ => {}
             }
