@@ -25,6 +25,14 @@ fn run(args: &[&str]) -> Output {
     bin().args(args).output().expect("run hecs-scene")
 }
 
+/// Runs, expecting exit 0 (the stderr shown when not).
+#[track_caller]
+fn run_ok(args: &[&str]) -> Output {
+    let o = run(args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    o
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -211,7 +219,7 @@ fn bad_files_exit_1_naming_the_file() {
 #[test]
 fn sample_prints_one_json_document_per_the_schema() {
     let scene = oracle("cases/ogre_interpolation.json");
-    let o = run(&[
+    let o = run_ok(&[
         "sample",
         scene.to_str().unwrap(),
         "--animation",
@@ -220,7 +228,6 @@ fn sample_prints_one_json_document_per_the_schema() {
         "--weight",
         "0.5",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
     let samples = doc["samples"].as_array().expect("samples");
     assert_eq!(samples.len(), 3);
@@ -242,8 +249,7 @@ fn sample_prints_one_json_document_per_the_schema() {
 #[test]
 fn sample_of_an_unnamed_gltf_node_has_a_null_name() {
     let asset = asset("AnimatedTriangle.gltf");
-    let o = run(&["sample", asset.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run_ok(&["sample", asset.to_str().unwrap()]);
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
     let nodes = doc["samples"][0]["nodes"]
         .as_array()
@@ -256,8 +262,7 @@ fn sample_of_an_unnamed_gltf_node_has_a_null_name() {
 #[test]
 fn inspect_prints_the_tree_and_the_clips() {
     let fox = asset("Fox.glb");
-    let o = run(&["inspect", fox.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run_ok(&["inspect", fox.to_str().unwrap()]);
     let text = stdout(&o);
     for needle in [
         "Survey",
@@ -280,7 +285,7 @@ fn plot_writes_png_and_svg() {
     let scene = oracle("cases/ogre_interpolation.json");
     for name in ["p.png", "p.svg"] {
         let out = temp(name);
-        let o = run(&[
+        run_ok(&[
             "plot",
             scene.to_str().unwrap(),
             "--animation",
@@ -290,7 +295,6 @@ fn plot_writes_png_and_svg() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
         let bytes = std::fs::read(&out).expect("plot written");
         if name.ends_with(".png") {
             assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
@@ -340,8 +344,7 @@ fn plot_draws_one_panel_per_channel_the_track_has_with_titled_axes() {
             "--out",
             out.to_str().unwrap(),
         ];
-        let o = run(&args);
-        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        run_ok(&args);
         heights.push(png_size(&std::fs::read(&out).expect("written")));
     }
     // 110 above the panels, 335 a panel (230 high, 105 below), less 30.
@@ -414,8 +417,7 @@ fn a_gif_goes_with_a_scene_and_a_clip_and_ends_in_gif() {
         "--gif",
         gif.to_str().unwrap(),
     ];
-    let o = run(&args);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    run_ok(&args);
     assert_eq!(gif_frames(&gif), (1400, 860, 40));
 }
 
@@ -430,7 +432,7 @@ fn a_clip_too_short_for_ticks_and_a_name_xml_cannot_hold_still_plot() {
     .expect("written");
     let file = file.to_str().unwrap();
     let png = temp("tiny.png");
-    let o = run(&[
+    run_ok(&[
         "plot",
         file,
         "--animation",
@@ -440,10 +442,8 @@ fn a_clip_too_short_for_ticks_and_a_name_xml_cannot_hold_still_plot() {
         "--out",
         png.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let svg = temp("tiny.svg");
-    let o = run(&["plot", file, "--scene", "--out", svg.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    run_ok(&["plot", file, "--scene", "--out", svg.to_str().unwrap()]);
     let text = std::fs::read_to_string(&svg).expect("written");
     // The control character XML cannot hold is replaced; the rest escaped.
     assert!(text.contains(">a\u{FFFD}&lt;&amp;&gt;<"), "{text}");
@@ -452,7 +452,7 @@ fn a_clip_too_short_for_ticks_and_a_name_xml_cannot_hold_still_plot() {
 
 #[test]
 fn bench_json_prints_one_line_with_every_field() {
-    let o = run(&[
+    let o = run_ok(&[
         "bench",
         "--scene",
         "forest",
@@ -462,7 +462,6 @@ fn bench_json_prints_one_line_with_every_field() {
         "3",
         "--json",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = stdout(&o);
     assert_eq!(text.trim_end().lines().count(), 1, "{text}");
     let v: serde_json::Value = serde_json::from_str(text.trim()).expect("JSON line");
@@ -494,7 +493,7 @@ fn bench_json_prints_one_line_with_every_field() {
 #[test]
 fn demo_prints_phase_timings_and_writes_a_png() {
     let out = temp("demo.png");
-    let o = run(&[
+    let o = run_ok(&[
         "demo",
         "--rigs",
         "12",
@@ -503,7 +502,6 @@ fn demo_prints_phase_timings_and_writes_a_png() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = stdout(&o);
     for needle in [
         "advance",
@@ -530,7 +528,7 @@ fn demo_on_two_threads_draws_the_same_last_frame_as_on_one() {
     for threads in ["1", "2"] {
         let out = temp(&format!("demo-threads-{threads}.png"));
         let gif = temp(&format!("demo-threads-{threads}.gif"));
-        let o = run(&[
+        let o = run_ok(&[
             "demo",
             "--rigs",
             "200",
@@ -543,7 +541,6 @@ fn demo_on_two_threads_draws_the_same_last_frame_as_on_one() {
             "--gif",
             gif.to_str().unwrap(),
         ]);
-        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
         let text = stdout(&o);
         let expected = if threads == "1" {
             "1 thread "
@@ -577,8 +574,7 @@ fn bench_bounds_times_the_propagation_of_the_same_frames_too() {
         "--frames",
         "2",
     ];
-    let o = run(&args);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run_ok(&args);
     let text = stdout(&o);
     // The table's rows: a phase name and four numbers.
     let phases: Vec<&str> = text
@@ -713,8 +709,7 @@ fn a_reader_that_closes_the_pipe_ends_every_command_quietly() {
 #[test]
 fn inspect_indents_a_deep_chain_to_a_bounded_width_and_says_the_depth() {
     let file = chain_file("deep-chain.json", 3_000);
-    let o = run(&["inspect", file.to_str().expect("utf-8 path")]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run_ok(&["inspect", file.to_str().expect("utf-8 path")]);
     let text = stdout(&o);
     let longest = text.lines().map(str::len).max().unwrap_or(0);
     assert!(longest < 200, "a line of {longest} bytes");
@@ -747,7 +742,6 @@ fn a_gltf_buffer_outside_its_folder_needs_allow_root() {
         assert!(stderr(&o).contains("--allow-root"), "{}", stderr(&o));
     }
     let root = outer.to_str().unwrap();
-    let o = run(&["sample", file, "--allow-root", root]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    run_ok(&["sample", file, "--allow-root", root]);
     let _ = std::fs::remove_dir_all(&outer);
 }

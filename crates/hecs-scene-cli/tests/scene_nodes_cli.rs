@@ -72,6 +72,14 @@ fn run(args: &[&str]) -> Output {
         .expect("run hecs-scene")
 }
 
+/// Runs, expecting exit 0 (the stderr shown when not).
+#[track_caller]
+fn run_ok(args: &[&str]) -> Output {
+    let o = run(args);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    o
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -650,8 +658,7 @@ fn query_on_a_gltf_file_without_objects_finds_nothing() {
 #[test]
 fn inspect_lists_objects_world_boxes_and_tracking() {
     let file = fleet();
-    let o = run(&["inspect", &file]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run_ok(&["inspect", &file]);
     let text = stdout(&o);
     let lines: Vec<&str> = text.lines().collect();
     let find = |needle: &str| {
@@ -766,8 +773,7 @@ fn parse_dot(text: &str) -> Vec<Dot> {
 #[test]
 fn inspect_dot_prints_the_hierarchy_objects_and_tracking() {
     let file = fleet();
-    let o = run(&["inspect", &file, "--dot"]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run_ok(&["inspect", &file, "--dot"]);
     let text = stdout(&o);
     let stmts = parse_dot(&text);
     let mut label = std::collections::HashMap::new();
@@ -854,8 +860,7 @@ fn inspect_dot_prints_the_hierarchy_objects_and_tracking() {
 fn plot_scene_writes_a_png_and_an_svg() {
     let file = fleet();
     let png = temp("scene.png");
-    let o = run(&["plot", &file, "--scene", "--out", png.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = run_ok(&["plot", &file, "--scene", "--out", png.to_str().unwrap()]);
     assert!(stdout(&o).contains("scene.png"));
     let bytes = std::fs::read(&png).expect("png written");
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
@@ -865,7 +870,7 @@ fn plot_scene_writes_a_png_and_an_svg() {
     assert_eq!(u32::from_be_bytes(bytes[20..24].try_into().unwrap()), 860);
 
     let svg = temp("scene.svg");
-    let o = run(&[
+    run_ok(&[
         "plot",
         &file,
         "--scene",
@@ -876,7 +881,6 @@ fn plot_scene_writes_a_png_and_an_svg() {
         "--out",
         svg.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = std::fs::read_to_string(&svg).expect("svg written");
     assert!(text.starts_with("<svg"), "{text}");
     assert!(text.trim_end().ends_with("</svg>"));
@@ -901,12 +905,11 @@ fn plot_scene_writes_a_png_and_an_svg() {
     // A glTF file (no objects) draws too.
     let fox = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/gltf/Fox.glb");
     let out = temp("fox.svg");
-    let o = run(&[
+    run_ok(&[
         "plot",
         fox.to_str().unwrap(),
         "--scene",
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
